@@ -1,0 +1,164 @@
+"""Geography: coordinate systems, geodesic distance, the cruise corridor and its seed grid.
+
+All planar work is done in EPSG:32118 (NAD83 / New York Long Island, metres), the paper's
+"NYC-specific NAD83 Cartesian" system; x is easting and y is northing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+from pyproj import Geod, Transformer
+
+from uamlit.params import CorridorOptions
+
+#: The planar CRS of every geometric computation.
+PLANAR_CRS = "EPSG:32118"
+#: Geographic CRS of inputs and outputs (longitude, latitude order in files, as in GeoJSON).
+LONLAT_CRS = "EPSG:4326"
+#: Bounding box (lon_min, lat_min, lon_max, lat_max) inside which EPSG:32118 is meant to be used and
+#: inside which uamlit accepts coordinates (New York City and its surroundings).
+NYC_BOUNDS = (-74.30, 40.45, -73.60, 41.00)
+
+_GEOD = Geod(ellps="WGS84")
+
+
+@lru_cache(maxsize=None)
+def _transformer(src: str, dst: str) -> Transformer:
+    return Transformer.from_crs(src, dst, always_xy=True)
+
+
+def to_planar(lat: ArrayLike, lon: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Latitude/longitude (degrees) to EPSG:32118 (east, north) metres."""
+    east, north = _transformer(LONLAT_CRS, PLANAR_CRS).transform(np.asarray(lon, float), np.asarray(lat, float))
+    return np.asarray(east, float), np.asarray(north, float)
+
+
+def to_latlon(east: ArrayLike, north: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """EPSG:32118 (east, north) metres to latitude/longitude degrees."""
+    lon, lat = _transformer(PLANAR_CRS, LONLAT_CRS).transform(np.asarray(east, float), np.asarray(north, float))
+    return np.asarray(lat, float), np.asarray(lon, float)
+
+
+def geodesic_distance_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Distance on the WGS84 ellipsoid, metres."""
+    _, _, dist = _GEOD.inv(lon1, lat1, lon2, lat2)
+    return float(dist)
+
+
+def parse_latlon(text: str) -> tuple[float, float]:
+    """Parse ``"LAT,LON"`` (degrees). Raises ``ValueError`` with a clear message."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) != 2:
+        raise ValueError(f"cannot parse coordinate {text!r}: expected LAT,LON in degrees")
+    try:
+        lat, lon = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ValueError(f"cannot parse coordinate {text!r}: expected LAT,LON in degrees") from None
+    if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90 or abs(lon) > 180:
+        raise ValueError(f"coordinate {text!r} is not a valid latitude,longitude")
+    return lat, lon
+
+
+def check_in_nyc(lat: float, lon: float, what: str = "point") -> None:
+    """Raise ``ValueError`` if a point lies outside the area uamlit's planar CRS is meant for."""
+    lon0, lat0, lon1, lat1 = NYC_BOUNDS
+    if not (lat0 <= lat <= lat1 and lon0 <= lon <= lon1):
+        hint = " (latitude and longitude swapped?)" if (lat0 <= lon <= lat1 and lon0 <= lat <= lon1) else ""
+        raise ValueError(
+            f"{what} {lat:.5f},{lon:.5f} is outside the New York City area "
+            f"(lat {lat0}..{lat1}, lon {lon0}..{lon1}){hint}"
+        )
+
+
+@dataclass(frozen=True)
+class CorridorGeometry:
+    """The cruise corridor: a rectangle along the straight line from the start to the end of cruise.
+
+    Coordinates are EPSG:32118 metres. ``u`` is the unit vector from start to goal and ``n`` the unit
+    normal to its left; the rectangle spans ``[-end_margin, length + end_margin]`` along ``u`` and
+    ``[-half_width, half_width]`` along ``n``.
+    """
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    half_width_m: float
+    end_margin_m: float
+
+    @classmethod
+    def from_points(
+        cls, start: ArrayLike, goal: ArrayLike, options: CorridorOptions | None = None
+    ) -> "CorridorGeometry":
+        options = options or CorridorOptions()
+        s = tuple(float(v) for v in np.asarray(start, float))
+        g = tuple(float(v) for v in np.asarray(goal, float))
+        if options.half_width_m <= 0:
+            raise ValueError(f"corridor half-width must be positive, got {options.half_width_m:g} m")
+        if math.dist(s, g) < 1.0:
+            raise ValueError("start and goal of cruise coincide: nothing to plan")
+        return cls(s, g, float(options.half_width_m), float(options.end_margin_m))  # type: ignore[arg-type]
+
+    @property
+    def length_m(self) -> float:
+        return math.dist(self.start, self.goal)
+
+    @property
+    def u(self) -> NDArray[np.float64]:
+        d = np.subtract(self.goal, self.start)
+        return d / np.linalg.norm(d)
+
+    @property
+    def n(self) -> NDArray[np.float64]:
+        ux, uy = self.u
+        return np.array([-uy, ux])
+
+    def to_local(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """Planar points (..., 2) to (along, across) corridor coordinates, metres."""
+        d = np.asarray(xy, float) - np.asarray(self.start)
+        return np.stack([d @ self.u, d @ self.n], axis=-1)
+
+    def from_local(self, st: ArrayLike) -> NDArray[np.float64]:
+        """(along, across) corridor coordinates (..., 2) to planar points."""
+        st = np.asarray(st, float)
+        return np.asarray(self.start) + st[..., :1] * self.u + st[..., 1:2] * self.n
+
+    @property
+    def halfspaces(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The rectangle as ``A x <= b`` (4 rows, unit normals)."""
+        u, n = self.u, self.n
+        s = np.asarray(self.start)
+        a = np.array([u, -u, n, -n])
+        b = np.array([
+            u @ s + self.length_m + self.end_margin_m,
+            -(u @ s) + self.end_margin_m,
+            n @ s + self.half_width_m,
+            -(n @ s) + self.half_width_m,
+        ])
+        return a, b
+
+    @property
+    def polygon(self) -> shapely.Polygon:
+        lo, hi = -self.end_margin_m, self.length_m + self.end_margin_m
+        w = self.half_width_m
+        corners = self.from_local([[lo, -w], [hi, -w], [hi, w], [lo, w]])
+        return shapely.Polygon(corners)
+
+    def seed_grid(self, max_spacing_m: float) -> NDArray[np.float64]:
+        """Grid points along and across the line, every point at most ``max_spacing_m`` from its
+        neighbours along either axis. Rows of (east, north), ordered along the line first."""
+        if max_spacing_m <= 0:
+            raise ValueError("seed spacing must be positive")
+        lo, hi = -self.end_margin_m, self.length_m + self.end_margin_m
+        n_along = max(2, math.ceil((hi - lo) / max_spacing_m) + 1)
+        n_across = max(2, math.ceil(2 * self.half_width_m / max_spacing_m) + 1)
+        s = np.linspace(lo, hi, n_along)
+        t = np.linspace(-self.half_width_m, self.half_width_m, n_across)
+        # Start from the centre line and alternate outwards, so seeds on the straight line come first.
+        t = t[np.argsort(np.abs(t), kind="stable")]
+        ss, tt = np.meshgrid(s, t, indexing="xy")
+        return self.from_local(np.stack([ss.ravel(), tt.ravel()], axis=-1))

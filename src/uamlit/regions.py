@@ -1,0 +1,74 @@
+"""Convex regions: the data type shared by IRIS (which makes them), GCS and the OCP (which use them).
+
+A region is an obstacle-free convex polygon in EPSG:32118 metres, ``{x : A x <= b}``, with the ellipse
+``{C u + d : |u| <= 1}`` that IRIS inscribed in it and the seed it grew from.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True, eq=False)
+class Region:
+    """One convex obstacle-free polygon, ``A x <= b`` (rows of ``A`` are unit normals)."""
+
+    id: int
+    A: NDArray[np.float64]
+    b: NDArray[np.float64]
+    seed: NDArray[np.float64]
+    C: NDArray[np.float64]
+    d: NDArray[np.float64]
+    iterations: int
+    #: Vertices of the polygon, counter-clockwise (m, 2); computed from (A, b) by the maker.
+    vertices: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def polygon(self) -> shapely.Polygon:
+        return shapely.Polygon(self.vertices)
+
+    @property
+    def area_m2(self) -> float:
+        return float(self.polygon.area)
+
+    def contains(self, xy: NDArray[np.float64], tol_m: float = 1e-6) -> NDArray[np.bool_] | bool:
+        """Whether points (..., 2) satisfy ``A x <= b + tol``."""
+        xy = np.asarray(xy, float)
+        return np.all(xy @ self.A.T <= self.b + tol_m, axis=-1)
+
+    def to_dict(self) -> dict:
+        return {
+            "id": int(self.id),
+            "A": self.A.tolist(),
+            "b": self.b.tolist(),
+            "seed": self.seed.tolist(),
+            "C": self.C.tolist(),
+            "d": self.d.tolist(),
+            "iterations": int(self.iterations),
+            "vertices": self.vertices.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Region":
+        arr = lambda k: np.asarray(d[k], float)  # noqa: E731
+        return cls(int(d["id"]), arr("A"), arr("b"), arr("seed"), arr("C"), arr("d"), int(d["iterations"]),
+                   arr("vertices"))
+
+
+def save_regions(regions: Sequence[Region], path: str | Path, meta: dict | None = None) -> None:
+    """Write regions (and optional metadata) as JSON, atomically."""
+    from uamlit.io import atomic_write_text
+
+    atomic_write_text(path, json.dumps({"meta": meta or {}, "regions": [r.to_dict() for r in regions]}))
+
+
+def load_regions(path: str | Path) -> tuple[list[Region], dict]:
+    data = json.loads(Path(path).read_text())
+    return [Region.from_dict(r) for r in data["regions"]], data.get("meta", {})
