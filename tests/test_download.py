@@ -19,7 +19,6 @@ from uamlit.download import (
     DownloadError,
     DownloadOptions,
     HttpError,
-    PageProgress,
     cache_key,
     download_tall_footprints,
     http_get,
@@ -189,7 +188,7 @@ def test_cache_key_depends_on_every_part() -> None:
 
 def test_pages_are_merged_until_a_short_page(tmp_path: Path, make_options) -> None:
     features = [feature(i) for i in range(5)]
-    seen: list[PageProgress] = []
+    seen: list[str] = []
     with LocalServer(socrata(features)) as server:
         options = make_options(server)
         result = download_tall_footprints(tmp_path / "out" / "tall.geojson", options, progress=seen.append)
@@ -203,7 +202,11 @@ def test_pages_are_merged_until_a_short_page(tmp_path: Path, make_options) -> No
     assert (result.n_features, result.n_pages, result.from_cache) == (5, 3, False)
     assert result.path == tmp_path / "out" / "tall.geojson"
     assert result.where == soql_where(options) and len(result.urls) == 3
-    assert [(p.page, p.offset, p.n_features, p.n_total) for p in seen] == [(1, 0, 2, 2), (2, 2, 2, 4), (3, 4, 1, 5)]
+    assert seen == [
+        "page 1 (offset 0): 2 footprints from network, 2 in total",
+        "page 2 (offset 2): 2 footprints from network, 4 in total",
+        "page 3 (offset 4): 1 footprints from network, 5 in total",
+    ]
 
 
 def test_exact_multiple_of_page_size_ends_with_an_empty_page(tmp_path: Path, make_options) -> None:
@@ -227,6 +230,17 @@ def test_second_call_uses_cache_and_force_redownloads(tmp_path: Path, make_optio
         assert len(server.requests) == 4 and not forced.from_cache
         other = download_tall_footprints(tmp_path / "c.geojson", replace(options, min_top_m=120.0))
         assert len(server.requests) == 6 and not other.from_cache
+
+
+def test_corrupt_cache_entry_is_fetched_again(tmp_path: Path, make_options) -> None:
+    with LocalServer(socrata([feature(0)])) as server:
+        options = make_options(server)
+        download_tall_footprints(tmp_path / "a.geojson", options)
+        (entry,) = (tmp_path / "cache").iterdir()
+        entry.write_text('{"type": "FeatureColl')
+        result = download_tall_footprints(tmp_path / "a.geojson", options)
+    assert len(server.requests) == 2 and not result.from_cache and result.n_features == 1
+    assert json.loads(entry.read_text())["type"] == "FeatureCollection"
 
 
 def test_transient_errors_are_retried(tmp_path: Path, make_options) -> None:

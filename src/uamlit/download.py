@@ -161,18 +161,6 @@ class DownloadOptions:
 
 
 @dataclass(frozen=True)
-class PageProgress:
-    """Reported to the ``progress`` callback after each page."""
-
-    page: int
-    offset: int
-    n_features: int
-    n_total: int
-    from_cache: bool
-    url: str
-
-
-@dataclass(frozen=True)
 class DownloadResult:
     """Outcome of :func:`download_tall_footprints`."""
 
@@ -295,13 +283,14 @@ def download_tall_footprints(
     options: DownloadOptions = DownloadOptions(),
     *,
     force: bool = False,
-    progress: Callable[[PageProgress], None] | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> DownloadResult:
     """Download the footprints passing :func:`soql_where` into one GeoJSON FeatureCollection at ``out_path``.
 
     Pages already in the cache are read from it unless ``force`` is true, in which case every page is
-    requested again (and the cache refreshed). ``progress`` is called after each page. The output is
-    written only once all pages are in, atomically, so on any error ``out_path`` is left as it was.
+    requested again (and the cache refreshed); an unreadable cache entry is fetched again. ``progress``
+    receives a one-line message after each page. The output is written only once all pages are in,
+    atomically, so on any error ``out_path`` is left as it was.
     Raises :class:`DownloadError` on failure.
     """
     out_path = Path(out_path)
@@ -334,7 +323,11 @@ def download_tall_footprints(
         page_features = page["features"]
         features.extend(page_features)
         if progress is not None:
-            progress(PageProgress(page_no, offset, len(page_features), len(features), from_cache, url))
+            source = "cache" if from_cache else "network"
+            progress(
+                f"page {page_no} (offset {offset}): {len(page_features)} footprints from {source}, "
+                f"{len(features)} in total"
+            )
         if len(page_features) < options.page_size:
             break
         offset += options.page_size

@@ -1,0 +1,75 @@
+"""Build the book: execute the chapter notebooks in order with papermill, then run Jupyter Book.
+
+Chapters 1-5 run for one scenario (default: the paper's Fig. 3 example, origin 5 at 136 m); each chapter
+saves its stage's result under ``_out/book/`` for the next one to read.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+from uamlit.scenarios import table3_scenarios
+
+REPO = Path(__file__).resolve().parents[2]
+NOTEBOOKS = REPO / "notebooks"
+#: Chapter notebooks, in reading and execution order.
+CHAPTERS: tuple[str, ...] = ("01_data",)
+
+
+def _example():
+    return next(s for s in table3_scenarios() if s.origin_id == "5" and s.altitude_m == 136.0)
+
+
+@dataclass(frozen=True)
+class BookOptions:
+    """The book's scenario and where the chapters exchange their results."""
+
+    origin: tuple[float, float] = (_example().origin_lat, _example().origin_lon)
+    origin_elev_m: float = _example().origin_elev_m
+    dest: tuple[float, float] = (_example().dest_lat, _example().dest_lon)
+    dest_elev_m: float = _example().dest_elev_m
+    altitude_m: float = _example().altitude_m
+    #: Building file; None means ``$UAMLIT_BUILDINGS``.
+    buildings: str | None = None
+    #: Folder (relative to the notebooks) where chapters save and load stage results.
+    workdir: str = "../_out/book"
+
+    def parameters(self) -> dict:
+        d = asdict(self)
+        return {
+            "origin_lat": d["origin"][0], "origin_lon": d["origin"][1], "origin_elev_m": d["origin_elev_m"],
+            "dest_lat": d["dest"][0], "dest_lon": d["dest"][1], "dest_elev_m": d["dest_elev_m"],
+            "altitude_m": d["altitude_m"], "buildings": d["buildings"], "workdir": d["workdir"],
+        }
+
+
+def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
+                     progress: Callable[[str], None] = print) -> None:
+    import papermill as pm
+
+    for name in chapters:
+        nb = NOTEBOOKS / f"{name}.ipynb"
+        progress(f"executing {nb.name}")
+        pm.execute_notebook(str(nb), str(nb), parameters=options.parameters(), cwd=str(NOTEBOOKS),
+                            kernel_name="python3", progress_bar=False)
+        subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(nb)], check=True)
+
+
+def build_html(progress: Callable[[str], None] = print) -> Path:
+    progress("building the HTML book")
+    jb = Path(sys.executable).with_name("jupyter-book")
+    subprocess.run([str(jb), "build", str(REPO), "--path-output", str(REPO / "book")], check=True)
+    out = REPO / "book" / "_build" / "html" / "index.html"
+    progress(f"book: {out}")
+    return out
+
+
+def build_book(options: BookOptions | None = None, *, html: bool = True,
+               progress: Callable[[str], None] = print) -> None:
+    execute_chapters(options or BookOptions(), progress=progress)
+    if html:
+        build_html(progress)

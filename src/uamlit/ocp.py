@@ -1,0 +1,817 @@
+"""The optimal control program: GCS-OCP (Section III-C) and D-OCP (Section II-D), transcribed (Section IV).
+
+**Frame.** The cruise is solved in EPSG:32118 metres (east, north), where the polygon containment of
+Eq. 28 is linear: ``east' = V_l sin(psi) + W_E``, ``north' = V_l cos(psi) + W_N``. The paper's
+latitude/longitude equations are used by :mod:`uamlit.verify` to measure the difference.
+
+**Decision variables** (all scaled to order one: positions in km, time in units of a reference time,
+thrust in units of ``m g``, angles in units of their limits, power in units of ``P_max``):
+
+* ascent and descent nodes ``k = 0..N_as`` (``N_de``): ``h, V_v, T, theta, v_i, c``; one duration each;
+* cruise nodes ``k = 0..N_cr``: ``east, north, psi, V_l, T, theta, phi, v_i, c, omega``; either one
+  duration per cruise segment (``segment_durations="free"``, equal steps inside a segment) or one
+  duration for the whole cruise (``"shared"``, equal steps everywhere, as in the paper).
+
+``v_i`` is the induced velocity, tied to Eq. 2 by the squared residual
+:func:`uamlit.dynamics.induced_velocity_residual` ``= 0`` with ``v_i >= 0``. ``c`` is an epigraph
+variable for the non-smooth ``max(T V sin(alpha), 0)`` of the power: ``c >= 0``,
+``c >= T V sin(alpha)``. Since ``P`` enters only through the upper bounds ``P <= P_max`` and
+``E <= E_max`` (and ``P >= 0`` holds automatically), replacing ``max`` by any ``c >= max`` leaves the
+feasible set unchanged. ``omega`` is the turn rate, defined by ``m V_l omega = T sin(phi)``
+(Eq. 8 multiplied by ``V_l``, no division) and guarded by ``|omega| <= max_turn_rate_rads``
+(a numerical guard that is only active below ~2 m/s airspeed).
+
+**Constraints.** Dynamics by forward Euler (the paper's) or trapezoidal collocation (default, see
+``OcpOptions``); the path constraints of Section II-C at every node; the bounds of Eq. 9 at every
+node (accelerations are the dynamics' right-hand sides at the nodes); pitch and roll rates by
+differences of consecutive nodes, ``|theta_{k+1} - theta_k| <= thetadot_max dt_k``; total energy
+``sum dt P <= E_max`` (same quadrature as the dynamics; ``E`` is monotone, so its final value is its
+maximum).
+
+**Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
+are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the
+wind because the ascent hovers in the wind, position = origin), and so are the controls ``T``,
+``theta``, ``v_i`` and ``phi = 0`` (the rate limits allow no jump in zero time). The node then
+satisfies both phases' path constraints, which forces ``dV_v/dt = 0`` there. The same holds at the
+start of descent. Boundary conditions ``h(0) = h_0``, ``h(t_F) = h_F``, ``V_v(0) = V_v(t_F) = 0``.
+
+**Obstacles.** GCS-OCP: cruise segment ``j`` (its nodes, both ends included) lies in region ``j`` of the
+candidate, ``A_j x <= b_j``; a transition node is constrained by both neighbouring regions, so every
+straight piece between consecutive nodes lies in one convex region. D-OCP: obstacles are circles
+(:func:`circles_from_polygons`); for each cruise piece ``p -> q`` and circle ``(c, r)`` a separating
+direction ``n = (cos(beta), sin(beta))`` is a decision variable and ``n.(p - c) >= r``,
+``n.(q - c) >= r``. This is *exactly* "distance from the segment to ``c`` is at least ``r``" (Eq. 27):
+if both ends lie in the half-plane ``n.(x - c) >= r``, so does the whole segment; conversely the
+direction from ``c`` to the segment's closest point is such an ``n``. It is smooth, unlike the clipped
+projection. Distances are planar (EPSG:32118) instead of great-circle.
+
+**Objective.** ``min t_F = t_as + sum(cruise durations) + t_de``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol, Sequence
+
+import casadi as ca
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from uamlit import dynamics as dyn
+from uamlit.geo import to_latlon
+from uamlit.params import G_MS2, Limits, Transcription, Vehicle, Wind
+from uamlit.regions import Region
+
+Scheme = Literal["euler", "trapezoid"]
+NodeAllocation = Literal["equal", "time"]
+SegmentDurations = Literal["free", "shared"]
+
+#: IPOPT return statuses counted as converged.
+CONVERGED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+# --------------------------------------------------------------------------------------------------
+# Problem, options, results
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class OcpProblem:
+    """One trajectory-design problem: vertiports, elevations, cruise altitude and the paper's parameters.
+
+    Points are EPSG:32118 (east, north) metres; altitudes are metres AMSL.
+    """
+
+    origin_xy: tuple[float, float]
+    destination_xy: tuple[float, float]
+    origin_elevation_m: float
+    destination_elevation_m: float
+    cruise_altitude_m: float
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    limits: Limits = field(default_factory=Limits)
+    wind: Wind = field(default_factory=Wind)
+    transcription: Transcription = field(default_factory=Transcription)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "origin_xy", tuple(float(v) for v in self.origin_xy))
+        object.__setattr__(self, "destination_xy", tuple(float(v) for v in self.destination_xy))
+        self.limits.check_altitude(self.cruise_altitude_m)
+        for name, elev in (("origin", self.origin_elevation_m), ("destination", self.destination_elevation_m)):
+            if not elev < self.cruise_altitude_m:
+                raise ValueError(f"{name} elevation {elev:g} m is not below the cruise altitude "
+                                 f"{self.cruise_altitude_m:g} m")
+        if math.dist(self.origin_xy, self.destination_xy) < 1.0:
+            raise ValueError("origin and destination coincide")
+        if self.wind.speed_ms >= self.limits.max_horizontal_speed_ms:
+            raise ValueError("wind speed is not below the maximum horizontal airspeed: cannot hover")
+
+    @property
+    def distance_m(self) -> float:
+        """Straight-line planar distance between origin and destination."""
+        return math.dist(self.origin_xy, self.destination_xy)
+
+
+@dataclass(frozen=True)
+class OcpOptions:
+    """Transcription choices (the paper's values are ``scheme="euler"``, ``node_allocation="equal"``,
+    ``segment_durations="shared"``; the defaults are the better-measured ones, see the benchmark)."""
+
+    #: Quadrature of the dynamics: ``"euler"`` (paper) or ``"trapezoid"``.
+    scheme: Scheme = "trapezoid"
+    #: Cruise nodes per segment: ``"equal"`` (paper: N_cr divided equally among the regions) or
+    #: ``"time"`` (proportional to the guessed time spent in each segment; at least one each).
+    node_allocation: NodeAllocation = "equal"
+    #: ``"free"``: every cruise segment has its own duration; ``"shared"``: one step for all cruise.
+    segment_durations: SegmentDurations = "free"
+    #: Cruise airspeed of the initial guess as a fraction of V_l,max.
+    guess_speed_fraction: float = 0.9
+    #: Vertical airspeed of the initial guess as a fraction of V_v,max.
+    guess_vertical_fraction: float = 0.95
+    #: Along-path acceleration of the initial guess's speed profile, m/s^2.
+    guess_accel_ms2: float = 1.0
+    #: Numerical guard on the turn rate |omega|, rad/s (inactive above ~2 m/s airspeed).
+    max_turn_rate_rads: float = 1.0
+    #: IPOPT print level.
+    print_level: int = 0
+    #: Extra IPOPT options as (name, value) pairs, e.g. (("mu_strategy", "adaptive"),).
+    ipopt_options: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class SolveRecord:
+    """One IPOPT run."""
+
+    label: str
+    n_cruise: int
+    scheme: str
+    status: str
+    converged: bool
+    iterations: int
+    ipopt_time_s: float
+    build_time_s: float
+    n_variables: int
+    n_constraints: int
+    flight_time_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A solved trajectory, one entry per node (``N_as + N_cr + N_de + 1`` nodes).
+
+    ``phase[k]`` is the phase of the interval that *starts* at node ``k`` (the last node is
+    ``"descent"``); the two phase-change nodes are shared by both phases (see the module docstring).
+    Between nodes the controls are held (``scheme="euler"``) or linear (``"trapezoid"``), which is how
+    :mod:`uamlit.verify` re-simulates them.
+    """
+
+    t_s: NDArray[np.float64]
+    phase: NDArray[np.str_]
+    east_m: NDArray[np.float64]
+    north_m: NDArray[np.float64]
+    alt_m: NDArray[np.float64]
+    lat: NDArray[np.float64]
+    lon: NDArray[np.float64]
+    heading_deg: NDArray[np.float64]
+    airspeed_h_ms: NDArray[np.float64]
+    airspeed_v_ms: NDArray[np.float64]
+    ground_speed_ms: NDArray[np.float64]
+    pitch_deg: NDArray[np.float64]
+    roll_deg: NDArray[np.float64]
+    thrust_N: NDArray[np.float64]
+    power_kW: NDArray[np.float64]
+    energy_MJ: NDArray[np.float64]
+    induced_velocity_ms: NDArray[np.float64]
+    scheme: str = "trapezoid"
+
+    COLUMNS = ("t_s", "phase", "east_m", "north_m", "alt_m", "lat", "lon", "heading_deg", "airspeed_h_ms",
+               "airspeed_v_ms", "ground_speed_ms", "pitch_deg", "roll_deg", "thrust_N", "power_kW",
+               "energy_MJ", "induced_velocity_ms")
+
+    @property
+    def flight_time_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.t_s.size)
+
+    def cruise_slice(self) -> slice:
+        """Nodes of the cruise polyline: first cruise node to first descent node, inclusive."""
+        idx = np.flatnonzero(self.phase == "cruise")
+        return slice(int(idx[0]), int(idx[-1]) + 2)
+
+    def cruise_xy(self) -> NDArray[np.float64]:
+        s = self.cruise_slice()
+        return np.column_stack([self.east_m[s], self.north_m[s]])
+
+    def replace(self, **changes: Any) -> "Trajectory":
+        """A copy with some columns replaced (e.g. to corrupt one in a test)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+    def to_dataframe(self):  # -> pandas.DataFrame
+        import pandas as pd
+
+        return pd.DataFrame({c: getattr(self, c) for c in self.COLUMNS})
+
+
+@dataclass(frozen=True, eq=False)
+class OcpResult:
+    """Outcome of one OCP or of the best over several (Algorithm 1)."""
+
+    status: Literal["ok", "dnc"]
+    flight_time_s: float
+    trajectory: Trajectory | None
+    records: tuple[SolveRecord, ...]
+    #: Label of the run that gave the trajectory (candidate index and N_cr), "" if dnc.
+    best_label: str = ""
+
+    @property
+    def ipopt_time_s(self) -> float:
+        """Sum of IPOPT wall times of all recorded solves."""
+        return float(sum(r.ipopt_time_s for r in self.records))
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+class CandidateLike(Protocol):
+    """What :func:`run_gcs_ocp` needs of a :class:`uamlit.gcs.Candidate`."""
+
+    region_ids: Sequence[int]
+    path: NDArray[np.float64]
+
+
+# --------------------------------------------------------------------------------------------------
+# Obstacles as circles (D-OCP)
+# --------------------------------------------------------------------------------------------------
+def circles_from_polygons(polygons: Sequence[shapely.Polygon | shapely.MultiPolygon]) -> NDArray[np.float64]:
+    """Circles ``(east, north, radius)`` (k, 3) of the paper's D-OCP: centre = centroid of the buffered
+    planform, radius = largest distance from it to the planform's vertices (Section II-D)."""
+    rows = []
+    for poly in polygons:
+        c = poly.centroid
+        coords = shapely.get_coordinates(shapely.get_exterior_ring(poly) if isinstance(poly, shapely.Polygon)
+                                         else poly.boundary)
+        r = float(np.max(np.hypot(coords[:, 0] - c.x, coords[:, 1] - c.y)))
+        rows.append((c.x, c.y, r))
+    return np.asarray(rows, float).reshape(-1, 3)
+
+
+# --------------------------------------------------------------------------------------------------
+# Initial guess: time-parametrised polyline
+# --------------------------------------------------------------------------------------------------
+def ground_speed_along(direction: ArrayLike, airspeed_ms: float, wind: Wind) -> float:
+    """Ground speed along unit ``direction`` when flying at ``airspeed_ms`` in the wind:
+    ``V_g = W.u + sqrt(V^2 - (W x u)^2)`` (requires ``V > |W|``)."""
+    u = np.asarray(direction, float)
+    w = np.asarray(wind.vector)
+    along = float(w @ u)
+    cross = float(w[0] * u[1] - w[1] * u[0])
+    return along + math.sqrt(max(airspeed_ms**2 - cross**2, 0.0))
+
+
+@dataclass(frozen=True)
+class _PathProfile:
+    s_knots: NDArray[np.float64]   # arclength of the polyline vertices
+    path: NDArray[np.float64]
+    s_grid: NDArray[np.float64]
+    t_grid: NDArray[np.float64]
+    v_grid: NDArray[np.float64]
+
+    def t_of_s(self, s: ArrayLike) -> NDArray[np.float64]:
+        return np.interp(s, self.s_grid, self.t_grid)
+
+    def s_of_t(self, t: ArrayLike) -> NDArray[np.float64]:
+        return np.interp(t, self.t_grid, self.s_grid)
+
+    def point(self, s: ArrayLike) -> NDArray[np.float64]:
+        return np.column_stack([np.interp(s, self.s_knots, self.path[:, 0]),
+                                np.interp(s, self.s_knots, self.path[:, 1])])
+
+    def speed(self, s: ArrayLike) -> NDArray[np.float64]:
+        return np.interp(s, self.s_grid, self.v_grid)
+
+
+def time_parametrise(path: ArrayLike, airspeed_ms: float, accel_ms2: float, wind: Wind,
+                     samples: int = 4000) -> _PathProfile:
+    """Time along a polyline from rest to rest: ground speed ``min(V_g(piece), sqrt(2 a s),
+    sqrt(2 a (L - s)))`` with ``V_g`` from :func:`ground_speed_along`; ``t(s) = int ds / v``."""
+    p = np.asarray(path, float)
+    seg = np.diff(p, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    if np.any(lengths <= 0):
+        raise ValueError("guess path has repeated points")
+    s_knots = np.concatenate([[0.0], np.cumsum(lengths)])
+    total = s_knots[-1]
+    s = np.linspace(0.0, total, samples + 1)
+    mid = 0.5 * (s[1:] + s[:-1])
+    piece = np.clip(np.searchsorted(s_knots, mid, side="right") - 1, 0, len(lengths) - 1)
+    vg_piece = np.array([ground_speed_along(d / n, airspeed_ms, wind) for d, n in zip(seg, lengths)])
+    v_mid = np.minimum.reduce([vg_piece[piece], np.sqrt(2 * accel_ms2 * mid), np.sqrt(2 * accel_ms2 * (total - mid))])
+    t = np.concatenate([[0.0], np.cumsum(np.diff(s) / v_mid)])
+    v_nodes = np.minimum.reduce([np.concatenate([vg_piece[:1], np.maximum(vg_piece[piece[:-1]], vg_piece[piece[1:]]),
+                                                 vg_piece[-1:]]),
+                                 np.sqrt(2 * accel_ms2 * s), np.sqrt(2 * accel_ms2 * np.maximum(total - s, 0.0))])
+    return _PathProfile(s_knots, p, s, t, v_nodes)
+
+
+def _allocate(n_total: int, weights: NDArray[np.float64]) -> list[int]:
+    """Split ``n_total`` intervals in proportion to ``weights``, at least one each (largest remainder)."""
+    k = len(weights)
+    if n_total < k:
+        raise ValueError(f"{n_total} cruise intervals cannot cover {k} segments")
+    w = np.asarray(weights, float) / np.sum(weights)
+    base = np.ones(k, int)
+    extra = (n_total - k) * w
+    add = np.floor(extra).astype(int)
+    rem = n_total - k - add.sum()
+    order = np.argsort(-(extra - add), kind="stable")
+    add[order[:rem]] += 1
+    return list((base + add).astype(int))
+
+
+# --------------------------------------------------------------------------------------------------
+# The NLP builder
+# --------------------------------------------------------------------------------------------------
+class _Nlp:
+    """A small helper over ``casadi.nlpsol``: scaled variables with bounds, scaled constraints."""
+
+    def __init__(self) -> None:
+        self.syms: list[ca.SX] = []
+        self.lbx: list[NDArray] = []
+        self.ubx: list[NDArray] = []
+        self.x0: list[NDArray] = []
+        self.g: list[ca.SX] = []
+        self.lbg: list[NDArray] = []
+        self.ubg: list[NDArray] = []
+        self.layout: dict[str, tuple[int, tuple[int, int], float]] = {}
+        self.nx = 0
+
+    def var(self, name: str, shape: int | tuple[int, int], scale: float, guess: ArrayLike,
+            lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf) -> ca.SX:
+        shape = (shape, 1) if isinstance(shape, int) else shape
+        n = shape[0] * shape[1]
+        sym = ca.SX.sym(name, *shape)
+        self.syms.append(ca.vec(sym))
+        def f(a: ArrayLike) -> NDArray[np.float64]:
+            arr = np.asarray(a, float)
+            if arr.ndim == 1 and shape[1] == 1:
+                arr = arr.reshape(shape)
+            return np.broadcast_to(arr, shape).reshape(-1, order="F") / scale
+        self.lbx.append(f(lb))
+        self.ubx.append(f(ub))
+        self.x0.append(np.clip(f(guess), self.lbx[-1], self.ubx[-1]))
+        self.layout[name] = (self.nx, shape, scale)
+        self.nx += n
+        return scale * sym
+
+    def constrain(self, expr: ca.SX, lb: ArrayLike, ub: ArrayLike, scale: float = 1.0) -> None:
+        e = ca.vec(expr)
+        n = e.shape[0]
+        if n == 0:
+            return
+        self.g.append(e / scale)
+        self.lbg.append(np.broadcast_to(np.asarray(lb, float) / scale, (n,)).copy() if np.ndim(lb) == 0
+                        else np.asarray(lb, float).reshape(-1, order="F") / scale)
+        self.ubg.append(np.broadcast_to(np.asarray(ub, float) / scale, (n,)).copy() if np.ndim(ub) == 0
+                        else np.asarray(ub, float).reshape(-1, order="F") / scale)
+
+    def eq(self, expr: ca.SX, scale: float = 1.0) -> None:
+        self.constrain(expr, 0.0, 0.0, scale)
+
+    @property
+    def ng(self) -> int:
+        return int(sum(len(b) for b in self.lbg))
+
+    def value(self, x: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+        off, shape, scale = self.layout[name]
+        n = shape[0] * shape[1]
+        v = x[off:off + n] * scale
+        return v.reshape(shape, order="F") if shape[1] > 1 else v
+
+    def solve(self, objective: ca.SX, opts: dict[str, Any]) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        x = ca.vertcat(*self.syms)
+        g = ca.vertcat(*self.g)
+        solver = ca.nlpsol("ocp", "ipopt", {"x": x, "f": objective, "g": g}, opts)
+        sol = solver(x0=np.concatenate(self.x0), lbx=np.concatenate(self.lbx), ubx=np.concatenate(self.ubx),
+                     lbg=np.concatenate(self.lbg), ubg=np.concatenate(self.ubg))
+        return np.asarray(sol["x"], float).ravel(), dict(solver.stats())
+
+
+def _quadrature(scheme: Scheme, x: ca.SX, f: ca.SX, dt: ca.SX) -> ca.SX:
+    """Defect ``x_{k+1} - x_k - dt_k * (f_k  or  (f_k + f_{k+1}) / 2)``."""
+    if scheme == "euler":
+        return x[1:] - x[:-1] - dt * f[:-1]
+    if scheme == "trapezoid":
+        return x[1:] - x[:-1] - dt * 0.5 * (f[:-1] + f[1:])
+    raise ValueError(f"unknown scheme {scheme!r}")
+
+
+def _quad_sum(scheme: Scheme, f: ca.SX, dt: ca.SX) -> ca.SX:
+    if scheme == "euler":
+        return ca.sum1(dt * f[:-1])
+    return ca.sum1(dt * 0.5 * (f[:-1] + f[1:]))
+
+
+@dataclass(frozen=True)
+class _CruiseSpec:
+    """Cruise layout: nodes per segment, per-segment half-spaces (or None), circles (or None) and the
+    initial guess at the cruise nodes."""
+
+    seg_nodes: tuple[int, ...]
+    regions: tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...] | None
+    circles: NDArray[np.float64] | None
+    guess_xy: NDArray[np.float64]
+    guess_dt: NDArray[np.float64]   # per cruise interval
+    guess_seg_durations: NDArray[np.float64]
+
+
+def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, options: OcpOptions,
+                 regions: Sequence[Region] | None, circles: NDArray[np.float64] | None) -> _CruiseSpec:
+    lim = problem.limits
+    v_air = options.guess_speed_fraction * lim.max_horizontal_speed_ms
+    prof = time_parametrise(path, v_air, options.guess_accel_ms2, problem.wind)
+    n_seg = len(path) - 1
+    t_knots = prof.t_of_s(prof.s_knots)
+    seg_t = np.diff(t_knots)
+    if options.node_allocation == "equal":
+        seg_nodes = _allocate(n_cruise, np.ones(n_seg))
+    elif options.node_allocation == "time":
+        seg_nodes = _allocate(n_cruise, seg_t)
+    else:
+        raise ValueError(f"unknown node allocation {options.node_allocation!r}")
+    times = [np.array([0.0])]
+    for j in range(n_seg):
+        times.append(np.linspace(t_knots[j], t_knots[j + 1], seg_nodes[j] + 1)[1:])
+    t_nodes = np.concatenate(times)
+    xy = prof.point(prof.s_of_t(t_nodes))
+    # Pin the segment ends exactly on the guess path's vertices (they lie in the intersections).
+    ends = np.concatenate([[0], np.cumsum(seg_nodes)])
+    xy[ends] = path
+    hs = None
+    if regions is not None:
+        if len(regions) != n_seg:
+            raise ValueError(f"{len(regions)} regions but the guess path has {n_seg} pieces")
+        hs = tuple((np.asarray(r.A, float), np.asarray(r.b, float)) for r in regions)
+    return _CruiseSpec(tuple(seg_nodes), hs, circles, xy, np.diff(t_nodes), seg_t)
+
+
+def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, options: OcpOptions
+                           ) -> dict[str, NDArray[np.float64]]:
+    """States and controls consistent with the guessed positions (finite differences)."""
+    veh, lim, wind = problem.vehicle, problem.limits, problem.wind
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    vg = np.gradient(xy, t, axis=0)
+    vg[0] = vg[-1] = 0.0
+    air = vg - np.asarray(wind.vector)
+    vl = np.hypot(air[:, 0], air[:, 1])
+    psi = np.unwrap(np.arctan2(air[:, 0], air[:, 1]))
+    psi += dyn.hover_heading(wind) - psi[0]
+    vl = np.clip(vl, 0.0, lim.max_horizontal_speed_ms)
+    omega = np.clip(np.gradient(psi, t), -options.max_turn_rate_rads, options.max_turn_rate_rads)
+    acc = np.gradient(vl, t)
+    th_max, ph_max = math.radians(lim.max_pitch_deg), math.radians(lim.max_roll_deg)
+    theta = np.clip(np.arctan((dyn.drag(vl, 0.0, veh) + veh.mass_kg * acc) / veh.weight_n), -0.9 * th_max, 0.9 * th_max)
+    phi = np.clip(np.arctan(vl * omega / G_MS2), -0.9 * ph_max, 0.9 * ph_max)
+    phi[0] = phi[-1] = 0.0
+    thrust = veh.weight_n / (np.cos(phi) * np.cos(theta))
+    vi = dyn.induced_velocity(thrust, theta, vl, 0.0, veh)
+    climb = np.maximum(dyn.climb_power_w(thrust, theta, vl, 0.0), 0.0)
+    return dict(vl=vl, psi=psi, omega=omega, theta=theta, phi=phi, T=thrust, vi=vi, c=climb)
+
+
+def _vertical_guess(h_from: float, h_to: float, n: int, problem: OcpProblem, options: OcpOptions
+                    ) -> dict[str, Any]:
+    """Constant vertical speed except zero at both ends; the same for Euler and trapezoid:
+    ``dh = dt (n - 1) v``."""
+    veh, wind = problem.vehicle, problem.wind
+    v = math.copysign(options.guess_vertical_fraction * problem.limits.max_vertical_speed_ms, h_to - h_from)
+    dt = abs(h_to - h_from) / ((n - 1) * abs(v))
+    vv = np.full(n + 1, v)
+    vv[0] = vv[-1] = 0.0
+    if options.scheme == "euler":
+        h = h_from + dt * np.concatenate([[0.0], np.cumsum(vv[:-1])])
+    else:
+        h = h_from + dt * np.concatenate([[0.0], np.cumsum(0.5 * (vv[:-1] + vv[1:]))])
+    vl = dyn.hover_airspeed(wind)
+    thrust, theta = zip(*(dyn.hover_thrust_n(veh, wind, float(x)) for x in vv))
+    thrust, theta = np.array(thrust), np.array(theta)
+    vi = dyn.induced_velocity(thrust, theta, vl, vv, veh)
+    climb = np.maximum(dyn.climb_power_w(thrust, theta, vl, vv), 0.0)
+    return dict(h=h, vv=vv, T=thrust, theta=theta, vi=vi, c=climb, duration=dt * n)
+
+
+# --------------------------------------------------------------------------------------------------
+# Build and solve one OCP
+# --------------------------------------------------------------------------------------------------
+def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: str
+           ) -> tuple[SolveRecord, Trajectory | None]:
+    t_build = time.perf_counter()
+    veh, lim, wind, tr = problem.vehicle, problem.limits, problem.wind, problem.transcription
+    scheme = options.scheme
+    if scheme not in ("euler", "trapezoid"):
+        raise ValueError(f"unknown scheme {scheme!r}")
+    if options.segment_durations not in ("free", "shared"):
+        raise ValueError(f"unknown segment_durations {options.segment_durations!r}")
+    na, nd = tr.n_ascent, tr.n_descent
+    seg_nodes = spec.seg_nodes
+    nc = int(sum(seg_nodes))
+    mg = veh.weight_n
+    th_max, ph_max = math.radians(lim.max_pitch_deg), math.radians(lim.max_roll_deg)
+    thd_max, phd_max = math.radians(lim.max_pitch_rate_degs), math.radians(lim.max_roll_rate_degs)
+    vw = dyn.hover_airspeed(wind)
+    psi_w = dyn.hover_heading(wind)
+    p_max = veh.max_power_kw * 1e3
+    e_max = veh.max_energy_mj * 1e6
+    h0, hf, hc = problem.origin_elevation_m, problem.destination_elevation_m, problem.cruise_altitude_m
+    vh_ref = float(dyn.hover_induced_velocity(mg, veh))
+    L = 1000.0  # position unit (m)
+
+    ga = _vertical_guess(h0, hc, na, problem, options)
+    gd = _vertical_guess(hc, hf, nd, problem, options)
+    gc = _guess_controls_cruise(spec.guess_xy, spec.guess_dt, problem, options)
+    t_ref = max(ga["duration"] + gd["duration"] + float(np.sum(spec.guess_dt)), 1.0)
+    h_scale = max(abs(hc - h0), abs(hc - hf), 1.0)
+
+    nlp = _Nlp()
+    # ---- vertical phases ------------------------------------------------------------------------
+    def vertical(prefix: str, g: dict[str, Any], n: int, h_start: float, h_end: float, sign: float):
+        vv_lb, vv_ub = (0.0, lim.max_vertical_speed_ms) if sign > 0 else (-lim.max_vertical_speed_ms, 0.0)
+        # Interior altitudes need no bounds: the sign of V_v makes h monotone. (Bounding them would put
+        # the first Euler node, h_1 = h_0 + dt * 0, on its bound: a degenerate KKT system.)
+        h_lb = np.full(n + 1, -np.inf)
+        h_ub = np.full(n + 1, np.inf)
+        h_lb[0] = h_ub[0] = h_start
+        h_lb[-1] = h_ub[-1] = h_end
+        vv_lbv = np.full(n + 1, vv_lb)
+        vv_ubv = np.full(n + 1, vv_ub)
+        vv_lbv[[0, -1]] = vv_ubv[[0, -1]] = 0.0
+        h = nlp.var(f"{prefix}_h", n + 1, h_scale, g["h"], h_lb, h_ub)
+        vv = nlp.var(f"{prefix}_vv", n + 1, lim.max_vertical_speed_ms, g["vv"], vv_lbv, vv_ubv)
+        T = nlp.var(f"{prefix}_T", n + 1, mg, g["T"], 0.0)
+        th = nlp.var(f"{prefix}_theta", n + 1, th_max, g["theta"], -th_max, th_max)
+        vi = nlp.var(f"{prefix}_vi", n + 1, vh_ref, g["vi"], 0.0)
+        c = nlp.var(f"{prefix}_c", n + 1, p_max, g["c"], 0.0)
+        dur = nlp.var(f"{prefix}_dur", 1, t_ref, g["duration"], 1e-3)
+        dt = dur / n
+        vl = vw
+        av = dyn.vertical_acceleration(T, th, vl, vv, veh)
+        nlp.eq(_quadrature(scheme, h, vv, dt), h_scale)
+        nlp.eq(_quadrature(scheme, vv, av, dt), lim.max_vertical_speed_ms)
+        nlp.eq(dyn.hover_balance_residual(T, th, vl, vv, veh), 100.0)
+        nlp.constrain(av, -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
+        nlp.eq(dyn.induced_velocity_residual(vi, T, th, vl, vv, veh), vh_ref**4)
+        nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, p_max)
+        P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
+        nlp.constrain(P, -np.inf, p_max, p_max)
+        dth = th[1:] - th[:-1]
+        nlp.constrain(dth - thd_max * dt, -np.inf, 0.0, th_max)
+        nlp.constrain(dth + thd_max * dt, 0.0, np.inf, th_max)
+        return dict(T=T, th=th, vi=vi, dur=dur, dt=dt, P=P)
+
+    A = vertical("as", ga, na, h0, hc, +1.0)
+    D = vertical("de", gd, nd, hc, hf, -1.0)
+
+    # ---- cruise ---------------------------------------------------------------------------------
+    n_seg = len(seg_nodes)
+    xy0 = spec.guess_xy
+    e_lb = np.full(nc + 1, -np.inf)
+    e_ub = np.full(nc + 1, np.inf)
+    n_lb, n_ub = e_lb.copy(), e_ub.copy()
+    e_lb[0] = e_ub[0] = problem.origin_xy[0]
+    n_lb[0] = n_ub[0] = problem.origin_xy[1]
+    e_lb[-1] = e_ub[-1] = problem.destination_xy[0]
+    n_lb[-1] = n_ub[-1] = problem.destination_xy[1]
+    E = nlp.var("cr_east", nc + 1, L, xy0[:, 0], e_lb, e_ub)
+    N = nlp.var("cr_north", nc + 1, L, xy0[:, 1], n_lb, n_ub)
+    psi_end = psi_w + 2 * math.pi * round((gc["psi"][-1] - psi_w) / (2 * math.pi))
+    psi_lb = np.full(nc + 1, -np.inf)
+    psi_ub = np.full(nc + 1, np.inf)
+    psi_lb[0] = psi_ub[0] = psi_w
+    psi_lb[-1] = psi_ub[-1] = psi_end
+    psi = nlp.var("cr_psi", nc + 1, 1.0, gc["psi"], psi_lb, psi_ub)
+    vl_lb = np.zeros(nc + 1)
+    vl_ub = np.full(nc + 1, lim.max_horizontal_speed_ms)
+    vl_lb[[0, -1]] = vl_ub[[0, -1]] = vw
+    vl = nlp.var("cr_vl", nc + 1, lim.max_horizontal_speed_ms, gc["vl"], vl_lb, vl_ub)
+    T = nlp.var("cr_T", nc + 1, mg, gc["T"], 0.0)
+    th = nlp.var("cr_theta", nc + 1, th_max, gc["theta"], -th_max, th_max)
+    ph_lb = np.full(nc + 1, -ph_max)
+    ph_ub = np.full(nc + 1, ph_max)
+    ph_lb[[0, -1]] = ph_ub[[0, -1]] = 0.0
+    ph = nlp.var("cr_phi", nc + 1, ph_max, gc["phi"], ph_lb, ph_ub)
+    vi = nlp.var("cr_vi", nc + 1, vh_ref, gc["vi"], 0.0)
+    c = nlp.var("cr_c", nc + 1, p_max, gc["c"], 0.0)
+    om = nlp.var("cr_omega", nc + 1, options.max_turn_rate_rads, gc["omega"], -options.max_turn_rate_rads,
+                 options.max_turn_rate_rads)
+    if options.segment_durations == "free":
+        dur = nlp.var("cr_dur", n_seg, t_ref, spec.guess_seg_durations, 1e-3)
+        dt = ca.vertcat(*[ca.repmat(dur[j] / seg_nodes[j], seg_nodes[j], 1) for j in range(n_seg)])
+        cruise_time = ca.sum1(dur)
+    else:
+        dur = nlp.var("cr_dur", 1, t_ref, float(np.sum(spec.guess_dt)), 1e-3)
+        dt = ca.repmat(dur / nc, nc, 1)
+        cruise_time = dur
+    ve, vn = dyn.planar_velocity(vl, psi, wind)
+    al = dyn.horizontal_acceleration(T, th, ph, vl, veh)
+    nlp.eq(_quadrature(scheme, E, ve, dt), L)
+    nlp.eq(_quadrature(scheme, N, vn, dt), L)
+    nlp.eq(_quadrature(scheme, psi, om, dt), 1.0)
+    nlp.eq(_quadrature(scheme, vl, al, dt), lim.max_horizontal_speed_ms)
+    nlp.eq(veh.mass_kg * vl * om - T * ca.sin(ph), mg * 0.1)
+    nlp.eq(dyn.level_flight_residual(T, th, ph, veh), mg)
+    nlp.constrain(al, -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
+    nlp.eq(dyn.induced_velocity_residual(vi, T, th, vl, 0.0, veh), vh_ref**4)
+    nlp.constrain(c - dyn.climb_power_w(T, th, vl, 0.0), 0.0, np.inf, p_max)
+    Pc = dyn.power_from_parts_w(T, vi, th, vl, 0.0, c, veh)
+    nlp.constrain(Pc, -np.inf, p_max, p_max)
+    for ang, rate, sc in ((th, thd_max, th_max), (ph, phd_max, ph_max)):
+        d = ang[1:] - ang[:-1]
+        nlp.constrain(d - rate * dt, -np.inf, 0.0, sc)
+        nlp.constrain(d + rate * dt, 0.0, np.inf, sc)
+    # phase changes: the shared nodes carry the same controls
+    for a_, b_, sc in ((A["T"][-1], T[0], mg), (A["th"][-1], th[0], th_max), (A["vi"][-1], vi[0], vh_ref),
+                       (T[-1], D["T"][0], mg), (th[-1], D["th"][0], th_max), (vi[-1], D["vi"][0], vh_ref)):
+        nlp.eq(a_ - b_, sc)
+    # obstacles
+    if spec.regions is not None:
+        k0 = 0
+        for (Aj, bj), nj in zip(spec.regions, seg_nodes):
+            pts = ca.horzcat(E[k0:k0 + nj + 1], N[k0:k0 + nj + 1])
+            nlp.constrain(ca.mtimes(pts, ca.DM(Aj.T)) - ca.repmat(ca.DM(bj).T, nj + 1, 1), -np.inf, 0.0, L)
+            k0 += nj
+    if spec.circles is not None and len(spec.circles):
+        circ = np.asarray(spec.circles, float)
+        nci = circ.shape[0]
+        beta0 = _separating_angles(xy0, circ)
+        beta = nlp.var("cr_beta", (nc, nci), 1.0, beta0)
+        cx = ca.repmat(ca.DM(circ[:, 0]).T, nc, 1)
+        cy = ca.repmat(ca.DM(circ[:, 1]).T, nc, 1)
+        r = ca.repmat(ca.DM(circ[:, 2]).T, nc, 1)
+        cb, sb = ca.cos(beta), ca.sin(beta)
+        for ee, nn in ((E[:-1], N[:-1]), (E[1:], N[1:])):
+            dist = cb * (ca.repmat(ee, 1, nci) - cx) + sb * (ca.repmat(nn, 1, nci) - cy) - r
+            nlp.constrain(dist, 0.0, np.inf, L)
+    # energy
+    energy = _quad_sum(scheme, A["P"], A["dt"]) + _quad_sum(scheme, Pc, dt) + _quad_sum(scheme, D["P"], D["dt"])
+    nlp.constrain(energy, -np.inf, e_max, e_max)
+    t_f = A["dur"] + cruise_time + D["dur"]
+
+    ipopt = {"ipopt.tol": tr.ipopt_tol, "ipopt.max_iter": tr.ipopt_max_iter,
+             "ipopt.print_level": options.print_level, "ipopt.sb": "yes", "print_time": False,
+             "record_time": True}
+    ipopt.update({f"ipopt.{k}": v for k, v in options.ipopt_options})
+    build_s = time.perf_counter() - t_build
+    x, stats = nlp.solve(t_f / t_ref, ipopt)
+    status = str(stats.get("return_status", "unknown"))
+    converged = status in CONVERGED_STATUSES
+    ipopt_s = float(stats.get("t_wall_total", stats.get("t_wall_solver", float("nan"))))
+    ft = float(nlp.value(x, "as_dur")[0] + np.sum(nlp.value(x, "cr_dur")) + nlp.value(x, "de_dur")[0])
+    record = SolveRecord(label, nc, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
+                         nlp.nx, nlp.ng, ft if converged else float("nan"))
+    if not converged:
+        return record, None
+    return record, _assemble(nlp, x, problem, seg_nodes, options)
+
+
+def _separating_angles(xy: NDArray[np.float64], circles: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Initial separating directions: from each centre towards the closest point of each guess piece
+    (perpendicular to the piece if it passes through the centre)."""
+    p, q = xy[:-1, None, :], xy[1:, None, :]
+    c = circles[None, :, :2]
+    d = q - p
+    dd = np.maximum(np.sum(d * d, axis=-1), 1e-12)
+    s = np.clip(np.sum((c - p) * d, axis=-1) / dd, 0.0, 1.0)
+    closest = p + s[..., None] * d
+    v = closest - c
+    small = np.hypot(v[..., 0], v[..., 1]) < 1e-6
+    perp = np.stack([-d[..., 1], d[..., 0]], axis=-1) * np.ones_like(v)
+    v = np.where(small[..., None], perp, v)
+    return np.arctan2(v[..., 1], v[..., 0])
+
+
+def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes: Sequence[int],
+              options: OcpOptions) -> Trajectory:
+    """Per-node arrays of the solution; derived quantities from :mod:`uamlit.dynamics` (exact ``max`` and
+    root-found ``v_i``, not the NLP's epigraph and decision variable)."""
+    veh, wind = problem.vehicle, problem.wind
+    tr = problem.transcription
+    na, nd = tr.n_ascent, tr.n_descent
+    val = lambda k: nlp.value(x, k)  # noqa: E731
+    vw, psi_w = dyn.hover_airspeed(wind), dyn.hover_heading(wind)
+    hc = problem.cruise_altitude_m
+    nc = int(sum(seg_nodes))
+    dur_c = val("cr_dur")
+    if options.segment_durations == "free":
+        dt_c = np.concatenate([np.full(n, d / n) for n, d in zip(seg_nodes, dur_c)])
+    else:
+        dt_c = np.full(nc, dur_c[0] / nc)
+    ta, td = val("as_dur")[0], val("de_dur")[0]
+    t = np.concatenate([np.arange(na + 1) * ta / na,
+                        ta + np.cumsum(dt_c),
+                        ta + dt_c.sum() + np.arange(1, nd + 1) * td / nd])
+    phase = np.array(["ascent"] * na + ["cruise"] * nc + ["descent"] * (nd + 1))
+    # ascent nodes 0..na-1 | cruise nodes 0..nc-1 | descent nodes 0..nd
+    alt = np.concatenate([val("as_h")[:-1], np.full(nc, hc), val("de_h")])
+    vv = np.concatenate([val("as_vv")[:-1], np.zeros(nc), val("de_vv")])
+    east = np.concatenate([np.full(na, problem.origin_xy[0]), val("cr_east")[:-1],
+                           np.full(nd + 1, problem.destination_xy[0])])
+    north = np.concatenate([np.full(na, problem.origin_xy[1]), val("cr_north")[:-1],
+                            np.full(nd + 1, problem.destination_xy[1])])
+    psi_end = val("cr_psi")[-1]
+    psi = np.concatenate([np.full(na, psi_w), val("cr_psi")[:-1], np.full(nd + 1, psi_end)])
+    vl = np.concatenate([np.full(na, vw), val("cr_vl")[:-1], np.full(nd + 1, vw)])
+    T = np.concatenate([val("as_T")[:-1], val("cr_T")[:-1], val("de_T")])
+    th = np.concatenate([val("as_theta")[:-1], val("cr_theta")[:-1], val("de_theta")])
+    ph = np.concatenate([np.zeros(na), val("cr_phi")[:-1], np.zeros(nd + 1)])
+    T = np.maximum(T, 0.0)
+    vi = dyn.induced_velocity(T, th, vl, vv, veh)
+    P = dyn.power_w(T, vi, th, vl, vv, veh)
+    dt = np.diff(t)
+    if options.scheme == "euler":
+        e = np.concatenate([[0.0], np.cumsum(dt * P[:-1])])
+    else:
+        e = np.concatenate([[0.0], np.cumsum(dt * 0.5 * (P[:-1] + P[1:]))])
+    ge, gn = dyn.planar_velocity(vl, psi, wind)
+    lat, lon = to_latlon(east, north)
+    return Trajectory(
+        t_s=t, phase=phase, east_m=east, north_m=north, alt_m=alt, lat=lat, lon=lon,
+        heading_deg=np.degrees(psi), airspeed_h_ms=vl, airspeed_v_ms=vv, ground_speed_ms=np.hypot(ge, gn),
+        pitch_deg=np.degrees(th), roll_deg=np.degrees(ph), thrust_N=T, power_kW=P / 1e3, energy_MJ=e / 1e6,
+        induced_velocity_ms=vi, scheme=options.scheme)
+
+
+# --------------------------------------------------------------------------------------------------
+# Public entry points
+# --------------------------------------------------------------------------------------------------
+def _result(records: list[SolveRecord], best: tuple[float, str, Trajectory | None]) -> OcpResult:
+    ft, label, traj = best
+    if traj is None:
+        return OcpResult("dnc", float("nan"), None, tuple(records), "")
+    return OcpResult("ok", ft, traj, tuple(records), label)
+
+
+def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess_path: ArrayLike,
+                  n_cruise: int, options: OcpOptions | None = None, label: str = "gcs") -> OcpResult:
+    """One GCS-OCP solve: the cruise split into ``len(regions_in_order)`` segments, segment ``j`` inside
+    region ``j`` (Eq. 28); the initial guess follows ``guess_path`` (start, transition points, goal;
+    ``len(regions) + 1`` rows). ``n_cruise`` is raised to the number of segments if smaller."""
+    options = options or OcpOptions()
+    path = np.asarray(guess_path, float).reshape(-1, 2)
+    if len(path) != len(regions_in_order) + 1:
+        raise ValueError(f"guess path has {len(path)} points; {len(regions_in_order) + 1} expected")
+    path = path.copy()
+    path[0], path[-1] = problem.origin_xy, problem.destination_xy
+    for name, pt, reg in (("origin", path[0], regions_in_order[0]), ("destination", path[-1], regions_in_order[-1])):
+        if not reg.contains(pt, tol_m=1e-3):
+            raise ValueError(f"the {name} is not inside region {reg.id}, the first/last of the sequence")
+    n_cr = max(int(n_cruise), len(regions_in_order))
+    spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
+    record, traj = _solve(problem, spec, options, label)
+    return _result([record], (record.flight_time_s, label, traj))
+
+
+def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options: OcpOptions | None = None,
+                label: str = "d-ocp") -> OcpResult:
+    """One D-OCP solve: circular obstacles (k, 3) avoided by every cruise piece (Eq. 27); straight-line
+    initial guess (the paper's D-OCP has no planner)."""
+    options = options or OcpOptions()
+    circ = np.asarray(circles, float).reshape(-1, 3)
+    path = np.array([problem.origin_xy, problem.destination_xy])
+    spec = _cruise_spec(problem, path, int(n_cruise), options, None, circ)
+    record, traj = _solve(problem, spec, options, label)
+    return _result([record], (record.flight_time_s, label, traj))
+
+
+def _best(results: Sequence[OcpResult]) -> OcpResult:
+    records = [r for res in results for r in res.records]
+    ok = [res for res in results if res.ok]
+    if not ok:
+        return OcpResult("dnc", float("nan"), None, tuple(records), "")
+    b = min(ok, key=lambda r: r.flight_time_s)
+    return OcpResult("ok", b.flight_time_s, b.trajectory, tuple(records), b.best_label)
+
+
+def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequence[CandidateLike],
+                n_cruise_set: Sequence[int] | None = None, options: OcpOptions | None = None) -> OcpResult:
+    """Algorithm 1, lines 6-10: every candidate x every N_cr, keep the least flight time. Every solve is
+    recorded (status, iterations, IPOPT time, NLP size). ``candidate.region_ids`` are ``Region.id``."""
+    by_id = {int(r.id): r for r in regions}
+    n_set = tuple(n_cruise_set) if n_cruise_set is not None else problem.transcription.n_cruise
+    results = []
+    for ci, cand in enumerate(candidates):
+        regs = [by_id[int(i)] for i in cand.region_ids]
+        for n_cr in n_set:
+            results.append(solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{ci}/N{n_cr}"))
+    return _best(results)
+
+
+def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[int] | None = None,
+              options: OcpOptions | None = None) -> OcpResult:
+    """D-OCP over the N_cr set, keeping the least flight time; "dnc" if no solve converged."""
+    n_set = tuple(n_cruise_set) if n_cruise_set is not None else problem.transcription.n_cruise
+    return _best([solve_d_ocp(problem, circles, n, options, label=f"d-ocp/N{n}") for n in n_set])

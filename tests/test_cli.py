@@ -1,0 +1,62 @@
+import json
+from contextlib import nullcontext
+
+import pytest
+
+from uamlit.cli import EXIT_INPUT, EXIT_OK, main
+
+FIG3 = ["--origin", "40.82540,-73.92008", "--origin-elev", "35", "--altitude", "136"]
+
+
+@pytest.fixture
+def env(buildings_path, monkeypatch):
+    monkeypatch.setenv("UAMLIT_BUILDINGS", str(buildings_path))
+
+
+@pytest.mark.realdata
+def test_plan_bl1_writes_summary_and_obstacles(env, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["plan", *FIG3, "--method", "bl1", "--out", str(out)]) == EXIT_OK
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["method"] == "bl1" and summary["status"] == "ok"
+    assert summary["flight_time_s"] == pytest.approx(628, abs=1)
+    assert summary["n_obstacles"] == 13 and summary["distance_km"] == pytest.approx(23.82, abs=0.01)
+    for key in ("runtime_s", "origin", "dest", "altitude_m"):
+        assert key in summary
+    fc = json.loads((out / "obstacles.geojson").read_text())
+    assert len(fc["features"]) == 13
+    props = fc["features"][0]["properties"]
+    assert {"id", "top_amsl_m"} <= set(props)
+    lon, lat = fc["features"][0]["geometry"]["coordinates"][0][0][:2]
+    assert -74.1 < lon < -73.7 and 40.5 < lat < 40.9
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("args,message", [
+    (["--origin", "40.8254", "--altitude", "136"], "cannot parse coordinate"),
+    (["--origin", "40.8254,-73.92", "--altitude", "100"], "outside the permitted 136-1225"),
+    (["--origin", "40.8254,-73.92", "--altitude", "1300"], "outside the permitted 136-1225"),
+    (["--origin", "42.5,-73.9", "--altitude", "136"], "outside the New York City area"),
+    (["--origin", "40.46,-74.25", "--altitude", "136"], "outside the building data's coverage"),
+    (["--origin", "40.74844,-73.98566", "--altitude", "136"], "inside obstacle"),
+    (["--origin", "40.8254,-73.92", "--altitude", "136", "--buildings", "/nonexistent.geojson"], "does not exist"),
+])
+def test_plan_errors_exit_nonzero_and_write_nothing(env, tmp_path, capsys, args, message):
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) if "cannot parse" in message else nullcontext():
+        code = main(["plan", *args, "--out", str(out)])
+        assert code == EXIT_INPUT
+    err = capsys.readouterr().err
+    assert message in err
+    assert len([line for line in err.splitlines() if "error" in line]) == 1
+    assert not out.exists()
+    assert not list(tmp_path.iterdir())
+
+
+def test_malformed_buildings_file(tmp_path, capsys):
+    bad = tmp_path / "bad.geojson"
+    bad.write_text("{ not json")
+    out = tmp_path / "run"
+    assert main(["plan", *FIG3, "--buildings", str(bad), "--out", str(out)]) == EXIT_INPUT
+    assert "bad.geojson: cannot read" in capsys.readouterr().err
+    assert not out.exists()

@@ -1,0 +1,432 @@
+"""Tests of the graph of convex sets planner (uamlit.gcs)."""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+import pytest
+import shapely
+import shapely.affinity
+import shapely.ops
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uamlit import gcs
+from uamlit.gcs import GcsOptions
+from uamlit.params import Limits, Wind
+from uamlit.regions import Region
+
+V = Limits().max_horizontal_speed_ms
+NO_WIND = (0.0, 0.0)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Helpers: regions from polygons, a small IRIS-like decomposition, the exact shortest path
+# ----------------------------------------------------------------------------------------------------
+
+
+def region_of(poly: shapely.Polygon, rid: int) -> Region:
+    """A ``Region`` for a convex polygon (unit-normal rows, CCW vertices)."""
+    poly = shapely.geometry.polygon.orient(shapely.convex_hull(poly), 1.0)
+    v = np.asarray(poly.exterior.coords)[:-1]
+    e = np.roll(v, -1, axis=0) - v
+    keep = np.linalg.norm(e, axis=1) > 1e-9
+    v, e = v[keep], e[keep]
+    nrm = np.stack([e[:, 1], -e[:, 0]], 1)
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    c = np.asarray(poly.centroid.coords[0])
+    return Region(rid, nrm, np.sum(nrm * v, 1), c, np.eye(2), c, 0, v)
+
+
+def greedy_regions(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, seeds: np.ndarray) -> list[Region]:
+    """Convex obstacle-free polygons grown from seeds: obstacles (convex) in order of distance from the
+    seed are cut off by the half-plane through their nearest point, normal to the seed direction (the
+    separating step of IRIS with a point ellipse). Seeds inside obstacles are skipped."""
+    out: list[Region] = []
+    union = shapely.union_all(obstacles)
+    for s in seeds:
+        p = shapely.Point(s)
+        if union.intersects(p):
+            continue
+        poly = bounds
+        for ob in sorted(obstacles, key=lambda o: o.distance(p)):
+            if poly.intersection(ob).area <= 1e-9:
+                continue
+            q = np.asarray(shapely.ops.nearest_points(ob, p)[0].coords[0])
+            n = (q - s) / np.linalg.norm(q - s)
+            t = np.array([-n[1], n[0]])
+            big = 1e6
+            half = shapely.Polygon([q + big * t, q + big * t - big * n, q - big * t - big * n, q - big * t])
+            poly = poly.intersection(half)
+        if poly.area > 1.0:
+            out.append(region_of(poly, len(out)))
+    return out
+
+
+def shortest_free_path(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, a: np.ndarray,
+                       b: np.ndarray) -> float:
+    """Exact shortest path length from a to b in ``bounds`` (convex) minus the obstacles: A* over the
+    visibility graph of the obstacle-union vertices (computed lazily; Euclidean heuristic is exact)."""
+    import networkx as nx  # noqa: F401  (the visibility graph is explored lazily below)
+
+    union = shapely.union_all(obstacles)
+    parts = getattr(union, "geoms", [union])
+    verts = [np.asarray(r.coords)[:-1] for g in parts for r in [g.exterior, *g.interiors]]
+    pts = np.vstack([a, b, *verts])
+    inside = shapely.covers(bounds.buffer(1e-6), shapely.points(pts))
+    pts = pts[inside | (np.arange(len(pts)) < 2)]
+    shrunk = union.buffer(-1e-3)
+    shapely.prepare(shrunk)
+
+    def visible(i: int, js: np.ndarray) -> np.ndarray:
+        lines = shapely.linestrings(np.stack([np.repeat(pts[i][None], len(js), 0), pts[js]], 1))
+        return ~shapely.intersects(shrunk, lines)
+
+    dist = np.full(len(pts), np.inf)
+    dist[0] = 0.0
+    done = np.zeros(len(pts), bool)
+    heap = [(float(np.linalg.norm(b - a)), 0)]
+    while heap:
+        _, i = heapq.heappop(heap)
+        if done[i]:
+            continue
+        if i == 1:
+            return float(dist[1])
+        done[i] = True
+        js = np.flatnonzero(~done)
+        js = js[visible(i, js)]
+        nd = dist[i] + np.linalg.norm(pts[js] - pts[i], axis=1)
+        better = nd < dist[js]
+        for j, d in zip(js[better], nd[better]):
+            dist[j] = d
+            heapq.heappush(heap, (float(d + np.linalg.norm(b - pts[j])), int(j)))
+    return math.inf
+
+
+def check_candidate(graph_regions: list[Region], cand: gcs.Candidate, start, goal, tol: float = 1e-5) -> None:
+    """A valid sequence: consecutive regions overlap, no repeats, first contains the start, last the
+    goal, and every straight piece lies in one region (both end points in it)."""
+    by_id = {r.id: r for r in graph_regions}
+    ids = cand.region_ids
+    assert len(set(ids)) == len(ids)
+    regs = [by_id[i] for i in ids]
+    assert regs[0].contains(np.asarray(start), tol) and regs[-1].contains(np.asarray(goal), tol)
+    for r1, r2 in zip(regs, regs[1:]):
+        assert r1.polygon.intersection(r2.polygon).area > 0
+    path = cand.path
+    assert path.shape == (len(ids) + 1, 2)
+    np.testing.assert_allclose(path[0], start)
+    np.testing.assert_allclose(path[-1], goal)
+    for k, r in enumerate(regs):
+        assert r.contains(path[k], tol) and r.contains(path[k + 1], tol)
+
+
+def l_rooms() -> list[Region]:
+    """Five boxes: two routes (south-east and north-west) around a 500 x 600 m block."""
+    boxes = [shapely.box(0, 0, 1000, 200), shapely.box(800, 0, 1000, 1000), shapely.box(800, 800, 2000, 1000),
+             shapely.box(0, 0, 300, 1000), shapely.box(0, 800, 1000, 1000)]
+    return [region_of(b, 10 + k) for k, b in enumerate(boxes)]
+
+
+def random_polygon_chain(rng: np.random.Generator, n: int) -> list[Region]:
+    """Random convex polygons (hulls of random points) around points of a wiggly line, overlapping."""
+    regs = []
+    centre = np.zeros(2)
+    for k in range(n):
+        centre = centre + np.array([300.0, rng.uniform(-150, 150)])
+        pts = centre + rng.normal(scale=220.0, size=(8, 2))
+        regs.append(region_of(shapely.MultiPoint(pts).convex_hull, k))
+    # A few extra polygons joining non-consecutive ones (alternative routes).
+    for k in range(n // 2):
+        c = centre * rng.uniform(0.1, 0.9) + rng.normal(scale=200, size=2)
+        regs.append(region_of(shapely.MultiPoint(c + rng.normal(scale=300.0, size=(8, 2))).convex_hull, n + k))
+    return regs
+
+
+def box_corridor(rng: np.random.Generator, n_obs: int = 14):
+    """A 4 km x 1.2 km corridor with random rectangular (rotated) obstacles, and its greedy regions."""
+    bounds = shapely.box(-100, -600, 4100, 600)
+    obs = []
+    while len(obs) < n_obs:
+        c = np.array([rng.uniform(300, 3700), rng.uniform(-450, 450)])
+        o = shapely.affinity.rotate(shapely.box(*(c - rng.uniform(40, 160, 2)), *(c + rng.uniform(40, 160, 2))),
+                                    rng.uniform(0, 90))
+        if o.distance(shapely.Point(0, 0)) > 80 and o.distance(shapely.Point(4000, 0)) > 80:
+            obs.append(o)
+    xs, ys = np.meshgrid(np.linspace(-100, 4100, 43), np.linspace(-600, 600, 13))
+    seeds = np.stack([xs.ravel(), ys.ravel()], 1)
+    return bounds, obs, greedy_regions(obs, bounds, seeds)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Wind kinematics
+# ----------------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0, 2 * math.pi), st.floats(0, 20), st.floats(0, 2 * math.pi), st.floats(1, 5000))
+def test_ground_speed_solves_eq18_and_segment_time_matches(theta, wspeed, wdir, dist):
+    u = np.array([math.cos(theta), math.sin(theta)])
+    w = wspeed * np.array([math.cos(wdir), math.sin(wdir)])
+    vg = float(gcs.ground_speed(u, w, V))
+    assert vg > 0
+    assert abs(np.linalg.norm(vg * u - w) - V) < 1e-9 * V
+    t = float(gcs.segment_time(dist * u, w, V))
+    assert t == pytest.approx(dist / vg, rel=1e-10)
+    # The cone |delta - W t| <= V t is tight at the least time.
+    assert np.linalg.norm(dist * u - w * t) == pytest.approx(V * t, rel=1e-9)
+
+
+def test_segment_time_no_wind_and_tail_wind():
+    assert float(gcs.segment_time([5040.0, 0.0], NO_WIND, V)) == pytest.approx(100.0)
+    assert float(gcs.segment_time([5040.0, 0.0], (10.0, 0.0), V)) == pytest.approx(5040 / 60.4)
+    assert float(gcs.segment_time([5040.0, 0.0], (-10.0, 0.0), V)) == pytest.approx(5040 / 40.4)
+    with pytest.raises(ValueError, match="wind speed"):
+        gcs.segment_time([1.0, 0.0], (60.0, 0.0), V)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Graph
+# ----------------------------------------------------------------------------------------------------
+
+
+def test_graph_edges_both_ways_positive_overlap_only():
+    regs = [region_of(shapely.box(0, 0, 100, 100), 1), region_of(shapely.box(100, 0, 200, 100), 2),  # touch
+            region_of(shapely.box(150, 0, 300, 100), 3), region_of(shapely.box(50, 50, 160, 80), 4)]
+    g = gcs.build_graph(regs, (10, 10), (290, 90), NO_WIND, options=GcsOptions(prune_contained=False))
+    inner = {(int(u), int(v)) for u, v in g.edges if u < g.n_regions and v < g.n_regions}
+    pairs = {(0, 3), (1, 2), (1, 3), (2, 3)}  # 0-1 only touch: no edge
+    assert inner == pairs | {(b, a) for a, b in pairs}
+    assert g.n_region_edges == 8
+    assert g.start_regions == (0,) and g.goal_regions == (2,)
+    k = [i for i, (u, v) in enumerate(g.edges) if (u, v) == (1, 2)][0]
+    assert g.overlap_m2[k] == pytest.approx(50 * 100)
+    # Eq. 18 weights: centroid distance / ground speed (no wind: V).
+    assert g.weight_s[k] == pytest.approx(np.linalg.norm(g.centroids[2] - g.centroids[1]) / V)
+    nxg = g.to_networkx()
+    assert nxg.has_edge("s", 0) and nxg.has_edge(2, "t")
+
+
+def test_graph_prunes_contained_and_reports_missing_start():
+    regs = [region_of(shapely.box(0, 0, 100, 100), 1), region_of(shapely.box(10, 10, 50, 50), 2),
+            region_of(shapely.box(90, 0, 200, 100), 3)]
+    g = gcs.build_graph(regs, (20, 20), (190, 50), NO_WIND)
+    assert g.pruned_ids == (2,) and [r.id for r in g.regions] == [1, 3]
+    with pytest.raises(ValueError, match="no region contains the start"):
+        gcs.build_graph(regs, (-5, 5), (190, 50), NO_WIND)
+    with pytest.raises(ValueError, match="no region contains the goal"):
+        gcs.build_graph(regs, (20, 20), (500, 50), NO_WIND)
+
+
+def test_several_start_and_goal_regions_use_virtual_source_and_sink():
+    regs = [region_of(shapely.box(0, 0, 100, 100), 1), region_of(shapely.box(0, 50, 100, 300), 2),
+            region_of(shapely.box(0, 250, 100, 400), 3), region_of(shapely.box(0, 280, 100, 500), 4)]
+    res = gcs.plan(regs, (50, 75), (50, 290), NO_WIND)
+    g = gcs.build_graph(regs, (50, 75), (50, 290), NO_WIND)
+    assert g.start_regions == (0, 1) and g.goal_regions == (1, 2, 3)
+    assert res.best.region_ids == (2,)  # both points in region 2: a straight flight
+    assert res.best_time_s == pytest.approx(215 / V)
+    assert res.relaxation_value_s == pytest.approx(215 / V, rel=1e-6)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Relaxation and candidates
+# ----------------------------------------------------------------------------------------------------
+
+
+def test_transition_points_lie_in_both_regions():
+    # Two boxes meeting at a corner overlap; going straight would cut the (empty) corner square.
+    regs = [region_of(shapely.box(0, 0, 1000, 100), 0), region_of(shapely.box(900, 0, 1000, 1000), 1)]
+    res = gcs.plan(regs, (50, 50), (950, 950), NO_WIND)
+    p = res.best.path
+    assert res.best.region_ids == (0, 1)
+    assert regs[0].contains(p[1], 1e-5) and regs[1].contains(p[1], 1e-5)
+    exact = math.dist((50, 50), (900, 100)) + math.dist((900, 100), (950, 950))
+    assert res.best.length_m == pytest.approx(exact, rel=1e-5)
+    # The relaxation is tight on a single route and agrees with the fixed-sequence program.
+    assert res.relaxation_value_s == pytest.approx(res.best_time_s, rel=1e-5)
+    assert res.best_min_flow == pytest.approx(1.0, abs=1e-5)
+
+
+@pytest.mark.parametrize("cost_model", ["exact", "constant"])
+def test_candidates_valid_ranked_and_reproducible(cost_model):
+    regs = l_rooms()
+    opts = GcsOptions(cost_model=cost_model, n_random_walks=30, seed=3)
+    res = gcs.plan(regs, (50, 50), (1900, 900), Wind(), options=opts)
+    assert res.n_vertices == 5 and res.n_edges == 2 * 6
+    times = [c.time_s for c in res.candidates]
+    assert all(b >= a - 1e-6 for a, b in zip(times, times[1:]))  # ties within 1 us: shorter first
+    assert [c.rank for c in res.candidates] == list(range(len(times)))
+    assert len({c.region_ids for c in res.candidates}) == len(times) <= opts.max_candidates
+    for c in res.candidates:
+        check_candidate(regs, c, (50, 50), (1900, 900))
+        assert c.time_s == pytest.approx(float(np.sum(gcs.segment_time(np.diff(c.path, axis=0), Wind().vector, V))))
+    assert res.best.region_ids == (10, 11, 12)
+    again = gcs.plan(regs, (50, 50), (1900, 900), Wind(), options=opts)
+    assert [c.region_ids for c in again.candidates] == [c.region_ids for c in res.candidates]
+    if cost_model == "exact":
+        assert res.relaxation_value_s <= res.best_time_s * (1 + 1e-6)
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 10_000))
+def test_random_chains_lower_bound_and_valid(seed):
+    rng = np.random.default_rng(seed)
+    regs = random_polygon_chain(rng, 7)
+    start = regs[0].vertices.mean(axis=0)
+    goal = regs[6].vertices.mean(axis=0)
+    try:
+        res = gcs.plan(regs, start, goal, Wind(), options=GcsOptions(n_random_walks=20, seed=seed))
+    except (ValueError, RuntimeError):
+        return  # the random polygons do not connect start and goal
+    assert res.relaxation_value_s <= res.best_time_s * (1 + 1e-5)
+    for c in res.candidates:
+        check_candidate(list(regs), c, start, goal)
+
+
+def test_wind_changes_time_as_expected():
+    regs = [region_of(shapely.box(0, -50, 5100, 50), 0)]
+    tail = gcs.plan(regs, (0, 0), (5040, 0), (10.0, 0.0)).best_time_s
+    head = gcs.plan(regs, (0, 0), (5040, 0), (-10.0, 0.0)).best_time_s
+    assert tail == pytest.approx(5040 / 60.4) and head == pytest.approx(5040 / 40.4)
+
+
+def test_sequence_times_single_and_batched():
+    regs = l_rooms()
+    times, paths = gcs.sequence_times(regs, [[0, 1, 2], [3, 4, 1, 2], [3, 4, 2]], (50, 50), (1900, 900), NO_WIND)
+    solo = [gcs.sequence_times(regs, [s], (50, 50), (1900, 900), NO_WIND)[0][0]
+            for s in ([0, 1, 2], [3, 4, 1, 2], [3, 4, 2])]
+    np.testing.assert_allclose(times, solo, rtol=1e-6)
+    exact = (math.dist((50, 50), (800, 200)) + math.dist((800, 200), (1000, 800))
+             + math.dist((1000, 800), (1900, 900))) / V
+    assert times[0] == pytest.approx(exact, rel=1e-6)
+    assert times[1] == pytest.approx(times[2], rel=1e-6)
+
+
+def test_save_load_roundtrip(tmp_path):
+    res = gcs.plan(l_rooms(), (50, 50), (1900, 900))
+    path = tmp_path / "gcs.json"
+    gcs.save_result(res, path)
+    back = gcs.load_result(path)
+    assert back.to_dict() == res.to_dict()
+    assert back.best.region_ids == res.best.region_ids
+    np.testing.assert_array_equal(back.best.path, res.best.path)
+    assert back.options == res.options and back.timings == res.timings
+
+
+def test_options_validated():
+    with pytest.raises(ValueError, match="cost model"):
+        GcsOptions(cost_model="fast")  # type: ignore[arg-type]
+    with pytest.raises(ValueError):
+        GcsOptions(max_candidates=0)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Cross-check of the relaxation against gcsopt (independent implementation)
+# ----------------------------------------------------------------------------------------------------
+
+
+def gcsopt_relaxation(regs: list[Region], start, goal) -> float:
+    """The same relaxation in gcsopt: one point per vertex (where the path enters the region), edge
+    cost |x_head - x_tail| / V, edge constraint "head point in the tail region" (the transition point
+    lies in both regions), virtual source and sink vertices fixed at the start and the goal."""
+    import cvxpy as cp
+    gcsopt = pytest.importorskip("gcsopt")
+
+    g = gcsopt.GraphOfConvexSets()
+    vs = []
+    for r in regs:
+        v = g.add_vertex(r.id)
+        x = v.add_variable(2)
+        v.add_constraint(r.A @ x <= r.b)
+        vs.append((v, x, r))
+    s = g.add_vertex("s")
+    xs = s.add_variable(2)
+    s.add_constraint(xs == np.asarray(start, float))
+    t = g.add_vertex("t")
+    xt = t.add_variable(2)
+    t.add_constraint(xt == np.asarray(goal, float))
+    for v, x, r in vs:
+        if r.contains(np.asarray(start, float)):
+            e = g.add_edge(s, v)
+            e.add_constraint(x == xs)
+        if r.contains(np.asarray(goal, float)):
+            e = g.add_edge(v, t)
+            e.add_cost(cp.norm2(xt - x) / V)
+    for i, (v, x, r) in enumerate(vs):
+        for j, (w, xw, q) in enumerate(vs):
+            if i != j and r.polygon.intersection(q.polygon).area > 1.0:
+                e = g.add_edge(v, w)
+                e.add_cost(cp.norm2(xw - x) / V)
+                e.add_constraint(r.A @ xw <= r.b)
+    g.solve_shortest_path(s, t, binary=False, solver="CLARABEL")
+    return float(g.value)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_relaxation_matches_gcsopt(seed):
+    rng = np.random.default_rng(seed)
+    regs = random_polygon_chain(rng, 6)
+    start = regs[0].vertices.mean(axis=0)
+    goal = regs[5].vertices.mean(axis=0)
+    opts = GcsOptions(prune_contained=False)
+    try:
+        graph = gcs.build_graph(regs, start, goal, NO_WIND, options=opts)
+        ours = gcs.solve_relaxation(graph, opts).value_s
+    except (ValueError, RuntimeError):
+        pytest.skip("random instance not connected")
+    theirs = gcsopt_relaxation(regs, start, goal)
+    assert ours == pytest.approx(theirs, rel=1e-4)
+
+
+def test_relaxation_matches_gcsopt_two_routes():
+    regs = l_rooms()
+    ours = gcs.solve_relaxation(gcs.build_graph(regs, (50, 50), (1900, 900), NO_WIND)).value_s
+    assert ours == pytest.approx(gcsopt_relaxation(regs, (50, 50), (1900, 900)), rel=1e-4)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Validation against the exact shortest path
+# ----------------------------------------------------------------------------------------------------
+
+
+def test_best_candidate_near_exact_shortest_path_synthetic():
+    """No wind: the best candidate's length is within 2 % of the exact obstacle-free shortest path (and
+    never shorter, the regions being obstacle-free)."""
+    rng = np.random.default_rng(7)
+    bounds, obs, regs = box_corridor(rng)
+    start, goal = np.array([0.0, 0.0]), np.array([4000.0, 0.0])
+    res = gcs.plan(regs, start, goal, NO_WIND)
+    exact = shortest_free_path(obs, bounds, start, goal)
+    assert exact > 4000.0  # the obstacles are in the way
+    for c in res.candidates:
+        check_candidate(list(regs), c, start, goal)
+        assert shapely.LineString(c.path).buffer(-1e-9).intersection(shapely.union_all(obs)).area == 0
+    assert res.best.length_m >= exact * (1 - 1e-6)
+    assert res.best.length_m <= exact * 1.02
+
+
+@pytest.mark.realdata
+def test_best_candidate_near_exact_shortest_path_real_corridor(buildings):
+    """The same on a real corridor: IRIS regions over the buffered buildings at 136 m in Midtown."""
+    iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not written yet")
+    from uamlit.geo import CorridorGeometry, to_planar
+    from uamlit.obstacles import obstacles_at_altitude
+    from uamlit.params import CorridorOptions
+
+    s = np.array(to_planar(40.7580, -73.9855)).ravel()   # Times Square
+    g = np.array(to_planar(40.7484, -73.9680)).ravel()   # near the UN Headquarters
+    corridor = CorridorGeometry.from_points(s, g, CorridorOptions(half_width_m=500.0))
+    obs = obstacles_at_altitude(buildings, corridor, 136.0)
+    if obs.count == 0:
+        pytest.skip("no obstacles in the test corridor")
+    dec = iris.decompose(obs, corridor)
+    res = gcs.plan(dec.regions, s, g, NO_WIND)
+    polys = [p for p in obs.polygons]
+    exact = shortest_free_path(polys, corridor.polygon, s, g)
+    for c in res.candidates:
+        check_candidate(list(dec.regions), c, s, g)
+    assert res.best.length_m >= exact * (1 - 1e-6)
+    assert res.best.length_m <= exact * 1.02

@@ -1,0 +1,105 @@
+import math
+
+import geopandas as gpd
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uamlit.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry, to_planar
+from uamlit.obstacles import ObstacleOptions, ObstacleSet, obstacles_at_altitude
+from uamlit.params import CorridorOptions, Limits
+from uamlit.pipeline import PlanningError, prepare
+from uamlit.scenarios import Scenario, table3_scenarios
+
+CORRIDOR = CorridorGeometry.from_points((300_000.0, 60_000.0), (305_000.0, 60_000.0), CorridorOptions(half_width_m=500))
+
+
+def _buildings(boxes_tops):
+    geoms = [shapely.box(*b) for b, _ in boxes_tops]
+    gdf = gpd.GeoDataFrame({"id": [f"b{i}" for i in range(len(geoms))],
+                            "top_amsl_m": [t for _, t in boxes_tops], "source": "test"},
+                           geometry=geoms, crs=PLANAR_CRS)
+    return gdf.to_crs(LONLAT_CRS)
+
+
+def test_height_rule_top_plus_vertical_buffer():
+    b = _buildings([((301_000, 59_900, 301_050, 59_950), 100.0)])
+    assert obstacles_at_altitude(b, CORRIDOR, 136).count == 1     # 100 + 50 > 136
+    assert obstacles_at_altitude(b, CORRIDOR, 150).count == 0     # 150 is not < 150
+
+
+def test_corridor_touch_rule_counts_the_lateral_buffer():
+    # 520 m from the line: outside the 500 m rectangle, but its 25 m buffer reaches it.
+    near = ((302_000, 60_520, 302_050, 60_570), 300.0)
+    far = ((302_000, 60_530, 302_050, 60_580), 300.0)
+    obs = obstacles_at_altitude(_buildings([near, far]), CORRIDOR, 200)
+    assert list(obs.gdf["id"]) == ["b0"]
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(st.floats(5, 80), st.floats(5, 80), st.integers(1, 8))
+def test_buffer_contains_the_exact_lateral_buffer(w, h, q):
+    b = _buildings([((301_000, 60_000, 301_000 + w, 60_000 + h), 400.0)])
+    obs = obstacles_at_altitude(b, CORRIDOR, 200, options=ObstacleOptions(buffer_quad_segs=q))
+    poly = obs.polygons[0]
+    footprint = b.to_crs(PLANAR_CRS).geometry.iloc[0]
+    # Every point of the polygon boundary is at least L_l from the footprint (never smaller than the paper's).
+    ring = np.asarray(poly.exterior.coords)
+    d = shapely.distance(shapely.points(ring), footprint)
+    assert d.min() >= Limits().lateral_buffer_m - 1e-6
+    # ... and not much larger: the vertices lie on the circumscribed distance.
+    assert d.max() <= Limits().lateral_buffer_m / math.cos(math.pi / (4 * q)) + 1e-3
+
+
+def test_unknown_heights_are_reported_and_optionally_obstacles():
+    b = _buildings([((301_000, 59_900, 301_050, 59_950), float("nan"))])
+    assert obstacles_at_altitude(b, CORRIDOR, 136).n_unknown_height == 1
+    assert obstacles_at_altitude(b, CORRIDOR, 136).count == 0
+    assert obstacles_at_altitude(b, CORRIDOR, 136, options=ObstacleOptions(unknown_height="obstacle")).count == 1
+
+
+def test_altitude_is_checked():
+    with pytest.raises(ValueError, match="outside the permitted"):
+        obstacles_at_altitude(_buildings([]), CORRIDOR, 100)
+
+
+def test_save_and_load_round_trip(tmp_path):
+    b = _buildings([((301_000, 59_900, 301_050, 59_950), 100.0), ((303_000, 60_100, 303_080, 60_130), 200.0)])
+    obs = obstacles_at_altitude(b, CORRIDOR, 136)
+    obs.save(tmp_path / "o.json")
+    back = ObstacleSet.load(tmp_path / "o.json")
+    assert back.count == 2 and back.altitude_m == 136 and back.corridor == obs.corridor
+    assert all(a.equals_exact(b, 1e-9) for a, b in zip(back.polygons, obs.polygons))
+
+
+@pytest.mark.realdata
+def test_empire_state_building(buildings):
+    esb = (40.74844, -73.98566)
+    # The shared file's ESB top (antenna tip) is 458.7 m AMSL, so it is an obstacle up to 508.7 m.
+    start = to_planar(esb[0], esb[1] - 0.03)
+    goal = to_planar(esb[0], esb[1] + 0.03)
+    corridor = CorridorGeometry.from_points(start, goal, CorridorOptions(half_width_m=300))
+    ids = lambda alt: set(obstacles_at_altitude(buildings, corridor, alt).gdf["id"])  # noqa: E731
+    assert "osm:34633854" in ids(136)
+    assert "osm:34633854" in ids(500)
+    assert "osm:34633854" not in ids(510)
+
+
+@pytest.mark.realdata
+def test_fig3_example_has_the_paper_count(buildings):
+    s = next(s for s in table3_scenarios() if s.origin_id == "5" and s.altitude_m == 136)
+    assert prepare(s, buildings).obstacles.count == 13
+
+
+@pytest.mark.realdata
+def test_origin_inside_an_obstacle_is_rejected(buildings):
+    with pytest.raises(PlanningError, match="inside obstacle osm:34633854"):
+        prepare(Scenario(40.74844, -73.98566, 136.0, 15.0), buildings)
+
+
+@pytest.mark.realdata
+def test_point_outside_coverage_is_rejected(buildings):
+    with pytest.raises(PlanningError, match="outside the building data's coverage"):
+        prepare(Scenario(40.50, -74.20, 136.0, 15.0), buildings)
