@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
 import pytest
 import shapely
 import shapely.affinity
-import shapely.ops
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -40,69 +38,21 @@ def region_of(poly: shapely.Polygon, rid: int) -> Region:
     return Region(rid, nrm, np.sum(nrm * v, 1), c, np.eye(2), c, 0, v)
 
 
-def greedy_regions(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, seeds: np.ndarray) -> list[Region]:
-    """Convex obstacle-free polygons grown from seeds: obstacles (convex) in order of distance from the
-    seed are cut off by the half-plane through their nearest point, normal to the seed direction (the
-    separating step of IRIS with a point ellipse). Seeds inside obstacles are skipped."""
-    out: list[Region] = []
-    union = shapely.union_all(obstacles)
-    for s in seeds:
-        p = shapely.Point(s)
-        if union.intersects(p):
-            continue
-        poly = bounds
-        for ob in sorted(obstacles, key=lambda o: o.distance(p)):
-            if poly.intersection(ob).area <= 1e-9:
-                continue
-            q = np.asarray(shapely.ops.nearest_points(ob, p)[0].coords[0])
-            n = (q - s) / np.linalg.norm(q - s)
-            t = np.array([-n[1], n[0]])
-            big = 1e6
-            half = shapely.Polygon([q + big * t, q + big * t - big * n, q - big * t - big * n, q - big * t])
-            poly = poly.intersection(half)
-        if poly.area > 1.0:
-            out.append(region_of(poly, len(out)))
-    return out
+def visibility_graph_path(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, a, b) -> float:
+    """Brute-force reference for small instances: networkx shortest path over the full visibility graph
+    of every obstacle vertex in the corridor (no tangency pruning)."""
+    import networkx as nx
 
-
-def shortest_free_path(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, a: np.ndarray,
-                       b: np.ndarray) -> float:
-    """Exact shortest path length from a to b in ``bounds`` (convex) minus the obstacles: A* over the
-    visibility graph of the obstacle-union vertices (computed lazily; Euclidean heuristic is exact)."""
-    import networkx as nx  # noqa: F401  (the visibility graph is explored lazily below)
-
-    union = shapely.union_all(obstacles)
-    parts = getattr(union, "geoms", [union])
-    verts = [np.asarray(r.coords)[:-1] for g in parts for r in [g.exterior, *g.interiors]]
-    pts = np.vstack([a, b, *verts])
-    inside = shapely.covers(bounds.buffer(1e-6), shapely.points(pts))
-    pts = pts[inside | (np.arange(len(pts)) < 2)]
-    shrunk = union.buffer(-1e-3)
-    shapely.prepare(shrunk)
-
-    def visible(i: int, js: np.ndarray) -> np.ndarray:
+    free = bounds.difference(shapely.union_all(obstacles))
+    verts = [np.asarray(r.coords)[:-1] for g in shapely.get_parts(free) for r in [g.exterior, *g.interiors]]
+    pts = np.vstack([np.asarray(a, float), np.asarray(b, float), *verts])
+    g = nx.Graph()
+    for i in range(len(pts)):
+        js = np.arange(i + 1, len(pts))
         lines = shapely.linestrings(np.stack([np.repeat(pts[i][None], len(js), 0), pts[js]], 1))
-        return ~shapely.intersects(shrunk, lines)
-
-    dist = np.full(len(pts), np.inf)
-    dist[0] = 0.0
-    done = np.zeros(len(pts), bool)
-    heap = [(float(np.linalg.norm(b - a)), 0)]
-    while heap:
-        _, i = heapq.heappop(heap)
-        if done[i]:
-            continue
-        if i == 1:
-            return float(dist[1])
-        done[i] = True
-        js = np.flatnonzero(~done)
-        js = js[visible(i, js)]
-        nd = dist[i] + np.linalg.norm(pts[js] - pts[i], axis=1)
-        better = nd < dist[js]
-        for j, d in zip(js[better], nd[better]):
-            dist[j] = d
-            heapq.heappush(heap, (float(d + np.linalg.norm(b - pts[j])), int(j)))
-    return math.inf
+        for j in js[shapely.covers(free, lines)]:
+            g.add_edge(i, int(j), weight=float(np.linalg.norm(pts[j] - pts[i])))
+    return float(nx.shortest_path_length(g, 0, 1, weight="weight"))
 
 
 def check_candidate(graph_regions: list[Region], cand: gcs.Candidate, start, goal, tol: float = 1e-5) -> None:
@@ -145,19 +95,16 @@ def random_polygon_chain(rng: np.random.Generator, n: int) -> list[Region]:
     return regs
 
 
-def box_corridor(rng: np.random.Generator, n_obs: int = 14):
-    """A 4 km x 1.2 km corridor with random rectangular (rotated) obstacles, and its greedy regions."""
-    bounds = shapely.box(-100, -600, 4100, 600)
-    obs = []
+def box_obstacles(rng: np.random.Generator, n_obs: int = 14) -> list[shapely.Polygon]:
+    """Random rotated rectangles in a 4 km corridor along the x axis, away from (0, 0) and (4000, 0)."""
+    obs: list[shapely.Polygon] = []
     while len(obs) < n_obs:
         c = np.array([rng.uniform(300, 3700), rng.uniform(-450, 450)])
         o = shapely.affinity.rotate(shapely.box(*(c - rng.uniform(40, 160, 2)), *(c + rng.uniform(40, 160, 2))),
                                     rng.uniform(0, 90))
         if o.distance(shapely.Point(0, 0)) > 80 and o.distance(shapely.Point(4000, 0)) > 80:
             obs.append(o)
-    xs, ys = np.meshgrid(np.linspace(-100, 4100, 43), np.linspace(-600, 600, 13))
-    seeds = np.stack([xs.ravel(), ys.ravel()], 1)
-    return bounds, obs, greedy_regions(obs, bounds, seeds)
+    return obs
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -212,12 +159,31 @@ def test_graph_edges_both_ways_positive_overlap_only():
 def test_graph_prunes_contained_and_reports_missing_start():
     regs = [region_of(shapely.box(0, 0, 100, 100), 1), region_of(shapely.box(10, 10, 50, 50), 2),
             region_of(shapely.box(90, 0, 200, 100), 3)]
-    g = gcs.build_graph(regs, (20, 20), (190, 50), NO_WIND)
+    g = gcs.build_graph(regs, (70, 70), (190, 50), NO_WIND)
     assert g.pruned_ids == (2,) and [r.id for r in g.regions] == [1, 3]
+    # A contained region holding the start is kept (containment is up to overlap_tol_m2 of area).
+    g = gcs.build_graph(regs, (20, 20), (190, 50), NO_WIND)
+    assert g.pruned_ids == () and g.start_regions == (0, 1)
     with pytest.raises(ValueError, match="no region contains the start"):
         gcs.build_graph(regs, (-5, 5), (190, 50), NO_WIND)
     with pytest.raises(ValueError, match="no region contains the goal"):
         gcs.build_graph(regs, (20, 20), (500, 50), NO_WIND)
+
+
+def test_overlap_fraction_prunes_slivers_but_never_disconnects():
+    big = [region_of(shapely.box(0, 0, 1000, 1000), 0), region_of(shapely.box(990, 0, 2000, 1000), 1),
+           region_of(shapely.box(500, 0, 1500, 1000), 2)]
+    opts = GcsOptions(min_overlap_fraction=0.05)
+    g = gcs.build_graph(big, (100, 500), (1900, 500), NO_WIND, options=opts)
+    assert g.n_region_edges == 4  # the 10 m sliver between regions 0 and 1 is pruned
+    g0 = gcs.build_graph(big, (100, 500), (1900, 500), NO_WIND, options=GcsOptions(min_overlap_fraction=0))
+    assert g0.n_region_edges == 6
+    # Without region 2 the sliver is the only link: it is kept.
+    g1 = gcs.build_graph(big[:2], (100, 500), (1900, 500), NO_WIND, options=opts)
+    assert g1.n_region_edges == 2
+    far = [big[0], region_of(shapely.box(1100, 0, 2000, 1000), 1)]
+    with pytest.raises(ValueError, match="no chain of overlapping regions"):
+        gcs.build_graph(far, (100, 500), (1900, 500), NO_WIND)
 
 
 def test_several_start_and_goal_regions_use_virtual_source_and_sink():
@@ -392,41 +358,56 @@ def test_relaxation_matches_gcsopt_two_routes():
 # ----------------------------------------------------------------------------------------------------
 
 
-def test_best_candidate_near_exact_shortest_path_synthetic():
-    """No wind: the best candidate's length is within 2 % of the exact obstacle-free shortest path (and
-    never shorter, the regions being obstacle-free)."""
-    rng = np.random.default_rng(7)
-    bounds, obs, regs = box_corridor(rng)
-    start, goal = np.array([0.0, 0.0]), np.array([4000.0, 0.0])
-    res = gcs.plan(regs, start, goal, NO_WIND)
-    exact = shortest_free_path(obs, bounds, start, goal)
-    assert exact > 4000.0  # the obstacles are in the way
+def test_shortest_free_path_matches_brute_force_visibility_graph():
+    rng = np.random.default_rng(11)
+    obs = box_obstacles(rng, 6)
+    bounds = shapely.box(-100, -600, 4100, 600)
+    exact = visibility_graph_path(obs, bounds, (0, 0), (4000, 0))
+    length, path = gcs.shortest_free_path(obs, bounds, (0, 0), (4000, 0))
+    assert length == pytest.approx(exact, rel=1e-12) and exact > 4000
+    assert float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) == pytest.approx(length)
+    assert bounds.difference(shapely.union_all(obs)).buffer(1e-6).covers(shapely.LineString(path))
+
+
+def _check_near_shortest(regions, obstacles, bounds, start, goal) -> gcs.GcsResult:
+    res = gcs.plan(regions, start, goal, NO_WIND)
+    exact = gcs.shortest_free_path_length(obstacles, bounds, start, goal)
+    union = shapely.union_all(obstacles)
     for c in res.candidates:
-        check_candidate(list(regs), c, start, goal)
-        assert shapely.LineString(c.path).buffer(-1e-9).intersection(shapely.union_all(obs)).area == 0
-    assert res.best.length_m >= exact * (1 - 1e-6)
+        check_candidate(list(regions), c, start, goal)
+        assert not shapely.LineString(c.path).crosses(union.buffer(-1e-3))
+    assert res.best.length_m >= exact * (1 - 1e-6)  # the regions are obstacle-free
     assert res.best.length_m <= exact * 1.02
+    assert res.relaxation_value_s * V <= exact * (1 + 1e-6)  # no wind: the relaxation is a lower bound
+    return res
+
+
+def test_best_candidate_near_exact_shortest_path_synthetic():
+    """No wind: the best candidate's length is within 2 % of the exact obstacle-free shortest path
+    (IRIS regions over random rectangles)."""
+    iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not available")
+    from uamlit.geo import CorridorGeometry
+    from uamlit.params import CorridorOptions
+
+    obs = box_obstacles(np.random.default_rng(7))
+    corridor = CorridorGeometry.from_points((0.0, 0.0), (4000.0, 0.0), CorridorOptions(half_width_m=600.0))
+    dec = iris.decompose(obs, corridor)
+    res = _check_near_shortest(dec.regions, obs, corridor.polygon, np.zeros(2), np.array([4000.0, 0.0]))
+    assert res.best.length_m > 4000.0
 
 
 @pytest.mark.realdata
 def test_best_candidate_near_exact_shortest_path_real_corridor(buildings):
-    """The same on a real corridor: IRIS regions over the buffered buildings at 136 m in Midtown."""
-    iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not written yet")
+    """The same on a real corridor: scenario origin 3 (Upper West Side) to JFK at 136 m, IRIS regions
+    over the buffered buildings, half-width 1000 m."""
+    iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not available")
     from uamlit.geo import CorridorGeometry, to_planar
     from uamlit.obstacles import obstacles_at_altitude
-    from uamlit.params import CorridorOptions
 
-    s = np.array(to_planar(40.7580, -73.9855)).ravel()   # Times Square
-    g = np.array(to_planar(40.7484, -73.9680)).ravel()   # near the UN Headquarters
-    corridor = CorridorGeometry.from_points(s, g, CorridorOptions(half_width_m=500.0))
+    s = np.array(to_planar(40.79436, -73.96227)).ravel()
+    g = np.array(to_planar(40.63972, -73.77889)).ravel()
+    corridor = CorridorGeometry.from_points(s, g)
     obs = obstacles_at_altitude(buildings, corridor, 136.0)
-    if obs.count == 0:
-        pytest.skip("no obstacles in the test corridor")
-    dec = iris.decompose(obs, corridor)
-    res = gcs.plan(dec.regions, s, g, NO_WIND)
-    polys = [p for p in obs.polygons]
-    exact = shortest_free_path(polys, corridor.polygon, s, g)
-    for c in res.candidates:
-        check_candidate(list(dec.regions), c, s, g)
-    assert res.best.length_m >= exact * (1 - 1e-6)
-    assert res.best.length_m <= exact * 1.02
+    assert obs.count > 50
+    dec = iris.decompose(obs.polygons, corridor)
+    _check_near_shortest(dec.regions, obs.polygons, corridor.polygon, s, g)

@@ -27,7 +27,9 @@ The graph (``build_graph``)
 Vertices are the regions :math:`P_i = \{x : A_i x \le b_i\}` plus a virtual *source* ``s`` and *sink*
 ``t``. Regions ``i`` and ``j`` are joined by the two edges ``i->j`` and ``j->i`` when
 :math:`\mathrm{area}(P_i \cap P_j) >` ``GcsOptions.overlap_tol_m2`` (1 m² by default, so that regions
-that merely touch along a boundary, or whose overlap is a numerical sliver, are not joined). ``s->i``
+that merely touch along a boundary, or whose overlap is a numerical sliver, are not joined) and, by
+default, also exceeds 5 % of the smaller region's area (``min_overlap_fraction``; see "Pruning" below).
+Regions lying inside another region are dropped first (``prune_contained``). ``s->i``
 for every region containing the start and ``i->t`` for every region containing the goal (within
 ``contain_tol_m``), so that several start (goal) regions are handled by one flow problem.
 
@@ -68,7 +70,40 @@ are stacked into one sparse matrix. The problem is solved with Clarabel.
 constant per-edge :math:`V_{g,e}`. The exact model is the default because (i) it is the true minimum
 time of every piece, so the relaxation value is a *lower bound* on the time of every candidate (the
 tightness ratio is meaningful), (ii) it does not depend on an arbitrary edge direction, and (iii) it
-costs the same to solve (one 3-dimensional cone per edge either way); the benchmark measures both.
+is no dearer (one 3-dimensional cone per edge either way; measured faster, below).
+
+For conditioning, the conic programs work in a shifted and scaled frame: coordinates relative to the
+start-goal midpoint in km, times in units of (1 km) / V, so that the airspeed is 1 (raw EPSG:32118
+coordinates, ~3e5 m, made Clarabel stop at inaccurate solutions whose value exceeded the best
+candidate's time).
+
+Pruning
+-------
+IRIS regions overlap heavily, and the relaxation then splits the flow over many near-parallel regions:
+on the real corridors below the best candidate's edges carry flows of only 0.02-0.05, nearly every
+random walk gives a different sequence, and on origin 3 without wind the relaxation equals the straight
+line through the obstacles. Two reductions are applied by default: regions inside another region are
+dropped, and edges whose overlap is below 5 % of the smaller region's area are pruned (never when that
+would disconnect start and goal). Measured with ``benchmarks/bench_gcs.py``'s corridors (origins 3 and 2
+to JFK at 136 m, IRIS regions, seeds 0-5; "gap" = best candidate length without wind over the exact
+obstacle-free shortest path, minus 1; "ratio" = relaxation / best time with the paper's wind):
+
+=====================  =========  ==============  =============  ==============  =============
+options                edges o3   gap o3          ratio o3       gap o2          ratio o2
+=====================  =========  ==============  =============  ==============  =============
+unpruned, 100 walks    734        0.29-0.67 %     0.993-0.997    0.29-0.68 %     0.994-0.998
+pruned, 100 walks      632        0.42-0.53 %     0.994-0.996    0.21-0.24 %     0.998-0.999
+unpruned, 500 walks    734        0.21-0.34 %     0.996-0.998    0.21-0.23 %     0.998
+pruned, 500 walks      632        0.08-0.35 %     0.996-0.998    0.21 %          0.999
+=====================  =========  ==============  =============  ==============  =============
+
+(o2: 902 edges unpruned, 754 pruned.) Pruning makes the relaxation smaller and faster and the
+candidates less seed-dependent; more walks (cheap, see below) matter more than pruning.
+
+Cost model, measured (wind 1.6 E, 4.9 N m/s, 100 walks): relaxation / best time 0.995 (origin 3) and
+0.999 (origin 2) with the exact cone, 0.866 and 0.880 with the constant V_g,e (whose value is not a
+bound); best candidates within 0.03 % of each other; relaxation solve 0.2-0.35 s exact vs 0.35-0.5 s
+constant.
 
 Candidates (``round_candidates``)
 ---------------------------------
@@ -76,7 +111,11 @@ The paper's rounding: ``n_random_walks`` seeded random walks from ``s`` choose a
 probability proportional to its flow, never revisit a vertex and backtrack at dead ends (a randomised
 depth-first search over edges with :math:`y_e >` ``flow_tol``: the order of the untried outgoing edges at
 each vertex is a weighted random permutation), plus the greedy walk that always takes the largest flow.
-Sequences are deduplicated and ranked by their *exact* minimum travel time (``sequence_times``):
+Sequences are deduplicated. When there are more than ``n_exact_ranked`` (100) of them they are first
+pre-ranked by an upper bound on their time, the time through the relaxation's own transition points
+:math:`x'_e = z'_e / y_e` of the walk's edges (feasible for the sequence: :math:`x'_e \in P_u \cap
+P_v`); the greedy sequence is always kept. The survivors are ranked by their *exact* minimum travel time
+(``sequence_times``):
 
 .. math:: \min \sum_{k=1}^{K} t_k \ \text{ s.t. }\ \|x_k - x_{k-1} - W t_k\| \le V t_k,\
           x_0 = p_0,\ x_K = p_J,\ x_k \in P_{r_k}\cap P_{r_{k+1}}\ (0<k<K),
@@ -87,10 +126,11 @@ the sum of the optima). The best ``max_candidates`` are kept.
 
 from __future__ import annotations
 
+import heapq
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Literal, Sequence
 
@@ -103,6 +143,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from uamlit.params import Limits, Wind
 from uamlit.regions import Region
+
+__all__ = [
+    "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "Relaxation", "build_graph",
+    "ground_speed", "load_result", "plan", "round_candidates", "save_result", "segment_time",
+    "sequence_times", "shortest_free_path", "shortest_free_path_length", "solve_relaxation",
+]
 
 CostModel = Literal["exact", "constant"]
 
@@ -117,11 +163,14 @@ class GcsOptions:
     """Settings of the GCS planner."""
 
     #: Number of seeded random walks of the rounding (the greedy walk is added to them).
-    n_random_walks: int = 50
+    n_random_walks: int = 500
     #: Seed of the random walks.
     seed: int = 0
     #: Number of candidates kept (the paper's "top few").
     max_candidates: int = 5
+    #: Distinct sequences whose exact minimum time is computed; when the walks find more, they are
+    #: pre-ranked by the (upper-bound) time through the relaxation's transition points.
+    n_exact_ranked: int = 100
     #: ``"exact"``: wind cone cost of every piece; ``"constant"``: Eq. 21 with the per-edge V_g,e.
     cost_model: CostModel = "exact"
     #: Two regions are joined when their intersection area exceeds this, m².
@@ -133,6 +182,11 @@ class GcsOptions:
     #: Drop regions whose polygon lies inside another region (up to ``overlap_tol_m2`` of area) before
     #: building the graph; they add edges (and fractional flow splits) but no free space.
     prune_contained: bool = True
+    #: Join two regions only when their overlap also exceeds this fraction of the smaller region's area
+    #: (0 keeps every overlapping pair). Prunes the edges through thin slivers of overlap, which split the
+    #: relaxed flow without adding useful routes; ignored (every overlapping pair kept) when the pruning
+    #: would disconnect the start from the goal.
+    min_overlap_fraction: float = 0.05
     #: CVXPY solver name.
     solver: str = "CLARABEL"
 
@@ -141,10 +195,14 @@ class GcsOptions:
             raise ValueError("n_random_walks must be >= 0")
         if self.max_candidates < 1:
             raise ValueError("max_candidates must be >= 1")
+        if self.n_exact_ranked < self.max_candidates:
+            raise ValueError("n_exact_ranked must be >= max_candidates")
         if self.cost_model not in ("exact", "constant"):
             raise ValueError(f"unknown cost model {self.cost_model!r}: use 'exact' or 'constant'")
         if self.overlap_tol_m2 < 0 or self.contain_tol_m < 0 or self.flow_tol < 0:
             raise ValueError("tolerances must be non-negative")
+        if not (0 <= self.min_overlap_fraction < 1):
+            raise ValueError("min_overlap_fraction must be in [0, 1)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -420,8 +478,9 @@ def build_graph(
     pruned: tuple[int, ...] = ()
     if options.prune_contained and len(regions) > 1:
         drop = _contained_regions(polys, options.overlap_tol_m2)
-        # Never prune away the last region containing the start or the goal: containment only makes
-        # the bigger region contain them too, so this is automatic; keep the check cheap and explicit.
+        # Containment is up to overlap_tol_m2 of area: never drop a region holding the start or the goal.
+        drop &= ~np.array([bool(r.contains(start, options.contain_tol_m) or r.contains(goal, options.contain_tol_m))
+                           for r in regions])
         pruned = tuple(int(r.id) for r, d in zip(regions, drop) if d)
         regions = [r for r, d in zip(regions, drop) if not d]
         polys = polys[~drop]
@@ -439,14 +498,23 @@ def build_graph(
     a, b = a[upper], b[upper]
     area = shapely.area(shapely.intersection(polys[a], polys[b])) if len(a) else np.zeros(0)
     ok = area > options.overlap_tol_m2
-    a, b, area = a[ok], b[ok], area[ok]
     s_idx = np.flatnonzero(in_start)
     g_idx = np.flatnonzero(in_goal)
-    edges = np.concatenate([
-        np.stack([a, b], 1), np.stack([b, a], 1),
-        np.stack([np.full(len(s_idx), n), s_idx], 1),
-        np.stack([g_idx, np.full(len(g_idx), n + 1)], 1),
-    ]).astype(np.int64)
+
+    def edge_list(keep: NDArray[np.bool_]) -> NDArray[np.int64]:
+        return np.concatenate([
+            np.stack([a[keep], b[keep]], 1), np.stack([b[keep], a[keep]], 1),
+            np.stack([np.full(len(s_idx), n), s_idx], 1),
+            np.stack([g_idx, np.full(len(g_idx), n + 1)], 1),
+        ]).astype(np.int64)
+
+    if options.min_overlap_fraction > 0 and len(a):
+        areas = shapely.area(polys)
+        thick = ok & (area > options.min_overlap_fraction * np.minimum(areas[a], areas[b]))
+        if _connected(edge_list(thick), n):
+            ok = thick   # else: pruning would disconnect start and goal; keep every overlapping pair
+    a, b, area = a[ok], b[ok], area[ok]
+    edges = edge_list(np.ones(len(a), bool))
     overlap = np.concatenate([area, area, np.zeros(len(s_idx) + len(g_idx))])
 
     centroids = np.array([[c.x, c.y] for c in shapely.centroid(polys)]) if n else np.zeros((0, 2))
@@ -459,9 +527,27 @@ def build_graph(
     direction = np.where(dist[:, None] >= 1.0, vec / np.maximum(dist, 1e-12)[:, None], fallback)
     vg = ground_speed(direction, w, vmax)
     weight = np.where(edges[:, 0] == n, 0.0, dist / vg)
+    _check_connected(edges, n)
     return GcsGraph(tuple(regions), start, goal, edges, overlap, direction, vg, weight, centroids,
                     tuple(int(i) for i in s_idx), tuple(int(i) for i in g_idx), (float(w[0]), float(w[1])),
                     float(vmax), pruned)
+
+
+def _connected(edges: NDArray[np.int64], n: int) -> bool:
+    """Whether the sink ``n + 1`` is reachable from the source ``n``."""
+    import scipy.sparse.csgraph as csg
+
+    adj = sp.csr_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n + 2, n + 2))
+    reach = csg.breadth_first_order(adj, n, directed=True, return_predecessors=False)
+    return bool(np.any(reach == n + 1))
+
+
+def _check_connected(edges: NDArray[np.int64], n: int) -> None:
+    """Raise ``ValueError`` when no chain of overlapping regions joins the start to the goal (then the
+    relaxation is infeasible; typically the start or the goal is enclosed by obstacles)."""
+    if not _connected(edges, n):
+        raise ValueError("no chain of overlapping regions joins the start to the goal "
+                         "(the free space is disconnected between them at this altitude)")
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -478,12 +564,13 @@ class _Stacked:
     offset: NDArray[np.int64]
 
     @classmethod
-    def of(cls, regions: Sequence[Region]) -> "_Stacked":
+    def of(cls, regions: Sequence[Region], origin: NDArray[np.float64], unit_m: float) -> "_Stacked":
+        """Half-spaces in the scaled frame ``x' = (x - origin) / unit_m``: ``A x' <= (b - A origin) / unit_m``."""
         counts = np.array([len(r.b) for r in regions], dtype=np.int64)
         offset = np.concatenate([[0], np.cumsum(counts)])
         A = np.vstack([r.A for r in regions]) if regions else np.zeros((0, 2))
         b = np.concatenate([r.b for r in regions]) if regions else np.zeros(0)
-        return cls(A, b, offset)
+        return cls(A, (b - A @ origin) / unit_m, offset)
 
     def membership(self, region_of: NDArray[np.int64], n_cols: int, col_of: NDArray[np.int64]
                    ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
@@ -503,6 +590,12 @@ class _Stacked:
             shape=(rows_total, 2 * n_cols))
         B = sp.csr_matrix((self.b[src_rows], (r, cols)), shape=(rows_total, n_cols))
         return M, B
+
+
+#: Length unit of the conic programs, m. Coordinates are shifted to the start-goal midpoint and divided
+#: by this, and times are measured in units of ``_UNIT_M / V`` (so the airspeed is 1): EPSG:32118
+#: coordinates (~3e5 m) used as they are make Clarabel's problems badly scaled.
+_UNIT_M = 1000.0
 
 
 def _selector(idx: NDArray[np.int64], n_cols: int) -> sp.csr_matrix:
@@ -529,9 +622,13 @@ def solve_relaxation(graph: GcsGraph, options: GcsOptions | None = None) -> Rela
     is_src = tail == n
     is_snk = head == n + 1
     inner = ~is_src & ~is_snk
-    w = np.asarray(graph.wind)
     V = graph.max_airspeed_ms
-    st = _Stacked.of(graph.regions)
+    w = np.asarray(graph.wind) / V                      # scaled: airspeed 1
+    origin = 0.5 * (graph.start + graph.goal)
+    tau = _UNIT_M / V                                   # time unit, s
+    st = _Stacked.of(graph.regions, origin, _UNIT_M)
+    p0 = (graph.start - origin) / _UNIT_M
+    pJ = (graph.goal - origin) / _UNIT_M
     all_e = np.arange(m)
 
     y = cp.Variable(m, name="y")
@@ -550,9 +647,9 @@ def solve_relaxation(graph: GcsGraph, options: GcsOptions | None = None) -> Rela
     e_s, e_t = all_e[is_src], all_e[is_snk]
     Ps, Pt = _point_selector(e_s, m), _point_selector(e_t, m)
     Ss, St = _selector(e_s, m), _selector(e_t, m)
-    cons += [Ps @ z == sp.kron(Ss, graph.start.reshape(2, 1), format="csr") @ y,
-             Ps @ zp == sp.kron(Ss, graph.start.reshape(2, 1), format="csr") @ y,
-             Pt @ zp == sp.kron(St, graph.goal.reshape(2, 1), format="csr") @ y]
+    cons += [Ps @ z == sp.kron(Ss, p0.reshape(2, 1), format="csr") @ y,
+             Ps @ zp == sp.kron(Ss, p0.reshape(2, 1), format="csr") @ y,
+             Pt @ zp == sp.kron(St, pJ.reshape(2, 1), format="csr") @ y]
     # Flow (Eqs. 22-24) and continuity (Eq. 25) on region vertices.
     out_m = sp.csr_matrix((np.ones((~is_src).sum()), (tail[~is_src], e_tail)), shape=(n, m))
     in_m = sp.csr_matrix((np.ones((~is_snk).sum()), (head[~is_snk], all_e[~is_snk])), shape=(n, m))
@@ -564,9 +661,9 @@ def solve_relaxation(graph: GcsGraph, options: GcsOptions | None = None) -> Rela
     if options.cost_model == "exact":
         air = delta - cp.reshape(sp.kron(sp.identity(m, format="csr"), w.reshape(2, 1), format="csr") @ beta,
                                  (m, 2), order="C")
-        cons += [cp.SOC(V * beta, air, axis=1)]
+        cons += [cp.SOC(beta, air, axis=1)]
     else:
-        cons += [cp.SOC(cp.multiply(graph.ground_speed_ms, beta), delta, axis=1)]
+        cons += [cp.SOC(cp.multiply(graph.ground_speed_ms / V, beta), delta, axis=1)]
     prob = cp.Problem(cp.Minimize(cp.sum(beta)), cons)
     t0 = time.perf_counter()
     prob.solve(solver=options.solver)
@@ -576,9 +673,9 @@ def solve_relaxation(graph: GcsGraph, options: GcsOptions | None = None) -> Rela
     yv = np.clip(np.asarray(y.value, float), 0.0, 1.0)
     zpv = np.asarray(zp.value, float).reshape(m, 2)
     with np.errstate(invalid="ignore", divide="ignore"):
-        heads = np.where((yv > options.flow_tol)[:, None], zpv / yv[:, None], np.nan)
+        heads = np.where((yv > options.flow_tol)[:, None], origin + _UNIT_M * zpv / yv[:, None], np.nan)
     n_rows = sum(int(np.prod(c.shape)) if c.shape else 1 for c in cons)
-    return Relaxation(float(prob.value), str(prob.status), yv, np.asarray(beta.value, float), heads,
+    return Relaxation(tau * float(prob.value), str(prob.status), yv, tau * np.asarray(beta.value, float), heads,
                       options.cost_model, solve_time, 4 * m + 2 * m, n_rows)
 
 
@@ -615,7 +712,10 @@ def sequence_times(
     if P == 0:
         t = float(segment_time(goal - start, w, V))
         return np.full(len(seqs), t), [np.vstack([start, goal]) for _ in seqs]
-    st = _Stacked.of(regions)
+    origin = 0.5 * (start + goal)
+    st = _Stacked.of(regions, origin, _UNIT_M)
+    s0 = (start - origin) / _UNIT_M
+    sJ = (goal - origin) / _UNIT_M
     pt_off = np.concatenate([[0], np.cumsum(n_pts)])
     # Membership of each transition point in the two regions it joins.
     reg_of, col_of = [], []
@@ -640,22 +740,22 @@ def sequence_times(
             if pb >= 0:
                 rows.append(2 * k + d); cols.append(2 * pb + d); vals.append(1.0)  # noqa: E702
             else:
-                c[2 * k + d] += goal[d]
+                c[2 * k + d] += sJ[d]
             if pa >= 0:
                 rows.append(2 * k + d); cols.append(2 * pa + d); vals.append(-1.0)  # noqa: E702
             else:
-                c[2 * k + d] -= start[d]
+                c[2 * k + d] -= s0[d]
     D = sp.csr_matrix((vals, (rows, cols)), shape=(2 * K, 2 * P))
     x = cp.Variable(2 * P)
     t = cp.Variable(K)
-    Wk = sp.kron(sp.identity(K, format="csr"), w.reshape(2, 1), format="csr")
+    Wk = sp.kron(sp.identity(K, format="csr"), (w / V).reshape(2, 1), format="csr")
     air = cp.reshape(D @ x + c - Wk @ t, (K, 2), order="C")
     prob = cp.Problem(cp.Minimize(cp.sum(t)),
-                      [M @ x <= B @ np.ones(P), cp.SOC(V * t, air, axis=1)])
+                      [M @ x <= B @ np.ones(P), cp.SOC(t, air, axis=1)])
     prob.solve(solver=solver)
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         raise RuntimeError(f"fixed-sequence program failed: {prob.status}")
-    xv = np.asarray(x.value, float).reshape(P, 2)
+    xv = origin + _UNIT_M * np.asarray(x.value, float).reshape(P, 2)
     pts_all = np.vstack([xv, goal, start])  # index -2 -> goal, -1 -> start
     deltas = pts_all[seg_b] - pts_all[seg_a]
     # Recompute the times from the points with the closed form (exact for the returned path).
@@ -751,6 +851,19 @@ def round_candidates(
             raise RuntimeError("no region sequence joins the start to the goal")
         seen[tuple(int(heads[e]) for e in p[:-1])] = p
     seqs = list(seen)
+    n_unique = len(seqs)
+    if len(seqs) > options.n_exact_ranked:
+        # Pre-rank by an upper bound: the time through the relaxation's own transition points
+        # x'_e = z'_e / y_e of the walk's edges, which are feasible for the sequence (x'_e lies in
+        # P_u and P_v). The greedy walk's sequence (the first one) is always kept.
+        w = np.asarray(graph.wind)
+        ub = np.empty(len(seqs))
+        for i, sq in enumerate(seqs):
+            pts = np.vstack([graph.start, relaxation.head_points[seen[sq][1:-1]], graph.goal])
+            ub[i] = float(np.sum(segment_time(np.diff(pts, axis=0), w, graph.max_airspeed_ms)))
+        ub = np.nan_to_num(ub, nan=np.inf)
+        keep = sorted(range(1, len(seqs)), key=lambda i: (ub[i], len(seqs[i]), seqs[i]))
+        seqs = [seqs[0]] + [seqs[i] for i in keep[: options.n_exact_ranked - 1]]
     times, paths = sequence_times(graph.regions, seqs, graph.start, graph.goal, graph.wind,
                                   Limits(max_horizontal_speed_ms=graph.max_airspeed_ms), options.solver)
     # Ties (equal times to the microsecond, e.g. a sequence padded with a region the path merely
@@ -763,7 +876,7 @@ def round_candidates(
         cands.append(Candidate(
             tuple(int(graph.regions[r].id) for r in seqs[i]), float(times[i]), paths[i], rank,
             float(graph.weight_s[e].sum()), float(flow[e].min())))
-    return cands, len(seqs)
+    return cands, n_unique
 
 
 def _sequence_edges(graph: GcsGraph, seq: Sequence[int]) -> NDArray[np.int64]:
@@ -806,3 +919,85 @@ def plan(
         start=(float(graph.start[0]), float(graph.start[1])), goal=(float(graph.goal[0]), float(graph.goal[1])),
         options=options, n_unique_sequences=n_unique, relaxation_status=relax.status,
     )
+
+
+# ----------------------------------------------------------------------------------------------------
+# Reference: the exact obstacle-free shortest path (no wind), for validation
+# ----------------------------------------------------------------------------------------------------
+
+
+def _cross(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def shortest_free_path(
+    obstacles: Sequence[shapely.Geometry], bounds: shapely.Polygon, start: ArrayLike, goal: ArrayLike
+) -> tuple[float, NDArray[np.float64]]:
+    """Exact shortest path from ``start`` to ``goal`` inside ``bounds`` avoiding the obstacles' interiors:
+    (length m, polyline (k, 2)); ``(inf, empty)`` when the goal is not reachable.
+
+    Independent of the regions, for validating the planner. A shortest path is a polyline bending only
+    at reflex vertices of the free domain (convex obstacle corners, including where obstacles cross the
+    corridor boundary), and each of its segments is tangent to the obstacles at its end vertices. This
+    is A* (Euclidean heuristic: admissible and consistent, so the result is exact) over the visibility
+    graph of those vertices, built lazily: the neighbours of a vertex are found when it is expanded
+    (tangency first, cheap, then visibility: the segment is covered by the free domain).
+    """
+    a = np.asarray(start, float).reshape(2)
+    b = np.asarray(goal, float).reshape(2)
+    union = shapely.union_all(list(obstacles)) if len(obstacles) else shapely.Polygon()
+    free = shapely.geometry.polygon.orient(bounds.difference(union), 1.0) if not union.is_empty \
+        else shapely.geometry.polygon.orient(bounds, 1.0)
+    doms = [p for p in shapely.get_parts(free) if p.covers(shapely.Point(a))]
+    if not doms or not doms[0].covers(shapely.Point(b)):
+        return math.inf, np.zeros((0, 2))
+    dom = doms[0]
+    pts_l, e1_l, e2_l = [a[None], b[None]], [np.zeros((2, 2))], [np.zeros((2, 2))]
+    for ring in [dom.exterior, *dom.interiors]:  # free space on the left of every ring
+        v = np.asarray(ring.coords)[:-1]
+        prv, nxt = np.roll(v, 1, 0), np.roll(v, -1, 0)
+        k = _cross(v - prv, nxt - v) < 0  # right turn: reflex for the free space
+        pts_l.append(v[k])
+        e1_l.append(prv[k] - v[k])
+        e2_l.append(nxt[k] - v[k])
+    pts, e1, e2 = np.vstack(pts_l), np.vstack(e1_l), np.vstack(e2_l)
+    shapely.prepare(dom)
+
+    def tangent_at(i: NDArray[np.int64], d: NDArray[np.float64]) -> NDArray[np.bool_]:
+        # both boundary edges at vertex i on one side of the line with direction d (or i is an end point)
+        return (_cross(d, e1[i]) * _cross(d, e2[i]) >= -1e-9) | (i < 2)
+
+    dist = np.full(len(pts), np.inf)
+    dist[0] = 0.0
+    prev = np.full(len(pts), -1)
+    done = np.zeros(len(pts), bool)
+    heap = [(float(np.linalg.norm(b - a)), 0)]
+    while heap:
+        _, i = heapq.heappop(heap)
+        if done[i]:
+            continue
+        if i == 1:
+            chain = [1]
+            while chain[-1] != 0:
+                chain.append(int(prev[chain[-1]]))
+            return float(dist[1]), pts[chain[::-1]]
+        done[i] = True
+        js = np.flatnonzero(~done)
+        js = js[dist[i] + np.linalg.norm(pts[js] - pts[i], axis=1) < dist[js]]
+        d = pts[js] - pts[i]
+        js = js[tangent_at(np.full(len(js), i), d) & tangent_at(js, -d)]
+        lines = shapely.linestrings(np.stack([np.repeat(pts[i][None], len(js), 0), pts[js]], 1))
+        for j in js[shapely.covers(dom, lines)]:
+            nd = dist[i] + float(np.linalg.norm(pts[j] - pts[i]))
+            if nd < dist[j]:
+                dist[j] = nd
+                prev[j] = i
+                heapq.heappush(heap, (nd + float(np.linalg.norm(b - pts[j])), int(j)))
+    return math.inf, np.zeros((0, 2))
+
+
+def shortest_free_path_length(
+    obstacles: Sequence[shapely.Geometry], bounds: shapely.Polygon, start: ArrayLike, goal: ArrayLike
+) -> float:
+    """Length of :func:`shortest_free_path`, m."""
+    return shortest_free_path(obstacles, bounds, start, goal)[0]

@@ -85,7 +85,7 @@ __all__ = [
     "convex_pieces",
     "mvie",
     "mvie_cvxpy",
-    "chebyshev_center",
+    "polygon_moments",
     "halfspace_polygon",
     "grow_region",
     "decompose",
@@ -118,7 +118,7 @@ class IrisOptions:
     #: Radius of the initial disc at the seed, m (only the first set of separating lines uses it).
     initial_radius_m: float = 1.0
     #: Relative accuracy of the inscribed-ellipse area (barrier duality-gap bound).
-    mvie_tol: float = 1e-6
+    mvie_tol: float = 1e-5
     #: Newton-step limit of one inscribed-ellipse solve.
     mvie_max_newton: int = 300
     #: Seed-grid spacing, m; ``None`` uses :attr:`uamlit.params.CorridorOptions.max_seed_spacing_m`.
@@ -233,30 +233,17 @@ def convex_pieces(polygon: shapely.Polygon) -> list[FloatArray]:
         if len(ring) >= 3:
             return [ring]
     tris = shapely.get_parts(shapely.constrained_delaunay_triangles(polygon))
-    index: dict[tuple[float, float], int] = {}
-    pts: list[tuple[float, float]] = []
-    cycles: list[list[int]] = []
-    for tri in tris:
-        ring = _ring(tri.exterior.coords)
-        if len(ring) != 3:
-            continue
-        (x0, y0), (x1, y1), (x2, y2) = ring
-        area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-        if area2 == 0:
-            continue
-        if area2 < 0:
-            ring = ring[::-1]
-        cyc = []
-        for x, y in ring:
-            key = (float(x), float(y))
-            if key not in index:
-                index[key] = len(pts)
-                pts.append(key)
-            cyc.append(index[key])
-        cycles.append(cyc)
+    xy = shapely.get_coordinates(tris).reshape(-1, 4, 2)[:, :3]
+    area2 = ((xy[:, 1, 0] - xy[:, 0, 0]) * (xy[:, 2, 1] - xy[:, 0, 1])
+             - (xy[:, 2, 0] - xy[:, 0, 0]) * (xy[:, 1, 1] - xy[:, 0, 1]))
+    xy = xy[area2 != 0]
+    flip = area2[area2 != 0] < 0
+    xy[flip] = xy[flip][:, ::-1]
+    uniq, inv = np.unique(xy.reshape(-1, 2), axis=0, return_inverse=True)
+    cycles = inv.reshape(-1, 3).tolist()
+    pts = [(float(x), float(y)) for x, y in uniq]
     merged = _merge_convex(cycles, pts)
-    arr = np.asarray(pts, float)
-    return [arr[c] for c in merged]
+    return [uniq[c] for c in merged]
 
 
 @dataclass(frozen=True, eq=False)
@@ -308,10 +295,10 @@ class ConvexPieces:
         nxt = np.arange(len(verts), dtype=np.int64) + 1
         if len(parts):
             nxt[start[1:] - 1] = start[:-1]
-        center = np.array([v.mean(axis=0) for v in (verts[start[k]:start[k + 1]] for k in range(len(parts)))])
-        center = center.reshape(-1, 2)
+        center = np.zeros((len(parts), 2))
         radius = np.zeros(len(parts))
         if len(parts):
+            center = np.add.reduceat(verts, start[:-1], axis=0) / counts[:, None]
             dist = np.linalg.norm(verts - np.repeat(center, counts, axis=0), axis=1)
             radius = np.maximum.reduceat(dist, start[:-1]) * (1 + 1e-12) + _CIRCLE_MARGIN_M
         return cls(origin, verts, start, nxt, np.asarray(owners, dtype=np.int64), center, radius, n_polygons)
@@ -319,8 +306,15 @@ class ConvexPieces:
     def subset(self, keep: NDArray[np.bool_]) -> "ConvexPieces":
         """The pieces where ``keep`` is true (same origin)."""
         idx = np.flatnonzero(keep)
-        parts = [self.vertices[self.start[k]:self.start[k + 1]] + self.origin for k in idx]
-        return ConvexPieces._from_arrays(parts, list(self.owner[idx]), self.origin, self.n_polygons)
+        counts = self.counts[idx]
+        start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        offs = start[:-1]
+        vidx = np.arange(int(counts.sum()), dtype=np.int64) + np.repeat(self.start[idx] - offs, counts)
+        nxt = np.arange(len(vidx), dtype=np.int64) + 1
+        if len(idx):
+            nxt[start[1:] - 1] = start[:-1]
+        return ConvexPieces(self.origin, self.vertices[vidx], start, nxt, self.owner[idx], self.center[idx],
+                            self.radius[idx], self.n_polygons)
 
     def piece(self, k: int) -> FloatArray:
         """Vertices of piece ``k`` in the original (global) frame."""
@@ -352,103 +346,137 @@ class MvieResult:
         return float(math.pi * np.linalg.det(self.C))
 
 
-def chebyshev_center(A: ArrayLike, b: ArrayLike) -> tuple[FloatArray, float]:
-    """Centre and radius of the largest disc in ``{A x <= b}`` (rows of ``A`` normalised here), by LP."""
-    from scipy.optimize import linprog
+def polygon_moments(vertices: ArrayLike) -> tuple[float, FloatArray, FloatArray]:
+    """Area, centroid and covariance matrix (second central moment / area) of a CCW polygon."""
+    V = np.asarray(vertices, float)
+    ref = V.mean(axis=0)
+    P = V - ref
+    Q = np.roll(P, -1, axis=0)
+    cr = P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]
+    area = 0.5 * float(cr.sum())
+    if area <= 0:
+        raise ValueError("polygon has no interior")
+    c = ((P + Q) * cr[:, None]).sum(axis=0) / (6.0 * area)
+    x0, y0, x1, y1 = P[:, 0], P[:, 1], Q[:, 0], Q[:, 1]
+    ixx = float((cr * (x0 * x0 + x0 * x1 + x1 * x1)).sum()) / 12.0
+    iyy = float((cr * (y0 * y0 + y0 * y1 + y1 * y1)).sum()) / 12.0
+    ixy = float((cr * (x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0)).sum()) / 24.0
+    cov = np.array([[ixx, ixy], [ixy, iyy]]) / area - np.outer(c, c)
+    return area, ref + c, cov
 
-    A = np.asarray(A, float)
-    b = np.asarray(b, float)
-    norms = np.linalg.norm(A, axis=1)
-    x0 = np.zeros(2)
-    # Shift to a nearby point for conditioning: the least-squares point of the active-ish rows.
-    an, bn = A / norms[:, None], b / norms
-    res = linprog(c=[0.0, 0.0, -1.0], A_ub=np.hstack([an, np.ones((len(bn), 1))]), b_ub=bn - an @ x0,
-                  bounds=[(None, None), (None, None), (0, None)], method="highs")
-    if res.status != 0:
-        raise ValueError(f"polygon has no interior or is unbounded ({res.message})")
-    return x0 + res.x[:2], float(res.x[2])
+
+def _inertia_ellipse(A: FloatArray, b: FloatArray, x0: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The polygon's inertia ellipse ``C = 2 sqrt(cov)`` at its centroid (exact for an ellipse).
+
+    For a convex polygon it is within constant factors of the maximum inscribed ellipse (the centroid is
+    deep inside, the covariance has the right shape), which makes it a robust starting point even when
+    the seed touches the boundary."""
+    _, verts = halfspace_polygon(A, b, x0)
+    _, centre, cov = polygon_moments(verts)
+    ev, vec = np.linalg.eigh(cov)
+    ev = np.maximum(ev, 1e-24 * max(float(ev[-1]), 1e-300))
+    return (vec * (2.0 * np.sqrt(ev))) @ vec.T, centre
+
+
+_JS = np.array([1.0, -1.0, -1.0])
 
 
 def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float,
                   max_newton: int) -> tuple[FloatArray, FloatArray, int]:
-    """Barrier method in a normalised frame where the start is (C0, 0); returns (C, d, Newton steps)."""
+    """Barrier method in a normalised frame where the start is (C0, 0); returns (C, d, Newton steps).
+
+    With ``z = (C11, C12, C22, d1, d2)`` each constraint is a second-order cone on the affine image
+    ``v_i = (s_i, C a_i) = L_i z + (b_i, 0, 0)``, ``s_i = b_i - a_i.d``, with barrier
+    ``-log(v_i^T J v_i)``, ``J = diag(1, -1, -1)``. We minimise ``t (-log det C) + sum_i -log(v^T J v)``
+    for ``t = m, 6 m, 36 m, ...`` up to ``2 m / tol``. Each centring is damped Newton (step
+    ``1/(1+lambda)`` while the Newton decrement ``lambda >= 1/4``: it stays in the domain of the
+    self-concordant barrier; a back-tracking check guards against rounding); between values of ``t`` a
+    predictor step follows the central path's tangent, extrapolated linearly in ``1/t``.
+    """
+    from scipy.linalg.lapack import dposv
+
     m = len(b)
     a1, a2 = A[:, 0], A[:, 1]
-    zero = np.zeros(m)
-    ls = np.stack([zero, zero, zero, -a1, -a2], axis=1)
-    lu1 = np.stack([a1, a2, zero, zero, zero], axis=1)
-    lu2 = np.stack([zero, a1, a2, zero, zero], axis=1)
-    # K_i = L_i^T J L_i with J = diag(1, -1, -1): the constant part of each cone barrier's Hessian.
-    K = (ls[:, :, None] * ls[:, None, :] - lu1[:, :, None] * lu1[:, None, :]
-         - lu2[:, :, None] * lu2[:, None, :]).reshape(m, 25)
-    hess_d = np.array([[0.0, 0, 1], [0, -2, 0], [1, 0, 0]])
+    L3 = np.zeros((m, 3, 5))
+    L3[:, 0, 3], L3[:, 0, 4] = -a1, -a2
+    L3[:, 1, 0], L3[:, 1, 1] = a1, a2
+    L3[:, 2, 1], L3[:, 2, 2] = a1, a2
+    Lf = L3.reshape(3 * m, 5)
+    # K_i = L_i^T J L_i: the constant part of the i-th cone barrier's Hessian.
+    K = np.einsum("mki,k,mkj->mij", L3, _JS, L3).reshape(m, 25)
+    c = np.zeros(3 * m)
+    c[::3] = b
     z = np.array([C0[0, 0], C0[0, 1], C0[1, 1], 0.0, 0.0])
-    t = 1.0
-    t_final = 2.0 * m / tol
-    mu = 30.0
+    v = Lf @ z + c
+    V = v.reshape(m, 3)
+    w = (V * V) @ _JS
+    t = float(m)
+    t_final = max(t, 2.0 * m / tol)
+    mu = 6.0
     steps = 0
+    g0 = np.zeros(5)
+    hess = np.empty((5, 5))
 
-    def feasible(z: FloatArray) -> bool:
-        p, q, r, d1, d2 = z
-        s = b - a1 * d1 - a2 * d2
-        w = s * s - (p * a1 + q * a2) ** 2 - (q * a1 + r * a2) ** 2
-        return p > 0 and p * r - q * q > 0 and bool(np.all(s > 0)) and bool(np.all(w > 0))
+    def move(step: FloatArray, alpha: float) -> bool:
+        """Step by the largest of alpha, alpha/2, ... that keeps the iterate strictly feasible."""
+        nonlocal z, v, V, w
+        dv = Lf @ step
+        while alpha > 1e-14:
+            zn = z + alpha * step
+            vn = v + alpha * dv
+            Vn = vn.reshape(m, 3)
+            wn = (Vn * Vn) @ _JS
+            if zn[0] > 0 and zn[0] * zn[2] > zn[1] * zn[1] and vn[::3].min() > 0 and wn.min() > 0:
+                z, v, V, w = zn, vn, Vn, wn
+                return True
+            alpha *= 0.5
+        return False
 
     while True:
         final = t >= t_final
-        eps = 1e-10 if final else 1e-3
-        for _ in range(60):
-            p, q, r, d1, d2 = z
-            s = b - a1 * d1 - a2 * d2
-            u1 = p * a1 + q * a2
-            u2 = q * a1 + r * a2
-            w = s * s - u1 * u1 - u2 * u2
-            gs, g1, g2 = s / w, -u1 / w, -u2 / w
-            h = np.stack([g1 * a1, g1 * a2 + g2 * a1, g2 * a2, -gs * a1, -gs * a2], axis=1)
-            grad = -2.0 * h.sum(axis=0)
-            hess = (-2.0 * (1.0 / w) @ K).reshape(5, 5) + 4.0 * (h.T @ h)
-            D = p * r - q * q
-            dD = np.array([r, -2 * q, p])
-            grad[:3] -= t * dD / D
-            hess[:3, :3] += t * (np.outer(dD, dD) / (D * D) - hess_d / D)
-            try:
-                step = -np.linalg.solve(hess, grad)
-            except np.linalg.LinAlgError:
-                step = -np.linalg.lstsq(hess, grad, rcond=None)[0]
-            lam2 = float(-grad @ step)
+        eps = 1e-10 if final else 1e-2
+        stalled = False
+        while True:
+            G = V * _JS / w[:, None]
+            h = (G.reshape(3 * m, 1) * Lf).reshape(m, 3, 5).sum(axis=1)  # L_i^T J v_i / w_i
+            hess[:] = 4.0 * (h.T @ h) - 2.0 * ((1.0 / w) @ K).reshape(5, 5)
+            p, q, r = z[0], z[1], z[2]
+            iD = 1.0 / (p * r - q * q)
+            e0, e1, e2 = r * iD, -2.0 * q * iD, p * iD  # gradient of log det C over (p, q, r)
+            g0[0], g0[1], g0[2] = -e0, -e1, -e2
+            hess[:3, :3] += t * np.array([[e0 * e0, e0 * e1, e0 * e2 - iD],
+                                          [e1 * e0, e1 * e1 + 2.0 * iD, e1 * e2],
+                                          [e2 * e0 - iD, e2 * e1, e2 * e2]])
+            gt = t * g0 - 2.0 * h.sum(axis=0)
+            _, step, info = dposv(hess, -gt)
+            if info != 0:
+                step = np.linalg.lstsq(hess, -gt, rcond=None)[0]
+            lam2 = float(-gt @ step)
+            if lam2 <= 2.0 * eps or steps >= max_newton or stalled:
+                break
             steps += 1
-            if lam2 <= 2 * eps:
-                z = z + step
-                if not feasible(z):
-                    z = z - step
-                break
-            lam = math.sqrt(max(lam2, 0.0))
-            alpha = 1.0 if lam < 0.25 else 1.0 / (1.0 + lam)
-            znew = z + alpha * step
-            while not feasible(znew):
-                alpha *= 0.5
-                if alpha < 1e-12:
-                    znew = z
-                    break
-                znew = z + alpha * step
-            z = znew
-            if steps >= max_newton:
-                break
+            stalled = not move(step, 1.0 if lam2 < 0.0625 else 1.0 / (1.0 + math.sqrt(lam2)))
         if final or steps >= max_newton:
             break
-        t = min(t * mu, t_final)
+        t_next = min(t * mu, t_final)
+        _, dz, info = dposv(hess, g0)
+        if info == 0:
+            move(-(1.0 - t / t_next) * t * dz, 1.0)
+        t = t_next
     p, q, r, d1, d2 = z
     return np.array([[p, q], [q, r]]), np.array([d1, d2]), steps
 
 
 def mvie(A: ArrayLike, b: ArrayLike, C0: ArrayLike | None = None, d0: ArrayLike | None = None,
          tol: float = 1e-6, max_newton: int = 300) -> MvieResult:
-    """Maximum-area ellipse ``{C u + d : |u| <= 1}`` inscribed in the polygon ``{A x <= b}``.
+    """Maximum-area ellipse ``{C u + d : |u| <= 1}`` inscribed in the bounded polygon ``{A x <= b}``.
 
     ``max log det C`` s.t. ``|C a_i| + a_i.d <= b_i``, solved by the dedicated 5-variable barrier method
-    of the module docstring. ``(C0, d0)`` is an optional strictly feasible start (e.g. the previous IRIS
-    ellipse); if it is missing or infeasible, the Chebyshev centre's half-radius disc is used. Rows of
-    ``A`` need not be normalised. The area is accurate to about ``tol`` (relative).
+    of the module docstring. ``(C0, d0)`` is an optional start (e.g. the previous IRIS ellipse, shrunk
+    here to fit strictly); without ``C0``, or when ``C0`` barely fits, the polygon's inertia ellipse is
+    used, so a start touching the boundary costs nothing extra. ``d0`` alone only fixes the working
+    frame. Rows of ``A`` need not be normalised. The area is within about ``tol`` (relative) of the
+    optimum and the ellipse is strictly inside the polygon.
     """
     A = np.asarray(A, float)
     b = np.asarray(b, float)
@@ -456,32 +484,29 @@ def mvie(A: ArrayLike, b: ArrayLike, C0: ArrayLike | None = None, d0: ArrayLike 
     if np.any(norms == 0):
         raise ValueError("zero row in A")
     A, b = A / norms[:, None], b / norms
+    frame = np.zeros(2) if d0 is None else np.asarray(d0, float)
     start: tuple[FloatArray, FloatArray] | None = None
-    if d0 is not None:
-        d0 = np.asarray(d0, float)
-        s = b - A @ d0
-        if np.all(s > 0):
-            if C0 is None:
-                C0 = np.eye(2) * s.min()
-            C0 = np.asarray(C0, float)
-            C0 = 0.5 * (C0 + C0.T)
-            ev = np.linalg.eigvalsh(C0)
-            if ev[0] > 0:
-                reach = np.linalg.norm(A @ C0, axis=1)
-                ratio = float(np.min(s / reach))
-                scale = 0.9 * min(1.0, ratio)
-                if scale > 1e-9 and ev[0] * scale > 1e-12 * ev[1]:
-                    start = (C0 * scale, d0)
+    if C0 is not None and d0 is not None:
+        Cs = 0.5 * (np.asarray(C0, float) + np.asarray(C0, float).T)
+        s = b - A @ frame
+        ev = np.linalg.eigvalsh(Cs)
+        if np.all(s > 0) and ev[0] > 0:
+            ratio = float(np.min(s / np.linalg.norm(A @ Cs, axis=1)))
+            if ratio > 0.1:
+                start = (Cs * (0.9 * min(1.0, ratio)), frame)
     if start is None:
-        centre, radius = chebyshev_center(A, b)
-        if radius <= 0:
+        Cs, centre = _inertia_ellipse(A, b, frame)
+        s = b - A @ centre
+        if not np.all(s > 0):
             raise ValueError("polygon has an empty interior")
-        start = (0.5 * radius * np.eye(2), centre)
-    C0, d0 = start
-    L = math.sqrt(float(np.linalg.det(C0)))
-    bl = (b - A @ d0) / L
-    C, d, steps = _mvie_barrier(A, bl, C0 / L, tol, max_newton)
-    return MvieResult(C * L, d0 + d * L, steps)
+        ratio = float(np.min(s / np.linalg.norm(A @ Cs, axis=1)))
+        start = (Cs * (0.9 * min(1.0, ratio)), centre)
+    Cst, dst = start
+    L = math.sqrt(float(np.linalg.det(Cst)))
+    if not (L > 0 and math.isfinite(L)):
+        raise ValueError("polygon has an empty interior")
+    C, d, steps = _mvie_barrier(A, (b - A @ dst) / L, Cst / L, tol, max_newton)
+    return MvieResult(C * L, dst + d * L, steps)
 
 
 def mvie_cvxpy(A: ArrayLike, b: ArrayLike, solver: str = "CLARABEL") -> MvieResult:
@@ -492,15 +517,15 @@ def mvie_cvxpy(A: ArrayLike, b: ArrayLike, solver: str = "CLARABEL") -> MvieResu
     b = np.asarray(b, float)
     norms = np.linalg.norm(A, axis=1)
     A, b = A / norms[:, None], b / norms
-    x0, r = chebyshev_center(A, b)
-    scale = max(r, 1e-9)
+    _, verts = halfspace_polygon(A, b, np.zeros(2))
+    area, x0, _ = polygon_moments(verts)
+    scale = math.sqrt(area)  # work in a centred, unit-area frame for the solver's tolerances
     bl = (b - A @ x0) / scale
     C = cp.Variable((2, 2), PSD=True)
     d = cp.Variable(2)
-    cons = [cp.norm(A @ C, axis=1) + A @ d <= bl]
-    prob = cp.Problem(cp.Maximize(cp.log_det(C)), cons)
+    prob = cp.Problem(cp.Maximize(cp.log_det(C)), [cp.norm(A @ C, axis=1) + A @ d <= bl])
     prob.solve(solver=solver)
-    if C.value is None:
+    if C.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
         raise RuntimeError(f"CVXPY failed: {prob.status}")
     Cv = 0.5 * (C.value + C.value.T)
     return MvieResult(Cv * scale, x0 + d.value * scale, 0)
@@ -609,12 +634,42 @@ def _gather(pieces: ConvexPieces, idx: NDArray[np.int64]) -> tuple[NDArray[np.in
     return vidx, offs
 
 
+class _Pool:
+    """Admitted pieces: their vertices, exact whitened distances and closest edge points."""
+
+    def __init__(self) -> None:
+        self.p = np.zeros(0, dtype=np.int64)
+        self.V = np.zeros((0, 2))
+        self.offs = np.zeros(0, dtype=np.int64)
+        self.dist = np.zeros(0)
+        self.Q = np.zeros((0, 2))
+        self.q2 = np.zeros(0)
+
+    def add(self, p: NDArray[np.int64], V: FloatArray, offs: NDArray[np.int64], dist: FloatArray,
+            Q: FloatArray, q2: FloatArray) -> None:
+        if not len(self.p):
+            self.p, self.V, self.offs, self.dist, self.Q, self.q2 = p, V, offs, dist, Q, q2
+            return
+        self.offs = np.concatenate([self.offs, offs + len(self.V)])
+        self.p = np.concatenate([self.p, p])
+        self.V = np.concatenate([self.V, V])
+        self.dist = np.concatenate([self.dist, dist])
+        self.Q = np.concatenate([self.Q, Q])
+        self.q2 = np.concatenate([self.q2, q2])
+
+
 def _separating_planes(pieces: ConvexPieces, C: FloatArray, d: FloatArray, base_A: FloatArray,
-                       base_b: FloatArray, check_inside: bool) -> tuple[FloatArray, FloatArray, bool]:
+                       base_b: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
     """Deits & Tedrake's separating lines between the ellipse (C, d) and all pieces (local frame).
 
-    ``base_A x <= base_b`` (the corridor) cuts pieces off too. Returns the new rows and whether ``d``
-    was found inside a piece.
+    ``base_A x <= base_b`` (the corridor) cuts pieces off too. Returns the new rows ``(A, b)`` and
+    whether ``d`` lies inside or on a piece (then no rows are returned).
+
+    Visiting order: a first chunk of pieces with the smallest lower bounds ``lb`` on the whitened
+    distance is admitted; its pieces closer than the smallest ``lb`` outside the chunk become lines in
+    order of exact distance. All other pieces are then filtered against those lines (a piece beyond
+    a line of a closer piece is skipped, as in Deits' order) and the survivors join the pool, which is
+    processed in order of exact distance to the end.
     """
     n = pieces.n
     if n == 0:
@@ -623,116 +678,95 @@ def _separating_planes(pieces: ConvexPieces, C: FloatArray, d: FloatArray, base_
     sig_max = float(np.linalg.norm(C, 2))
     w_norm = float(np.linalg.norm(W, 2))
     rel = pieces.center - d
-    lb = np.maximum((np.linalg.norm(rel, axis=1) - pieces.radius) / sig_max,
+    lb = np.maximum((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - pieces.radius) / sig_max,
                     np.linalg.norm(rel @ W.T, axis=1) - pieces.radius * w_norm)
-    order = np.argsort(lb, kind="stable")
-    lb_sorted = lb[order]
     planes_A = list(base_A)
     planes_b = list(base_b)
-    n_base = len(planes_b)
     out_A: list[FloatArray] = []
     out_b: list[float] = []
-    # The pool: admitted, uncut, not yet used pieces, with their vertices and exact whitened distances.
-    pool_p = np.zeros(0, dtype=np.int64)
-    pool_v = np.zeros((0, 2))
-    pool_offs = np.zeros(0, dtype=np.int64)
-    pool_dist = np.zeros(0)
-    pool_vi = np.zeros(0, dtype=np.int64)  # flat vertex index (into pieces) of each pool vertex
-    pos = 0
-    chunk = _FIRST_CHUNK
-    inside_found = False
-    while True:
-        # --- admit the next chunk of pieces by lower bound
-        if pos < n:
-            new = order[pos:pos + chunk]
-            pos += len(new)
-            chunk *= 2
-            PA = np.asarray(planes_A)
-            PB = np.asarray(planes_b)
-            circ = pieces.center[new] @ PA.T - pieces.radius[new, None] >= PB
-            new = new[~circ.any(axis=1)]
-            if len(new):
-                vidx, offs = _gather(pieces, new)
-                V = pieces.vertices[vidx]
-                vals = np.minimum.reduceat(V @ PA.T, offs, axis=0)
-                keep = ~(vals >= PB).any(axis=1)
-                if not keep.all():
-                    new = new[keep]
-                    vidx, offs = _gather(pieces, new)
-                    V = pieces.vertices[vidx]
-            if len(new):
-                # exact whitened distance from d to each piece (closest point over its edges)
-                Y0 = (V - d) @ W.T
-                nx = pieces.nxt[vidx]
-                Y1 = (pieces.vertices[nx] - d) @ W.T
-                e = Y1 - Y0
-                ee = np.einsum("ij,ij->i", e, e)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    tt = np.where(ee > 0, -np.einsum("ij,ij->i", Y0, e) / ee, 0.0)
-                tt = np.clip(tt, 0.0, 1.0)
-                Q = Y0 + tt[:, None] * e
-                dist = np.sqrt(np.minimum.reduceat(np.einsum("ij,ij->i", Q, Q), offs))
-                if check_inside:
-                    maybe = lb[new] <= 0
-                    if maybe.any():
-                        cross = e[:, 0] * (-Y0[:, 1]) - e[:, 1] * (-Y0[:, 0])
-                        inside = np.minimum.reduceat(cross, offs) >= 0
-                        if (inside & maybe).any():
-                            inside_found = True
-                            return np.zeros((0, 2)), np.zeros(0), True
-                pool_offs = np.concatenate([pool_offs, offs + len(pool_v)])
-                pool_p = np.concatenate([pool_p, new])
-                pool_v = np.concatenate([pool_v, V])
-                pool_vi = np.concatenate([pool_vi, vidx])
-                pool_dist = np.concatenate([pool_dist, dist])
-        bound = lb_sorted[pos] if pos < n else np.inf
-        # --- turn pool pieces closer than every un-admitted piece into lines, nearest first
-        while len(pool_p):
-            j = int(np.argmin(pool_dist))
-            if pool_dist[j] > bound:
+    pool = _Pool()
+
+    def admit(new: NDArray[np.int64]) -> bool:
+        """Filter pieces ``new`` against the lines so far and add the survivors to the pool;
+        true if ``d`` is inside or on one of them."""
+        PA = np.asarray(planes_A)
+        PB = np.asarray(planes_b)
+        circ = pieces.center[new] @ PA.T - pieces.radius[new, None] >= PB
+        new = new[~circ.any(axis=1)]
+        if not len(new):
+            return False
+        vidx, offs = _gather(pieces, new)
+        V = pieces.vertices[vidx]
+        keep = ~(np.minimum.reduceat(V @ PA.T, offs, axis=0) >= PB).any(axis=1)
+        if not keep.all():
+            new = new[keep]
+            if not len(new):
+                return False
+            vidx, offs = _gather(pieces, new)
+            V = pieces.vertices[vidx]
+        # exact whitened distance from d to each piece: closest point of every edge, min per piece
+        Y0 = (V - d) @ W.T
+        e = (pieces.vertices[pieces.nxt[vidx]] - d) @ W.T - Y0
+        ee = np.einsum("ij,ij->i", e, e)
+        ye = np.einsum("ij,ij->i", Y0, e)
+        tt = np.clip(np.divide(-ye, ee, out=np.zeros_like(ee), where=ee > 0), 0.0, 1.0)
+        Q = Y0 + tt[:, None] * e
+        q2 = np.einsum("ij,ij->i", Q, Q)
+        dist = np.sqrt(np.minimum.reduceat(q2, offs))
+        maybe = lb[new] <= 0
+        if maybe.any():
+            # d inside (or on) a CCW convex piece: every edge has d on its left (cross >= 0)
+            cross = e[:, 1] * Y0[:, 0] - e[:, 0] * Y0[:, 1]
+            if (np.minimum.reduceat(cross, offs)[maybe] >= 0).any() or (dist[maybe] == 0).any():
+                return True
+        pool.add(new, V, offs, dist, Q, q2)
+        return False
+
+    def drain(bound: float) -> None:
+        """Turn pool pieces into lines, nearest first, while they are closer than ``bound``."""
+        if not len(pool.p):
+            return
+        dist = pool.dist.copy()
+        ends = np.append(pool.offs[1:], len(pool.V))
+        while True:
+            j = int(np.argmin(dist))
+            if not dist[j] <= bound:
                 break
-            o = pool_offs[j]
-            o_end = pool_offs[j + 1] if j + 1 < len(pool_offs) else len(pool_v)
-            Vj = pool_v[o:o_end]
-            Y0 = (Vj - d) @ W.T
-            Y1 = np.roll(Y0, -1, axis=0)
-            e = Y1 - Y0
-            ee = np.einsum("ij,ij->i", e, e)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                tt = np.where(ee > 0, -np.einsum("ij,ij->i", Y0, e) / ee, 0.0)
-            Q = Y0 + np.clip(tt, 0.0, 1.0)[:, None] * e
-            ystar = Q[int(np.argmin(np.einsum("ij,ij->i", Q, Q)))]
-            a = W.T @ ystar
-            na = float(np.linalg.norm(a))
-            if not np.isfinite(na) or na == 0.0:
-                # d on the piece's boundary: use the direction from d to the piece's centre
-                a = pieces.center[pool_p[j]] - d
-                na = float(np.linalg.norm(a))
-                if na == 0.0:
-                    return np.zeros((0, 2)), np.zeros(0), True
-            a = a / na
-            bj = float(np.min(Vj @ a))
+            o, o_end = pool.offs[j], ends[j]
+            ystar = pool.Q[o + int(np.argmin(pool.q2[o:o_end]))]
+            a = W.T @ ystar  # normal of the tangent line at ystar, mapped back from the whitened frame
+            a = a / math.hypot(a[0], a[1])
+            bj = float(np.min(pool.V[o:o_end] @ a))  # certified: every vertex of the piece is beyond
             out_A.append(a)
             out_b.append(bj)
             planes_A.append(a)
             planes_b.append(bj)
-            # drop every pool piece that lies entirely beyond the new line (the piece j itself included)
-            vals = np.minimum.reduceat(pool_v @ a, pool_offs)
-            cut = vals >= bj
+            cut = np.minimum.reduceat(pool.V @ a, pool.offs) >= bj
             cut[j] = True
-            if cut.any():
-                keep = ~cut
-                vkeep = np.repeat(keep, np.diff(np.append(pool_offs, len(pool_v))))
-                cnt = np.diff(np.append(pool_offs, len(pool_v)))[keep]
-                pool_p = pool_p[keep]
-                pool_dist = pool_dist[keep]
-                pool_v = pool_v[vkeep]
-                pool_vi = pool_vi[vkeep]
-                pool_offs = (np.cumsum(cnt) - cnt).astype(np.int64)
-        if pos >= n and not len(pool_p):
-            break
-    del n_base, inside_found
-    return (np.asarray(out_A).reshape(-1, 2), np.asarray(out_b, float), False)
+            dist[cut] = np.inf
+        keep = np.isfinite(dist)
+        if not keep.all():
+            cnt = (ends - pool.offs)[keep]
+            vkeep = np.repeat(keep, ends - pool.offs)
+            pool.p, pool.dist = pool.p[keep], pool.dist[keep]
+            pool.V, pool.Q, pool.q2 = pool.V[vkeep], pool.Q[vkeep], pool.q2[vkeep]
+            pool.offs = np.cumsum(cnt) - cnt
+
+    k = min(_FIRST_CHUNK, n)
+    if k < n:
+        part = np.argpartition(lb, k)
+        first, rest = part[:k], part[k:]
+        bound = float(lb[part[k]])
+    else:
+        first, rest, bound = np.arange(n), np.zeros(0, dtype=np.int64), np.inf
+    if admit(first):
+        return np.zeros((0, 2)), np.zeros(0), True
+    drain(bound)
+    if len(rest):
+        if admit(rest):
+            return np.zeros((0, 2)), np.zeros(0), True
+        drain(np.inf)
+    return np.asarray(out_A).reshape(-1, 2), np.asarray(out_b, float), False
 
 
 def grow_region(
@@ -765,7 +799,7 @@ def grow_region(
     best: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
     iterations = 0
     for it in range(options.max_iterations):
-        PA, PB, inside = _separating_planes(pcs, C, d, CA, Cb, check_inside=True)
+        PA, PB, inside = _separating_planes(pcs, C, d, CA, Cb)
         if inside:
             if it == 0:
                 raise ValueError(f"seed {seed.tolist()} is inside or on an obstacle")

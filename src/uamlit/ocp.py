@@ -65,7 +65,7 @@ from uamlit.geo import to_latlon
 from uamlit.params import G_MS2, Limits, Transcription, Vehicle, Wind
 from uamlit.regions import Region
 
-Scheme = Literal["euler", "trapezoid"]
+Scheme = Literal["euler", "trapezoid", "hermite-simpson"]
 NodeAllocation = Literal["equal", "time"]
 SegmentDurations = Literal["free", "shared"]
 
@@ -118,12 +118,16 @@ class OcpOptions:
     ``segment_durations="shared"``; the defaults are the better-measured ones, see the benchmark)."""
 
     #: Quadrature of the dynamics: ``"euler"`` (paper) or ``"trapezoid"``.
-    scheme: Scheme = "trapezoid"
+    scheme: Scheme = "hermite-simpson"
     #: Cruise nodes per segment: ``"equal"`` (paper: N_cr divided equally among the regions) or
     #: ``"time"`` (proportional to the guessed time spent in each segment; at least one each).
     node_allocation: NodeAllocation = "equal"
     #: ``"free"``: every cruise segment has its own duration; ``"shared"``: one step for all cruise.
     segment_durations: SegmentDurations = "free"
+    #: With ``segment_durations="free"``: the first and the last this many cruise intervals get their
+    #: own durations, so that the low-speed turn from the hover heading (into the wind) towards the
+    #: route can be resolved by short steps. 0 disables it.
+    end_refinement: int = 0
     #: Cruise airspeed of the initial guess as a fraction of V_l,max.
     guess_speed_fraction: float = 0.9
     #: Vertical airspeed of the initial guess as a fraction of V_v,max.
@@ -132,6 +136,9 @@ class OcpOptions:
     guess_accel_ms2: float = 1.0
     #: Numerical guard on the turn rate |omega|, rad/s (inactive above ~2 m/s airspeed).
     max_turn_rate_rads: float = 1.0
+    #: Weight of the quadratic penalty on consecutive control differences (mean of squares, controls
+    #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
+    control_smoothing: float = 0.0
     #: IPOPT print level.
     print_level: int = 0
     #: Extra IPOPT options as (name, value) pairs, e.g. (("mu_strategy", "adaptive"),).
@@ -161,8 +168,10 @@ class Trajectory:
 
     ``phase[k]`` is the phase of the interval that *starts* at node ``k`` (the last node is
     ``"descent"``); the two phase-change nodes are shared by both phases (see the module docstring).
-    Between nodes the controls are held (``scheme="euler"``) or linear (``"trapezoid"``), which is how
-    :mod:`uamlit.verify` re-simulates them.
+    Between nodes the controls are held (``scheme="euler"``), linear (``"trapezoid"``) or quadratic
+    through node, midpoint, node (``"hermite-simpson"``, whose midpoints are included as points: then
+    points ``2q, 2q+1, 2q+2`` form collocation interval ``q``), which is how :mod:`uamlit.verify`
+    re-simulates them.
     """
 
     t_s: NDArray[np.float64]
@@ -402,19 +411,47 @@ class _Nlp:
         return np.asarray(sol["x"], float).ravel(), dict(solver.stats())
 
 
-def _quadrature(scheme: Scheme, x: ca.SX, f: ca.SX, dt: ca.SX) -> ca.SX:
-    """Defect ``x_{k+1} - x_k - dt_k * (f_k  or  (f_k + f_{k+1}) / 2)``."""
+def points_per_interval(scheme: str) -> int:
+    """Collocation points per interval beyond the left node: 2 for Hermite-Simpson (midpoint + node),
+    1 otherwise. A phase of ``n`` intervals has ``points_per_interval * n + 1`` points."""
+    if scheme == "hermite-simpson":
+        return 2
+    if scheme in ("euler", "trapezoid"):
+        return 1
+    raise ValueError(f"unknown scheme {scheme!r}")
+
+
+def _quadrature(scheme: str, x: ca.SX, f: ca.SX, dt: ca.SX) -> ca.SX:
+    """Dynamics defects over intervals of lengths ``dt`` (one per interval).
+
+    * Euler: ``x_{k+1} - x_k - dt_k f_k``;
+    * trapezoid: ``x_{k+1} - x_k - dt_k (f_k + f_{k+1}) / 2``;
+    * Hermite-Simpson (separated form; ``x`` holds node, midpoint, node, ...):
+      ``x_{k+1} - x_k - dt_k (f_k + 4 f_m + f_{k+1}) / 6`` and
+      ``x_m - (x_k + x_{k+1}) / 2 - dt_k (f_k - f_{k+1}) / 8``.
+    """
     if scheme == "euler":
         return x[1:] - x[:-1] - dt * f[:-1]
     if scheme == "trapezoid":
         return x[1:] - x[:-1] - dt * 0.5 * (f[:-1] + f[1:])
+    if scheme == "hermite-simpson":
+        n = (x.shape[0] - 1) // 2
+        i0, im, i1 = list(range(0, 2 * n, 2)), list(range(1, 2 * n, 2)), list(range(2, 2 * n + 1, 2))
+        simpson = x[i1] - x[i0] - dt * (f[i0] + 4 * f[im] + f[i1]) / 6
+        hermite = x[im] - 0.5 * (x[i0] + x[i1]) - dt * (f[i0] - f[i1]) / 8
+        return ca.vertcat(simpson, hermite)
     raise ValueError(f"unknown scheme {scheme!r}")
 
 
-def _quad_sum(scheme: Scheme, f: ca.SX, dt: ca.SX) -> ca.SX:
+def _quad_sum(scheme: str, f: ca.SX, dt: ca.SX) -> ca.SX:
+    """The matching quadrature of ``integral f dt`` (energy)."""
     if scheme == "euler":
         return ca.sum1(dt * f[:-1])
-    return ca.sum1(dt * 0.5 * (f[:-1] + f[1:]))
+    if scheme == "trapezoid":
+        return ca.sum1(dt * 0.5 * (f[:-1] + f[1:]))
+    n = (f.shape[0] - 1) // 2
+    i0, im, i1 = list(range(0, 2 * n, 2)), list(range(1, 2 * n, 2)), list(range(2, 2 * n + 1, 2))
+    return ca.sum1(dt * (f[i0] + 4 * f[im] + f[i1]) / 6)
 
 
 @dataclass(frozen=True)
@@ -422,12 +459,16 @@ class _CruiseSpec:
     """Cruise layout: nodes per segment, per-segment half-spaces (or None), circles (or None) and the
     initial guess at the cruise nodes."""
 
-    seg_nodes: tuple[int, ...]
+    seg_nodes: tuple[int, ...]       # intervals per segment
     regions: tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...] | None
     circles: NDArray[np.float64] | None
-    guess_xy: NDArray[np.float64]
-    guess_dt: NDArray[np.float64]   # per cruise interval
+    guess_xy: NDArray[np.float64]   # at every collocation point
+    guess_dt: NDArray[np.float64]   # per point-to-point step
     guess_seg_durations: NDArray[np.float64]
+    #: Intervals per duration block (``segment_durations="free"``): the segments, with the first and
+    #: last ``end_refinement`` intervals of the cruise split off as blocks of their own.
+    block_nodes: tuple[int, ...] = ()
+    guess_block_durations: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
 
 def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, options: OcpOptions,
@@ -444,20 +485,33 @@ def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, 
         seg_nodes = _allocate(n_cruise, seg_t)
     else:
         raise ValueError(f"unknown node allocation {options.node_allocation!r}")
+    m = points_per_interval(options.scheme)
     times = [np.array([0.0])]
     for j in range(n_seg):
-        times.append(np.linspace(t_knots[j], t_knots[j + 1], seg_nodes[j] + 1)[1:])
+        times.append(np.linspace(t_knots[j], t_knots[j + 1], m * seg_nodes[j] + 1)[1:])
     t_nodes = np.concatenate(times)
     xy = prof.point(prof.s_of_t(t_nodes))
     # Pin the segment ends exactly on the guess path's vertices (they lie in the intersections).
-    ends = np.concatenate([[0], np.cumsum(seg_nodes)])
+    ends = np.concatenate([[0], np.cumsum(m * np.asarray(seg_nodes))])
     xy[ends] = path
     hs = None
     if regions is not None:
         if len(regions) != n_seg:
             raise ValueError(f"{len(regions)} regions but the guess path has {n_seg} pieces")
         hs = tuple((np.asarray(r.A, float), np.asarray(r.b, float)) for r in regions)
-    return _CruiseSpec(tuple(seg_nodes), hs, circles, xy, np.diff(t_nodes), seg_t)
+    blocks: list[int] = []
+    block_t: list[float] = []
+    e = max(int(options.end_refinement), 0)
+    for j, (nj, tj) in enumerate(zip(seg_nodes, seg_t)):
+        parts = [nj]
+        if e and j == 0 and parts[-1] > e + 1:
+            parts = [e, parts[-1] - e]
+        if e and j == n_seg - 1 and parts[-1] > e + 1:
+            parts = parts[:-1] + [parts[-1] - e, e]
+        blocks += parts
+        block_t += [tj * p_ / nj for p_ in parts]
+    return _CruiseSpec(tuple(seg_nodes), hs, circles, xy, np.diff(t_nodes), seg_t, tuple(blocks),
+                       np.asarray(block_t))
 
 
 def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, options: OcpOptions
@@ -490,6 +544,7 @@ def _vertical_guess(h_from: float, h_to: float, n: int, problem: OcpProblem, opt
     ``dh = dt (n - 1) v``."""
     veh, wind = problem.vehicle, problem.wind
     v = math.copysign(options.guess_vertical_fraction * problem.limits.max_vertical_speed_ms, h_to - h_from)
+    n = points_per_interval(options.scheme) * n   # point-to-point steps
     dt = abs(h_to - h_from) / ((n - 1) * abs(v))
     vv = np.full(n + 1, v)
     vv[0] = vv[-1] = 0.0
@@ -513,8 +568,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     t_build = time.perf_counter()
     veh, lim, wind, tr = problem.vehicle, problem.limits, problem.wind, problem.transcription
     scheme = options.scheme
-    if scheme not in ("euler", "trapezoid"):
-        raise ValueError(f"unknown scheme {scheme!r}")
+    m = points_per_interval(scheme)
     if options.segment_durations not in ("free", "shared"):
         raise ValueError(f"unknown segment_durations {options.segment_durations!r}")
     na, nd = tr.n_ascent, tr.n_descent
@@ -538,24 +592,31 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     h_scale = max(abs(hc - h0), abs(hc - hf), 1.0)
 
     nlp = _Nlp()
-    # ---- vertical phases ------------------------------------------------------------------------
+
+    def rate_limits(u: ca.SX, rate: float, dt_pt: ca.SX, scale: float) -> None:
+        d = u[1:] - u[:-1]
+        nlp.constrain(d - rate * dt_pt, -np.inf, 0.0, scale)
+        nlp.constrain(d + rate * dt_pt, 0.0, np.inf, scale)
+
+    # ---- vertical phases (n intervals, m n + 1 points) -------------------------------------------
     def vertical(prefix: str, g: dict[str, Any], n: int, h_start: float, h_end: float, sign: float):
+        npt = m * n + 1
         vv_lb, vv_ub = (0.0, lim.max_vertical_speed_ms) if sign > 0 else (-lim.max_vertical_speed_ms, 0.0)
         # Interior altitudes need no bounds: the sign of V_v makes h monotone. (Bounding them would put
         # the first Euler node, h_1 = h_0 + dt * 0, on its bound: a degenerate KKT system.)
-        h_lb = np.full(n + 1, -np.inf)
-        h_ub = np.full(n + 1, np.inf)
+        h_lb = np.full(npt, -np.inf)
+        h_ub = np.full(npt, np.inf)
         h_lb[0] = h_ub[0] = h_start
         h_lb[-1] = h_ub[-1] = h_end
-        vv_lbv = np.full(n + 1, vv_lb)
-        vv_ubv = np.full(n + 1, vv_ub)
+        vv_lbv = np.full(npt, vv_lb)
+        vv_ubv = np.full(npt, vv_ub)
         vv_lbv[[0, -1]] = vv_ubv[[0, -1]] = 0.0
-        h = nlp.var(f"{prefix}_h", n + 1, h_scale, g["h"], h_lb, h_ub)
-        vv = nlp.var(f"{prefix}_vv", n + 1, lim.max_vertical_speed_ms, g["vv"], vv_lbv, vv_ubv)
-        T = nlp.var(f"{prefix}_T", n + 1, mg, g["T"], 0.0)
-        th = nlp.var(f"{prefix}_theta", n + 1, th_max, g["theta"], -th_max, th_max)
-        vi = nlp.var(f"{prefix}_vi", n + 1, vh_ref, g["vi"], 0.0)
-        c = nlp.var(f"{prefix}_c", n + 1, p_max, g["c"], 0.0)
+        h = nlp.var(f"{prefix}_h", npt, h_scale, g["h"], h_lb, h_ub)
+        vv = nlp.var(f"{prefix}_vv", npt, lim.max_vertical_speed_ms, g["vv"], vv_lbv, vv_ubv)
+        T = nlp.var(f"{prefix}_T", npt, mg, g["T"], 0.0)
+        th = nlp.var(f"{prefix}_theta", npt, th_max, g["theta"], -th_max, th_max)
+        vi = nlp.var(f"{prefix}_vi", npt, vh_ref, g["vi"], 0.0)
+        c = nlp.var(f"{prefix}_c", npt, p_max, g["c"], 0.0)
         dur = nlp.var(f"{prefix}_dur", 1, t_ref, g["duration"], 1e-3)
         dt = dur / n
         vl = vw
@@ -568,54 +629,55 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, p_max)
         P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
         nlp.constrain(P, -np.inf, p_max, p_max)
-        dth = th[1:] - th[:-1]
-        nlp.constrain(dth - thd_max * dt, -np.inf, 0.0, th_max)
-        nlp.constrain(dth + thd_max * dt, 0.0, np.inf, th_max)
+        rate_limits(th, thd_max, dur / (m * n), th_max)
         return dict(T=T, th=th, vi=vi, dur=dur, dt=dt, P=P)
 
     A = vertical("as", ga, na, h0, hc, +1.0)
     D = vertical("de", gd, nd, hc, hf, -1.0)
 
-    # ---- cruise ---------------------------------------------------------------------------------
+    # ---- cruise (nc intervals, m nc + 1 points) ---------------------------------------------------
     n_seg = len(seg_nodes)
+    npc = m * nc + 1
     xy0 = spec.guess_xy
-    e_lb = np.full(nc + 1, -np.inf)
-    e_ub = np.full(nc + 1, np.inf)
+    e_lb = np.full(npc, -np.inf)
+    e_ub = np.full(npc, np.inf)
     n_lb, n_ub = e_lb.copy(), e_ub.copy()
     e_lb[0] = e_ub[0] = problem.origin_xy[0]
     n_lb[0] = n_ub[0] = problem.origin_xy[1]
     e_lb[-1] = e_ub[-1] = problem.destination_xy[0]
     n_lb[-1] = n_ub[-1] = problem.destination_xy[1]
-    E = nlp.var("cr_east", nc + 1, L, xy0[:, 0], e_lb, e_ub)
-    N = nlp.var("cr_north", nc + 1, L, xy0[:, 1], n_lb, n_ub)
+    E = nlp.var("cr_east", npc, L, xy0[:, 0], e_lb, e_ub)
+    N = nlp.var("cr_north", npc, L, xy0[:, 1], n_lb, n_ub)
     psi_end = psi_w + 2 * math.pi * round((gc["psi"][-1] - psi_w) / (2 * math.pi))
-    psi_lb = np.full(nc + 1, -np.inf)
-    psi_ub = np.full(nc + 1, np.inf)
+    psi_lb = np.full(npc, -np.inf)
+    psi_ub = np.full(npc, np.inf)
     psi_lb[0] = psi_ub[0] = psi_w
     psi_lb[-1] = psi_ub[-1] = psi_end
-    psi = nlp.var("cr_psi", nc + 1, 1.0, gc["psi"], psi_lb, psi_ub)
-    vl_lb = np.zeros(nc + 1)
-    vl_ub = np.full(nc + 1, lim.max_horizontal_speed_ms)
+    psi = nlp.var("cr_psi", npc, 1.0, gc["psi"], psi_lb, psi_ub)
+    vl_lb = np.zeros(npc)
+    vl_ub = np.full(npc, lim.max_horizontal_speed_ms)
     vl_lb[[0, -1]] = vl_ub[[0, -1]] = vw
-    vl = nlp.var("cr_vl", nc + 1, lim.max_horizontal_speed_ms, gc["vl"], vl_lb, vl_ub)
-    T = nlp.var("cr_T", nc + 1, mg, gc["T"], 0.0)
-    th = nlp.var("cr_theta", nc + 1, th_max, gc["theta"], -th_max, th_max)
-    ph_lb = np.full(nc + 1, -ph_max)
-    ph_ub = np.full(nc + 1, ph_max)
+    vl = nlp.var("cr_vl", npc, lim.max_horizontal_speed_ms, gc["vl"], vl_lb, vl_ub)
+    T = nlp.var("cr_T", npc, mg, gc["T"], 0.0)
+    th = nlp.var("cr_theta", npc, th_max, gc["theta"], -th_max, th_max)
+    ph_lb = np.full(npc, -ph_max)
+    ph_ub = np.full(npc, ph_max)
     ph_lb[[0, -1]] = ph_ub[[0, -1]] = 0.0
-    ph = nlp.var("cr_phi", nc + 1, ph_max, gc["phi"], ph_lb, ph_ub)
-    vi = nlp.var("cr_vi", nc + 1, vh_ref, gc["vi"], 0.0)
-    c = nlp.var("cr_c", nc + 1, p_max, gc["c"], 0.0)
-    om = nlp.var("cr_omega", nc + 1, options.max_turn_rate_rads, gc["omega"], -options.max_turn_rate_rads,
+    ph = nlp.var("cr_phi", npc, ph_max, gc["phi"], ph_lb, ph_ub)
+    vi = nlp.var("cr_vi", npc, vh_ref, gc["vi"], 0.0)
+    c = nlp.var("cr_c", npc, p_max, gc["c"], 0.0)
+    om = nlp.var("cr_omega", npc, options.max_turn_rate_rads, gc["omega"], -options.max_turn_rate_rads,
                  options.max_turn_rate_rads)
     if options.segment_durations == "free":
-        dur = nlp.var("cr_dur", n_seg, t_ref, spec.guess_seg_durations, 1e-3)
-        dt = ca.vertcat(*[ca.repmat(dur[j] / seg_nodes[j], seg_nodes[j], 1) for j in range(n_seg)])
+        blocks = spec.block_nodes
+        dur = nlp.var("cr_dur", len(blocks), t_ref, spec.guess_block_durations, 1e-3)
+        dt = ca.vertcat(*[ca.repmat(dur[j] / blocks[j], blocks[j], 1) for j in range(len(blocks))])
         cruise_time = ca.sum1(dur)
     else:
         dur = nlp.var("cr_dur", 1, t_ref, float(np.sum(spec.guess_dt)), 1e-3)
         dt = ca.repmat(dur / nc, nc, 1)
         cruise_time = dur
+    dt_pt = ca.vertcat(*[ca.repmat(dt[k] / m, m, 1) for k in range(nc)]) if m > 1 else dt
     ve, vn = dyn.planar_velocity(vl, psi, wind)
     al = dyn.horizontal_acceleration(T, th, ph, vl, veh)
     nlp.eq(_quadrature(scheme, E, ve, dt), L)
@@ -629,29 +691,41 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     nlp.constrain(c - dyn.climb_power_w(T, th, vl, 0.0), 0.0, np.inf, p_max)
     Pc = dyn.power_from_parts_w(T, vi, th, vl, 0.0, c, veh)
     nlp.constrain(Pc, -np.inf, p_max, p_max)
-    for ang, rate, sc in ((th, thd_max, th_max), (ph, phd_max, ph_max)):
-        d = ang[1:] - ang[:-1]
-        nlp.constrain(d - rate * dt, -np.inf, 0.0, sc)
-        nlp.constrain(d + rate * dt, 0.0, np.inf, sc)
-    # phase changes: the shared nodes carry the same controls
-    for a_, b_, sc in ((A["T"][-1], T[0], mg), (A["th"][-1], th[0], th_max), (A["vi"][-1], vi[0], vh_ref),
-                       (T[-1], D["T"][0], mg), (th[-1], D["th"][0], th_max), (vi[-1], D["vi"][0], vh_ref)):
+    rate_limits(th, thd_max, dt_pt, th_max)
+    rate_limits(ph, phd_max, dt_pt, ph_max)
+    # Phase changes: the shared nodes carry the same controls. (v_i is then equal on both sides by its
+    # own residual; an extra v_i continuity row would make the Jacobian rank-deficient.)
+    for a_, b_, sc in ((A["T"][-1], T[0], mg), (A["th"][-1], th[0], th_max),
+                       (T[-1], D["T"][0], mg), (th[-1], D["th"][0], th_max)):
         nlp.eq(a_ - b_, sc)
     # obstacles
     if spec.regions is not None:
+        # Segment j: its points k0..k0+m nj inside region j. A transition point gets the rows of both
+        # regions, without duplicates (IRIS regions share the corridor's sides; a repeated active row
+        # would make the constraint Jacobian rank-deficient).
         k0 = 0
+        prev: tuple[NDArray, NDArray] | None = None
         for (Aj, bj), nj in zip(spec.regions, seg_nodes):
-            pts = ca.horzcat(E[k0:k0 + nj + 1], N[k0:k0 + nj + 1])
-            nlp.constrain(ca.mtimes(pts, ca.DM(Aj.T)) - ca.repmat(ca.DM(bj).T, nj + 1, 1), -np.inf, 0.0, L)
-            k0 += nj
+            first = k0
+            last = k0 + m * nj
+            if prev is not None:
+                keep = _rows_not_in(Aj, bj, *prev)
+                pt = ca.horzcat(E[k0], N[k0])
+                nlp.constrain(ca.mtimes(pt, ca.DM(Aj[keep].T)) - ca.DM(bj[keep]).T, -np.inf, 0.0, L)
+                first = k0 + 1
+            pts = ca.horzcat(E[first:last + 1], N[first:last + 1])
+            nlp.constrain(ca.mtimes(pts, ca.DM(Aj.T)) - ca.repmat(ca.DM(bj).T, last + 1 - first, 1),
+                          -np.inf, 0.0, L)
+            prev = (Aj, bj)
+            k0 = last
     if spec.circles is not None and len(spec.circles):
         circ = np.asarray(spec.circles, float)
         nci = circ.shape[0]
-        beta0 = _separating_angles(xy0, circ)
-        beta = nlp.var("cr_beta", (nc, nci), 1.0, beta0)
-        cx = ca.repmat(ca.DM(circ[:, 0]).T, nc, 1)
-        cy = ca.repmat(ca.DM(circ[:, 1]).T, nc, 1)
-        r = ca.repmat(ca.DM(circ[:, 2]).T, nc, 1)
+        npieces = npc - 1
+        beta = nlp.var("cr_beta", (npieces, nci), 1.0, _separating_angles(xy0, circ))
+        cx = ca.repmat(ca.DM(circ[:, 0]).T, npieces, 1)
+        cy = ca.repmat(ca.DM(circ[:, 1]).T, npieces, 1)
+        r = ca.repmat(ca.DM(circ[:, 2]).T, npieces, 1)
         cb, sb = ca.cos(beta), ca.sin(beta)
         for ee, nn in ((E[:-1], N[:-1]), (E[1:], N[1:])):
             dist = cb * (ca.repmat(ee, 1, nci) - cx) + sb * (ca.repmat(nn, 1, nci) - cy) - r
@@ -665,17 +739,42 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
              "ipopt.print_level": options.print_level, "ipopt.sb": "yes", "print_time": False,
              "record_time": True}
     ipopt.update({f"ipopt.{k}": v for k, v in options.ipopt_options})
+    # Control smoothing: the transcribed t_F does not depend on how the controls vary *between* nodes
+    # (e.g. thrust alternating about the same mean), so the NLP can have near-free "ringing"
+    # directions; an optional tiny quadratic penalty on consecutive control differences picks the
+    # smooth representative. Its effect on t_F is measured in the benchmark.
+    w = options.control_smoothing
+    objective = t_f / t_ref
+    if w > 0:
+        reg = 0
+        n_diffs = 0
+        for u_, sc in ((A["T"], mg), (T, mg), (D["T"], mg), (A["th"], th_max), (th, th_max), (D["th"], th_max),
+                       (ph, ph_max)):
+            d_ = (u_[1:] - u_[:-1]) / sc
+            reg += ca.sumsqr(d_)
+            n_diffs += d_.shape[0]
+        objective = objective + w * reg / n_diffs
     build_s = time.perf_counter() - t_build
-    x, stats = nlp.solve(t_f / t_ref, ipopt)
+    x, stats = nlp.solve(objective, ipopt)
     status = str(stats.get("return_status", "unknown"))
     converged = status in CONVERGED_STATUSES
-    ipopt_s = float(stats.get("t_wall_total", stats.get("t_wall_solver", float("nan"))))
+    ipopt_s = float(stats.get("t_wall_total", float("nan")))
     ft = float(nlp.value(x, "as_dur")[0] + np.sum(nlp.value(x, "cr_dur")) + nlp.value(x, "de_dur")[0])
     record = SolveRecord(label, nc, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
                          nlp.nx, nlp.ng, ft if converged else float("nan"))
     if not converged:
         return record, None
-    return record, _assemble(nlp, x, problem, seg_nodes, options)
+    return record, _assemble(nlp, x, problem, spec.block_nodes, options)
+
+
+def _rows_not_in(A: NDArray[np.float64], b: NDArray[np.float64], A_prev: NDArray[np.float64],
+                 b_prev: NDArray[np.float64], tol: float = 1e-6) -> NDArray[np.bool_]:
+    """Mask of the rows of ``(A, b)`` that are not (numerically) rows of ``(A_prev, b_prev)``."""
+    if len(A_prev) == 0:
+        return np.ones(len(A), bool)
+    da = np.abs(A[:, None, :] - A_prev[None, :, :]).max(axis=-1)
+    db = np.abs(b[:, None] - b_prev[None, :]) / np.maximum(1.0, np.abs(b[:, None]))
+    return ~np.any((da < tol) & (db < tol), axis=1)
 
 
 def _separating_angles(xy: NDArray[np.float64], circles: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -694,28 +793,49 @@ def _separating_angles(xy: NDArray[np.float64], circles: NDArray[np.float64]) ->
     return np.arctan2(v[..., 1], v[..., 0])
 
 
+def cumulative_integral(t: NDArray[np.float64], f: NDArray[np.float64], scheme: str) -> NDArray[np.float64]:
+    """``int_0^t f`` at every point with the quadrature of ``scheme`` (rectangle, trapezoid, or Simpson
+    per node-midpoint-node triple, the midpoints by the quadratic through the triple)."""
+    dt = np.diff(t)
+    if scheme == "euler":
+        return np.concatenate([[0.0], np.cumsum(dt * f[:-1])])
+    if scheme == "trapezoid":
+        return np.concatenate([[0.0], np.cumsum(dt * 0.5 * (f[:-1] + f[1:]))])
+    out = np.zeros_like(f)
+    for q in range((len(t) - 1) // 2):
+        i = 2 * q
+        h = t[i + 2] - t[i]
+        f0, fm, f1 = f[i], f[i + 1], f[i + 2]
+        out[i + 1] = out[i] + h * (5 * f0 + 8 * fm - f1) / 24
+        out[i + 2] = out[i] + h * (f0 + 4 * fm + f1) / 6
+    return out
+
+
 def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes: Sequence[int],
               options: OcpOptions) -> Trajectory:
-    """Per-node arrays of the solution; derived quantities from :mod:`uamlit.dynamics` (exact ``max`` and
-    root-found ``v_i``, not the NLP's epigraph and decision variable)."""
+    """Per-point arrays of the solution (nodes, and midpoints for Hermite-Simpson); derived quantities from
+    :mod:`uamlit.dynamics` (exact ``max`` and root-found ``v_i``, not the NLP's epigraph and decision
+    variable)."""
     veh, wind = problem.vehicle, problem.wind
     tr = problem.transcription
-    na, nd = tr.n_ascent, tr.n_descent
+    m = points_per_interval(options.scheme)
+    na, nd = m * tr.n_ascent, m * tr.n_descent          # point-to-point steps
     val = lambda k: nlp.value(x, k)  # noqa: E731
     vw, psi_w = dyn.hover_airspeed(wind), dyn.hover_heading(wind)
     hc = problem.cruise_altitude_m
-    nc = int(sum(seg_nodes))
     dur_c = val("cr_dur")
     if options.segment_durations == "free":
-        dt_c = np.concatenate([np.full(n, d / n) for n, d in zip(seg_nodes, dur_c)])
+        dt_c = np.concatenate([np.full(m * n, d / (m * n)) for n, d in zip(seg_nodes, dur_c)])
     else:
-        dt_c = np.full(nc, dur_c[0] / nc)
+        n_all = m * int(sum(seg_nodes))
+        dt_c = np.full(n_all, dur_c[0] / n_all)
+    nc = dt_c.size
     ta, td = val("as_dur")[0], val("de_dur")[0]
     t = np.concatenate([np.arange(na + 1) * ta / na,
                         ta + np.cumsum(dt_c),
                         ta + dt_c.sum() + np.arange(1, nd + 1) * td / nd])
     phase = np.array(["ascent"] * na + ["cruise"] * nc + ["descent"] * (nd + 1))
-    # ascent nodes 0..na-1 | cruise nodes 0..nc-1 | descent nodes 0..nd
+    # ascent points 0..na-1 | cruise points 0..nc-1 | descent points 0..nd
     alt = np.concatenate([val("as_h")[:-1], np.full(nc, hc), val("de_h")])
     vv = np.concatenate([val("as_vv")[:-1], np.zeros(nc), val("de_vv")])
     east = np.concatenate([np.full(na, problem.origin_xy[0]), val("cr_east")[:-1],
@@ -731,11 +851,7 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes:
     T = np.maximum(T, 0.0)
     vi = dyn.induced_velocity(T, th, vl, vv, veh)
     P = dyn.power_w(T, vi, th, vl, vv, veh)
-    dt = np.diff(t)
-    if options.scheme == "euler":
-        e = np.concatenate([[0.0], np.cumsum(dt * P[:-1])])
-    else:
-        e = np.concatenate([[0.0], np.cumsum(dt * 0.5 * (P[:-1] + P[1:]))])
+    e = cumulative_integral(t, P, options.scheme)
     ge, gn = dyn.planar_velocity(vl, psi, wind)
     lat, lon = to_latlon(east, north)
     return Trajectory(

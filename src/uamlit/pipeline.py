@@ -6,7 +6,9 @@ against the data and hands results from one stage to the next.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable
 
 import geopandas as gpd
 import numpy as np
@@ -78,3 +80,231 @@ def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, para
 def run_bl1(prepared: Prepared) -> BL1Result:
     s = prepared.scenario
     return bl1(s.distance_m, s.origin_elev_m, s.dest_elev_m, s.altitude_m, prepared.params.bl1)
+
+
+# --------------------------------------------------------------------------------------------------
+# Planning one scenario with one method
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlanConfig:
+    """Everything that decides a plan besides the scenario and the data (defaults: the paper's)."""
+
+    params: Params = field(default_factory=Params)
+    #: Cruise interval counts tried (default: ``params.transcription.n_cruise``).
+    n_cruise: tuple[int, ...] | None = None
+    #: Candidate polygon sequences kept by the GCS planner.
+    n_candidates: int = 5
+    #: Seed of the randomized rounding.
+    seed: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """The outcome of one method on one scenario, with every stage's result it produced."""
+
+    method: str
+    status: str  # "ok", "dnc" or "failed_verification"
+    prepared: Prepared
+    runtime_s: float
+    flight_time_s: float | None
+    bl1: BL1Result | None = None
+    decomposition: Any = None
+    gcs: Any = None
+    ocp: Any = None
+    verification: Any = None
+    lower_bound_s: float | None = None
+    stage_times_s: dict = field(default_factory=dict)
+
+    @property
+    def trajectory(self):
+        return None if self.ocp is None else self.ocp.trajectory
+
+    def summary(self) -> dict:
+        """The content of ``summary.json``."""
+        s = self.prepared.scenario
+        out: dict[str, Any] = {
+            "method": self.method,
+            "status": self.status,
+            "flight_time_s": _r(self.flight_time_s),
+            "runtime_s": _r(self.runtime_s),
+            "n_obstacles": self.prepared.obstacles.count,
+            "distance_km": round(s.distance_m / 1000.0, 4),
+            "origin": {"lat": s.origin_lat, "lon": s.origin_lon, "elev_m": s.origin_elev_m},
+            "dest": {"lat": s.dest_lat, "lon": s.dest_lon, "elev_m": s.dest_elev_m},
+            "altitude_m": s.altitude_m,
+            "half_width_m": self.prepared.corridor.half_width_m,
+            "stage_times_s": {k: _r(v) for k, v in self.stage_times_s.items()},
+        }
+        if self.bl1 is not None:
+            out["phases_s"] = {"ascent": self.bl1.ascent_s, "cruise": self.bl1.cruise_s, "descent": self.bl1.descent_s}
+        if self.decomposition is not None:
+            out["n_regions"] = len(self.decomposition.regions)
+            out["coverage"] = _r(self.decomposition.coverage, 4)
+        if self.gcs is not None:
+            out["n_candidates"] = len(self.gcs.candidates)
+            out["relaxation_value_s"] = _r(self.gcs.relaxation_value_s)
+            out["best_candidate_s"] = _r(self.gcs.best_time_s)
+        if self.ocp is not None:
+            out["ipopt_time_s"] = _r(self.ocp.ipopt_time_s)
+            out["n_solves"] = len(self.ocp.records)
+            out["best_solve"] = self.ocp.best_label
+            out["solves"] = [asdict(r) for r in self.ocp.records]
+            traj = self.ocp.trajectory
+            out["energy_MJ"] = _r(float(traj.energy_MJ[-1])) if traj is not None else None
+        if self.lower_bound_s is not None:
+            out["lower_bound_s"] = _r(self.lower_bound_s)
+            out["gap_pct"] = (_r(100.0 * (self.flight_time_s - self.lower_bound_s) / self.lower_bound_s, 2)
+                              if self.flight_time_s is not None else None)
+        if self.verification is not None:
+            v = self.verification
+            out["verification"] = {
+                "passed": bool(v.passed), "collision_free": not v.enters_obstacle,
+                "min_clearance_m": _r(v.min_clearance_m), "max_bound_violation": _r(_max_violation(v), 6),
+                "max_drift_m": _r(v.max_drift_m), "max_alt_drift_m": _r(v.max_alt_drift_m),
+                "failures": list(v.failures),
+            }
+        return out
+
+    def row(self) -> dict:
+        """One flat row of the results table."""
+        s = self.summary()
+        v = s.get("verification", {})
+        return {
+            "status": s["status"], "flight_time_s": s["flight_time_s"], "runtime_s": s["runtime_s"],
+            "ipopt_time_s": s.get("ipopt_time_s"), "n_solves": s.get("n_solves"),
+            "n_obstacles": s["n_obstacles"], "n_regions": s.get("n_regions"),
+            "lower_bound_s": s.get("lower_bound_s"), "gap_pct": s.get("gap_pct"), "energy_MJ": s.get("energy_MJ"),
+            "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
+            "max_bound_violation": v.get("max_bound_violation"), "max_drift_m": v.get("max_drift_m"),
+            "distance_km": s["distance_km"],
+        }
+
+
+def _r(x, nd: int = 3):
+    return None if x is None else round(float(x), nd)
+
+
+def _max_violation(v) -> float:
+    return max((b.max_violation for b in v.bounds), default=0.0)
+
+
+def ocp_problem(prepared: Prepared):
+    from uamlit.ocp import OcpProblem
+
+    s, p = prepared.scenario, prepared.params
+    return OcpProblem(
+        origin_xy=prepared.corridor.start, destination_xy=prepared.corridor.goal,
+        origin_elevation_m=s.origin_elev_m, destination_elevation_m=s.dest_elev_m, cruise_altitude_m=s.altitude_m,
+        vehicle=p.vehicle, limits=p.limits, wind=p.wind, transcription=p.transcription,
+    )
+
+
+def decompose_regions(prepared: Prepared):
+    """IRIS on the corridor's free space (chapter 2)."""
+    from uamlit.iris import IrisOptions, decompose
+
+    return decompose(prepared.obstacles.polygons, prepared.corridor,
+                     IrisOptions(seed_spacing_m=prepared.params.corridor.max_seed_spacing_m))
+
+
+def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
+    """The GCS planner on the regions (chapter 3)."""
+    from dataclasses import replace
+
+    from uamlit.gcs import GcsOptions, plan as gcs_plan
+
+    opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
+    return gcs_plan(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.params.wind,
+                    prepared.params.limits, opts)
+
+
+def _verify(prepared: Prepared, trajectory):
+    from uamlit.verify import verify
+
+    p = prepared.params
+    return verify(trajectory, prepared.obstacles.polygons, p.vehicle, p.limits, p.wind)
+
+
+def lower_bound(prepared: Prepared) -> float:
+    """The scenario's lower bound on the flight time (:mod:`uamlit.bounds`) over the exact shortest
+    obstacle-free cruise path (:mod:`uamlit.visibility`)."""
+    from uamlit.bounds import lower_bound_s
+    from uamlit.visibility import shortest_path
+
+    sp = shortest_path(prepared.obstacles.polygons, prepared.start_xy, prepared.goal_xy)
+    return lower_bound_s(ocp_problem(prepared), sp.length_m)
+
+
+def plan(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, method: str = "gcs-ocp",
+         config: PlanConfig | None = None, progress: Callable[[str], None] | None = None) -> PlanResult:
+    """Plan one flight with ``method`` (``bl1``, ``gcs-ocp`` or ``d-ocp``) and verify it."""
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
+    config = config or PlanConfig()
+    say = progress or (lambda _msg: None)
+    t0 = time.perf_counter()
+    times: dict[str, float] = {}
+    prepared = prepare(scenario, buildings, config.params)
+    times["obstacles"] = time.perf_counter() - t0
+    say(f"{prepared.obstacles.count} obstacles at {scenario.altitude_m:g} m")
+    return METHODS[method](prepared, config, say, t0, times)
+
+
+def _plan_bl1(prepared, config, say, t0, times) -> PlanResult:
+    b = run_bl1(prepared)
+    return PlanResult("bl1", "ok", prepared, time.perf_counter() - t0, b.flight_time_s, bl1=b, stage_times_s=times)
+
+
+def _finish(method, prepared, ocp_result, t0, times, say, **stages) -> PlanResult:
+    verification, status, flight = None, ocp_result.status, None
+    if ocp_result.ok:
+        tv = time.perf_counter()
+        verification = _verify(prepared, ocp_result.trajectory)
+        times["verification"] = time.perf_counter() - tv
+        status = "ok" if verification.passed else "failed_verification"
+        flight = ocp_result.flight_time_s
+        say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")
+    return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
+                      verification=verification, stage_times_s=times, **stages)
+
+
+def _plan_gcs_ocp(prepared, config, say, t0, times) -> PlanResult:
+    from uamlit.ocp import run_gcs_ocp
+
+    ts = time.perf_counter()
+    dec = decompose_regions(prepared)
+    times["iris"] = time.perf_counter() - ts
+    say(f"IRIS: {len(dec.regions)} regions, coverage {100 * dec.coverage:.1f} % ({times['iris']:.2f} s)")
+    ts = time.perf_counter()
+    g = plan_candidates(prepared, dec, config)
+    times["gcs"] = time.perf_counter() - ts
+    say(f"GCS: {len(g.candidates)} candidates, best {g.best_time_s:.1f} s ({times['gcs']:.2f} s)")
+    ts = time.perf_counter()
+    n_cr = config.n_cruise or prepared.params.transcription.n_cruise
+    res = run_gcs_ocp(ocp_problem(prepared), dec.regions, g.candidates, n_cr)
+    times["ocp"] = time.perf_counter() - ts
+    say(f"OCP: {len(res.records)} solves, {res.status}, {res.flight_time_s:.1f} s ({times['ocp']:.2f} s)")
+    out = _finish("gcs-ocp", prepared, res, t0, times, say, decomposition=dec, gcs=g)
+    return _with_bound(out, lower_bound(prepared))
+
+
+def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
+    from uamlit.ocp import circles_from_polygons, run_d_ocp
+
+    ts = time.perf_counter()
+    circles = circles_from_polygons(list(prepared.obstacles.gdf.geometry.values))
+    n_cr = config.n_cruise or prepared.params.transcription.n_cruise
+    res = run_d_ocp(ocp_problem(prepared), circles, n_cr)
+    times["ocp"] = time.perf_counter() - ts
+    say(f"D-OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
+    out = _finish("d-ocp", prepared, res, t0, times, say)
+    return _with_bound(out, lower_bound(prepared))
+
+
+def _with_bound(result: PlanResult, lb: float) -> PlanResult:
+    from dataclasses import replace
+
+    return replace(result, lower_bound_s=lb)
+
+
+METHODS: dict[str, Callable[..., PlanResult]] = {"bl1": _plan_bl1, "gcs-ocp": _plan_gcs_ocp, "d-ocp": _plan_d_ocp}

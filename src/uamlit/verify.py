@@ -10,7 +10,7 @@ Three checks, none of which trusts the NLP:
    columns, with the model quantities (accelerations, induced velocity, power, energy) recomputed from
    the states and controls by :mod:`uamlit.dynamics`; each reported with its largest violation.
 3. **Re-simulation.** The solved controls (held between nodes for ``scheme="euler"``, linear for
-   ``"trapezoid"``, i.e. as the transcription assumed) are integrated with ``scipy.integrate.solve_ivp``
+   ``"trapezoid"``, quadratic for ``"hermite-simpson"``, i.e. as the transcription assumed) are integrated with ``scipy.integrate.solve_ivp``
    (adaptive DOP853, ``rtol`` ~1e-8), interval by interval, from the initial state of each phase: the
    vertical phases with Eq. 7, the cruise with the paper's own latitude/longitude equations (Eq. 8,
    sphere of radius ``R_e + h``). The largest horizontal distance (m) between the re-simulated and the
@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 
 from uamlit import dynamics as dyn
 from uamlit.geo import to_latlon, to_planar
-from uamlit.ocp import Trajectory
+from uamlit.ocp import Trajectory, cumulative_integral
 from uamlit.params import Limits, Vehicle, Wind
 
 
@@ -127,10 +127,7 @@ def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits, wind: Wind,
     a_l = np.where(cru, dyn.horizontal_acceleration(T, th, phi, vl, vehicle), 0.0)
     vi = dyn.induced_velocity(np.maximum(T, 0.0), th, vl, vv, vehicle)
     P = dyn.power_w(np.maximum(T, 0.0), vi, th, vl, vv, vehicle)
-    if traj.scheme == "euler":
-        energy = float(np.sum(dt * P[:-1]))
-    else:
-        energy = float(np.sum(dt * 0.5 * (P[:-1] + P[1:])))
+    energy = float(cumulative_integral(traj.t_s, P, traj.scheme)[-1])
     ge, gn = dyn.planar_velocity(vl, psi, wind)
     ground = np.hypot(ge, gn)
     pos = dt > 0
@@ -182,8 +179,22 @@ def check_obstacles(traj: Trajectory, obstacle_polygons: Sequence[shapely.Geomet
     return float(np.min(dist)), int(np.sum(entered))
 
 
-def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, hold: bool):
+def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str):
+    """Controls on point interval ``k`` as the transcription assumed them: held (Euler), linear
+    (trapezoid) or the quadratic through node, midpoint, node (Hermite-Simpson)."""
+    if scheme == "hermite-simpson":
+        i = k - (k % 2)
+        ta, tm, tb = t_nodes[i], t_nodes[i + 1], t_nodes[i + 2]
+
+        def uq(t: float) -> list[float]:
+            la = (t - tm) * (t - tb) / ((ta - tm) * (ta - tb))
+            lm = (t - ta) * (t - tb) / ((tm - ta) * (tm - tb))
+            lb = (t - ta) * (t - tm) / ((tb - ta) * (tb - tm))
+            return [la * v[i] + lm * v[i + 1] + lb * v[i + 2] for v in values]
+
+        return uq
     t0, t1 = t_nodes[k], t_nodes[k + 1]
+    hold = scheme == "euler"
 
     def u(t: float) -> list[float]:
         if hold:
@@ -198,15 +209,17 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
                ) -> dict[str, NDArray[np.float64]]:
     """Re-simulate the solved controls. Returns per-node arrays ``alt`` (vertical phases re-simulated,
     cruise copied), ``east_ll, north_ll`` (cruise from the lat/lon equations, projected back to
-    EPSG:32118) and ``east_pl, north_pl`` (cruise from the planar equations); NaN where not simulated."""
+    EPSG:32118), ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise from the planar equations) and ``vv``;
+    NaN where not simulated."""
     o = options or VerifyOptions()
     t = traj.t_s
     n = t.size
-    hold = traj.scheme == "euler"
+    scheme = traj.scheme
     th, phi = np.radians(traj.pitch_deg), np.radians(traj.roll_deg)
     T = traj.thrust_N
     vl_n = traj.airspeed_h_ms
-    out = {k: np.full(n, np.nan) for k in ("alt", "east_ll", "north_ll", "east_pl", "north_pl")}
+    out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl", "psi_pl",
+                                           "vl_pl")}
     m = vehicle.mass_kg
     phases = traj.phase
     k = 0
@@ -220,7 +233,7 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
             y = np.array([traj.alt_m[k], traj.airspeed_v_ms[k]])
             out["alt"][k] = y[0]
             for j in range(k, k_end):
-                u = _control_fn(t, [T, th], j, hold)
+                u = _control_fn(t, [T, th], j, scheme)
                 vlj = float(vl_n[j])
 
                 def rhs(tt, yy, u=u, vlj=vlj):
@@ -229,7 +242,7 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
 
                 if t[j + 1] > t[j]:
                     y = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol).y[:, -1]
-                out["alt"][j + 1] = y[0]
+                out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
         else:
             h = float(traj.alt_m[k])
             lat0, lon0 = math.radians(traj.lat[k]), math.radians(traj.lon[k])
@@ -239,7 +252,7 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
             out["east_ll"][k], out["north_ll"][k] = traj.east_m[k], traj.north_m[k]
             out["east_pl"][k], out["north_pl"][k] = traj.east_m[k], traj.north_m[k]
             for j in range(k, k_end):
-                u = _control_fn(t, [T, th, phi], j, hold)
+                u = _control_fn(t, [T, th, phi], j, scheme)
 
                 def common(tt, psi, vl, u=u):
                     Tj, thj, phj = u(tt)
@@ -263,6 +276,7 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
                 e, nn = to_planar(math.degrees(y_ll[0]), math.degrees(y_ll[1]))
                 out["east_ll"][j + 1], out["north_ll"][j + 1] = float(e), float(nn)
                 out["east_pl"][j + 1], out["north_pl"][j + 1] = y_pl[0], y_pl[1]
+                out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl[2], y_pl[3]
                 out["alt"][j + 1] = h
         k = k_end
     return out

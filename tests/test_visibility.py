@@ -1,0 +1,66 @@
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import dijkstra
+
+from uamlit.visibility import shortest_path
+
+
+def _brute_force(polys, start, goal):
+    """Full visibility graph over every vertex, no pruning: the reference."""
+    nodes = [start, goal] + [v for p in polys for v in np.asarray(p.exterior.coords)[:-1]]
+    nodes = np.asarray(nodes, float)
+    shrunk = shapely.union_all([p.buffer(-1e-6) for p in polys])
+    n = len(nodes)
+    w = np.full((n, n), np.inf)
+    for i in range(n):
+        for j in range(i + 1, n):
+            seg = shapely.LineString([nodes[i], nodes[j]])
+            if not seg.intersects(shrunk):
+                w[i, j] = w[j, i] = np.hypot(*(nodes[j] - nodes[i]))
+    w[~np.isfinite(w)] = 0
+    return dijkstra(w, indices=0)[1]
+
+
+@st.composite
+def fields(draw):
+    rng = np.random.default_rng(draw(st.integers(0, 10_000)))
+    polys = []
+    for _ in range(draw(st.integers(1, 6))):
+        cx, cy = rng.uniform(100, 900), rng.uniform(-200, 200)
+        kind = rng.integers(3)
+        w, h = rng.uniform(20, 120), rng.uniform(20, 160)
+        if kind == 0:
+            p = shapely.box(cx - w, cy - h, cx + w, cy + h)
+        elif kind == 1:  # an L shape (not convex)
+            p = shapely.box(cx - w, cy - h, cx + w, cy + h).difference(shapely.box(cx, cy, cx + w + 1, cy + h + 1))
+        else:
+            p = shapely.Point(cx, cy).buffer(w, quad_segs=3)
+        polys.append(p)
+    union = shapely.union_all(polys)
+    polys = list(getattr(union, "geoms", [union]))
+    return [p for p in polys if p.geom_type == "Polygon" and not p.interiors]
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(fields())
+def test_matches_brute_force_visibility_graph(polys):
+    start, goal = np.array([0.0, 1.0]), np.array([1000.0, -1.0])
+    if any(p.buffer(-1e-6).contains(shapely.Point(x)) for p in polys for x in (start, goal)):
+        return
+    sp = shortest_path(polys, start, goal)
+    assert sp.length_m == pytest.approx(_brute_force(polys, start, goal), rel=1e-9)
+    assert sp.length_m >= np.hypot(*(goal - start)) - 1e-9
+    line = shapely.LineString(sp.path)
+    assert not line.intersects(shapely.union_all([p.buffer(-1e-5) for p in polys]))
+
+
+def test_straight_line_when_free_and_detour_when_blocked():
+    assert shortest_path([], (0, 0), (10, 0)).length_m == pytest.approx(10)
+    wall = shapely.box(4, -3, 6, 3)
+    sp = shortest_path([wall], (0, 0), (10, 0))
+    assert sp.length_m == pytest.approx(2 * np.hypot(4, 3) + 2)
+    with pytest.raises(ValueError, match="inside obstacle"):
+        shortest_path([wall], (5, 0), (10, 0))
