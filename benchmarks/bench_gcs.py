@@ -7,6 +7,11 @@ buildings): the graph size, the relaxation value, the best candidate's time, the
 the stage timings, for both cost models and a few options; and, without wind, the best candidate's
 length against the exact obstacle-free shortest path (visibility graph). Target: graph + relaxation +
 candidates in at most 3 s for the hardest corridor.
+
+The first corridor, (40.7680, -73.9819) to JFK at 136 m, has no plan: with the 25 m lateral buffers its
+start lies in a pocket of free space enclosed by buildings taller than 86 m (the benchmark reports this
+from the exact shortest-path search, independently of the regions). The hardest feasible corridors are
+the scenario origins 2-4 (75, 76 and 67 IRIS regions; 632-886 directed edges after pruning).
 """
 
 from __future__ import annotations
@@ -35,8 +40,12 @@ JFK = (40.63972, -73.77889)
 CORRIDORS = {
     # The brief's "hardest" corridor: at 136 m its start is enclosed by buffered buildings (see output).
     "midtown (40.7680,-73.9819)": (40.7680, -73.9819),
-    "origin 3 Upper West Side": (40.79436, -73.96227),
+    # data/scenarios.csv origins (Table III), all at 136 m.
+    "origin 1 Greenpoint": (40.72531, -73.93393),
     "origin 2 Chelsea": (40.74383, -73.99838),
+    "origin 3 Upper West Side": (40.79436, -73.96227),
+    "origin 4 Morningside Heights": (40.80197, -73.9582),
+    "origin 5 Concourse": (40.8254, -73.92008),
 }
 
 
@@ -54,7 +63,7 @@ def main() -> None:
         "default (exact cost)": base,
         "constant V_g,e cost": replace(base, cost_model="constant"),
         "no overlap pruning": replace(base, min_overlap_fraction=0.0),
-        "50 walks": replace(base, n_random_walks=50),
+        "100 walks": replace(base, n_random_walks=100),
     }
     for name, origin in CORRIDORS.items():
         s = np.array(to_planar(*origin)).ravel()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import shapely
 import shapely.affinity
+import shapely.ops
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -36,6 +37,32 @@ def region_of(poly: shapely.Polygon, rid: int) -> Region:
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
     c = np.asarray(poly.centroid.coords[0])
     return Region(rid, nrm, np.sum(nrm * v, 1), c, np.eye(2), c, 0, v)
+
+
+def greedy_regions(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, seeds: np.ndarray) -> list[Region]:
+    """A small IRIS-like decomposition independent of ``uamlit.iris``: from every seed not in an
+    obstacle and not in a region grown already, cut off the (convex) obstacles in order of distance by
+    the line through their point nearest the seed, normal to the seed direction (IRIS's separating step
+    with a point ellipse)."""
+    out: list[Region] = []
+    union = shapely.union_all(obstacles)
+    for s in seeds:
+        p = shapely.Point(s)
+        if union.intersects(p) or any(r.contains(s) for r in out):
+            continue
+        poly = bounds
+        for ob in sorted(obstacles, key=lambda o: o.distance(p)):
+            if poly.intersection(ob).area <= 1e-9:
+                continue
+            q = np.asarray(shapely.ops.nearest_points(ob, p)[0].coords[0])
+            n = (q - s) / np.linalg.norm(q - s)
+            t = np.array([-n[1], n[0]])
+            big = 1e6
+            poly = poly.intersection(shapely.Polygon([q + big * t, q + big * t - big * n,
+                                                      q - big * t - big * n, q - big * t]))
+        if poly.area > 1.0:
+            out.append(region_of(poly, len(out)))
+    return out
 
 
 def visibility_graph_path(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, a, b) -> float:
@@ -248,6 +275,9 @@ def test_random_chains_lower_bound_and_valid(seed):
     except (ValueError, RuntimeError):
         return  # the random polygons do not connect start and goal
     assert res.relaxation_value_s <= res.best_time_s * (1 + 1e-5)
+    # T is convex and positively homogeneous, hence subadditive: no path beats the straight line.
+    assert res.best_time_s >= float(gcs.segment_time(goal - start, Wind().vector, V)) * (1 - 1e-9)
+    assert 0 < res.best_flow_product <= res.best_min_flow <= 1
     for c in res.candidates:
         check_candidate(list(regs), c, start, goal)
 
@@ -280,6 +310,21 @@ def test_save_load_roundtrip(tmp_path):
     assert back.best.region_ids == res.best.region_ids
     np.testing.assert_array_equal(back.best.path, res.best.path)
     assert back.options == res.options and back.timings == res.timings
+
+
+def test_constant_cost_model_edge_weights():
+    regs = l_rooms()
+    g = gcs.build_graph(regs, (50, 50), (1900, 900), Wind())
+    inner = (g.edges[:, 0] < g.n_regions) & (g.edges[:, 1] < g.n_regions)
+    c = g.centroids
+    vec = c[g.edges[inner, 1]] - c[g.edges[inner, 0]]
+    np.testing.assert_allclose(g.direction[inner], vec / np.linalg.norm(vec, axis=1)[:, None])
+    np.testing.assert_allclose(g.ground_speed_ms, gcs.ground_speed(g.direction, Wind().vector, V))
+    np.testing.assert_allclose(g.weight_s[inner], np.linalg.norm(vec, axis=1) / g.ground_speed_ms[inner])
+    # Going north (with the 4.9 m/s northward wind) is faster than going south.
+    up = gcs.ground_speed([0.0, 1.0], Wind().vector, V)
+    down = gcs.ground_speed([0.0, -1.0], Wind().vector, V)
+    assert up > V > down
 
 
 def test_options_validated():
@@ -369,6 +414,15 @@ def test_shortest_free_path_matches_brute_force_visibility_graph():
     assert bounds.difference(shapely.union_all(obs)).buffer(1e-6).covers(shapely.LineString(path))
 
 
+def test_shortest_free_path_matches_uamlit_visibility():
+    """Cross-check against the lead's lazy visibility graph (unbounded plane; the corridor here is wide
+    enough not to matter)."""
+    visibility = pytest.importorskip("uamlit.visibility")
+    obs = box_obstacles(np.random.default_rng(5))
+    ours = gcs.shortest_free_path_length(obs, shapely.box(-2000, -3000, 6000, 3000), (0, 0), (4000, 0))
+    assert ours == pytest.approx(visibility.shortest_path(obs, (0, 0), (4000, 0)).length_m, rel=1e-9)
+
+
 def _check_near_shortest(regions, obstacles, bounds, start, goal) -> gcs.GcsResult:
     res = gcs.plan(regions, start, goal, NO_WIND)
     exact = gcs.shortest_free_path_length(obstacles, bounds, start, goal)
@@ -384,7 +438,18 @@ def _check_near_shortest(regions, obstacles, bounds, start, goal) -> gcs.GcsResu
 
 def test_best_candidate_near_exact_shortest_path_synthetic():
     """No wind: the best candidate's length is within 2 % of the exact obstacle-free shortest path
-    (IRIS regions over random rectangles)."""
+    (greedy IRIS-like regions over random rectangles; seeds every 100 m)."""
+    obs = box_obstacles(np.random.default_rng(7))
+    bounds = shapely.box(-100, -600, 4100, 600)
+    xs, ys = np.meshgrid(np.linspace(-100, 4100, 43), np.linspace(-600, 600, 13))
+    seeds = np.vstack([[0.0, 0.0], [4000.0, 0.0], np.stack([xs.ravel(), ys.ravel()], 1)])
+    regions = greedy_regions(obs, bounds, seeds)
+    res = _check_near_shortest(regions, obs, bounds, np.zeros(2), np.array([4000.0, 0.0]))
+    assert res.best.length_m > 4000.0
+
+
+def test_best_candidate_near_exact_shortest_path_synthetic_iris():
+    """The same with ``uamlit.iris`` regions over the random rectangles."""
     iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not available")
     from uamlit.geo import CorridorGeometry
     from uamlit.params import CorridorOptions
@@ -392,8 +457,7 @@ def test_best_candidate_near_exact_shortest_path_synthetic():
     obs = box_obstacles(np.random.default_rng(7))
     corridor = CorridorGeometry.from_points((0.0, 0.0), (4000.0, 0.0), CorridorOptions(half_width_m=600.0))
     dec = iris.decompose(obs, corridor)
-    res = _check_near_shortest(dec.regions, obs, corridor.polygon, np.zeros(2), np.array([4000.0, 0.0]))
-    assert res.best.length_m > 4000.0
+    _check_near_shortest(dec.regions, obs, corridor.polygon, np.zeros(2), np.array([4000.0, 0.0]))
 
 
 @pytest.mark.realdata

@@ -52,14 +52,58 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
 
 
+def _n_cr_list(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"cannot parse {text!r}: expected a comma-separated list of integers") from None
+    if not values or any(v < 2 or v > 400 for v in values):
+        raise argparse.ArgumentTypeError(f"--n-cr values must lie in 2..400, got {text!r}")
+    return values
+
+
+def _add_plan_args(p: argparse.ArgumentParser) -> None:
+    from uamlit.pipeline import PlanConfig
+
+    d = PlanConfig()
+    p.add_argument("--n-cr", type=_n_cr_list, default=None, metavar="LIST",
+                   help="cruise interval counts to try, e.g. 20,40,60 (default: the paper's set in uamlit.params)")
+    p.add_argument("--candidates", type=int, default=d.n_candidates, metavar="K",
+                   help="candidate polygon sequences kept (default %(default)s)")
+    p.add_argument("--seed", type=int, default=d.seed, metavar="N", help="seed of the randomized rounding")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="uamlit", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    plan = sub.add_parser("plan", help="plan one flight and write summary.json and obstacles.geojson")
+    plan = sub.add_parser("plan", help="plan one verified flight and write its files into --out")
     _add_scenario_args(plan)
-    plan.add_argument("--method", choices=("bl1",), default="bl1", help="planning method")
+    plan.add_argument("--method", choices=("gcs-ocp", "d-ocp", "bl1"), default="gcs-ocp", help="planning method")
+    _add_plan_args(plan)
     plan.set_defaults(func=cmd_plan)
+
+    regions = sub.add_parser("regions", help="IRIS regions and GCS candidates for one corridor")
+    _add_scenario_args(regions)
+    _add_plan_args(regions)
+    regions.set_defaults(func=cmd_regions)
+
+    for name, helptext in (("table3", "run BL1, D-OCP and GCS-OCP on every row of data/scenarios.csv"),
+                           ("batch", "run methods on every row of a scenario CSV")):
+        b = sub.add_parser(name, help=helptext)
+        if name == "batch":
+            b.add_argument("scenarios", type=Path, help="CSV in the format of data/scenarios.csv")
+        where = b.add_mutually_exclusive_group()
+        where.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
+        where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="existing Dask scheduler")
+        b.add_argument("--methods", default="bl1,d-ocp,gcs-ocp", help="comma-separated methods")
+        b.add_argument("--buildings", type=Path, default=None, metavar="PATH")
+        b.add_argument("--out", type=Path, required=True, metavar="DIR")
+        b.add_argument("--cache-dir", type=Path, default=None, metavar="DIR",
+                       help="result cache (default: DIR/cache)")
+        b.add_argument("--force", action="store_true", help="recompute cached results")
+        _add_plan_args(b)
+        b.set_defaults(func=cmd_batch)
 
     data = sub.add_parser("data", help="building data")
     dsub = data.add_subparsers(dest="data_command", required=True)
@@ -125,46 +169,97 @@ def _progress(msg: str) -> None:
     print(f"[uamlit] {msg}", file=sys.stderr, flush=True)
 
 
+def _config_from_args(args: argparse.Namespace):
+    from uamlit.pipeline import PlanConfig
+
+    if getattr(args, "candidates", 1) < 1:
+        raise CliError("--candidates must be at least 1")
+    params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
+    return PlanConfig(params=params, n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed)
+
+
+EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "failed_verification": EXIT_VERIFY}
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     from uamlit.buildings import load_buildings
-    from uamlit.io import atomic_write_text, staged_dir
-    from uamlit.pipeline import prepare, run_bl1
+    from uamlit.outputs import write_plan
+    from uamlit.pipeline import plan
 
-    t0 = time.perf_counter()
     scenario = _scenario_from_args(args)
-    params = _params_from_args(args)
-    params.limits.check_altitude(scenario.altitude_m)
+    config = _config_from_args(args)
+    config.params.limits.check_altitude(scenario.altitude_m)
     scenario.validate()
     _progress("loading buildings")
     data = load_buildings(args.buildings)
-    _progress("obstacles at cruise altitude")
-    prepared = prepare(scenario, data, params)
-    result = run_bl1(prepared)
+    result = plan(scenario, data, args.method, config, progress=_progress)
+    write_plan(result, args.out)
+    summary = result.summary()
+    summary.pop("solves", None)
+    _progress(f"{args.method}: {result.status}, flight time "
+              f"{'%.1f s' % result.flight_time_s if result.flight_time_s is not None else '-'} -> {args.out}")
+    print(json.dumps(summary, indent=2))
+    return EXIT_FOR_STATUS[result.status]
+
+
+def cmd_regions(args: argparse.Namespace) -> int:
+    from uamlit.buildings import load_buildings
+    from uamlit.io import atomic_write_text, staged_dir
+    from uamlit.outputs import candidates_geojson, obstacles_geojson, regions_geojson
+    from uamlit.pipeline import decompose_regions, plan_candidates, prepare
+
+    scenario = _scenario_from_args(args)
+    config = _config_from_args(args)
+    config.params.limits.check_altitude(scenario.altitude_m)
+    scenario.validate()
+    data = load_buildings(args.buildings)
+    t0 = time.perf_counter()
+    prepared = prepare(scenario, data, config.params)
+    _progress(f"{prepared.obstacles.count} obstacles; IRIS")
+    t1 = time.perf_counter()
+    dec = decompose_regions(prepared)
+    t2 = time.perf_counter()
+    _progress(f"{len(dec.regions)} regions ({t2 - t1:.2f} s); GCS")
+    g = plan_candidates(prepared, dec, config)
+    t3 = time.perf_counter()
     summary = {
-        "method": args.method,
-        "status": "ok",
-        "flight_time_s": round(result.flight_time_s, 3),
-        "runtime_s": round(time.perf_counter() - t0, 3),
-        "n_obstacles": prepared.obstacles.count,
-        "distance_km": round(result.distance_m / 1000.0, 4),
-        "origin": {"lat": scenario.origin_lat, "lon": scenario.origin_lon, "elev_m": scenario.origin_elev_m},
-        "dest": {"lat": scenario.dest_lat, "lon": scenario.dest_lon, "elev_m": scenario.dest_elev_m},
+        "n_obstacles": prepared.obstacles.count, "n_regions": len(dec.regions), "coverage": round(dec.coverage, 4),
+        "n_edges": int(g.n_edges), "relaxation_value_s": round(g.relaxation_value_s, 3),
+        "best_candidate_s": round(g.best_time_s, 3), "n_candidates": len(g.candidates),
+        "obstacles_time_s": round(t1 - t0, 3), "iris_time_s": round(t2 - t1, 3), "gcs_time_s": round(t3 - t2, 3),
         "altitude_m": scenario.altitude_m,
-        "half_width_m": prepared.corridor.half_width_m,
-        "buildings": str(data.path),
-        "phases_s": {"ascent": result.ascent_s, "cruise": result.cruise_s, "descent": result.descent_s},
     }
     with staged_dir(args.out) as tmp:
         atomic_write_text(tmp / "obstacles.geojson", obstacles_geojson(prepared.obstacles))
+        atomic_write_text(tmp / "regions.geojson", regions_geojson(dec))
+        atomic_write_text(tmp / "candidates.geojson", candidates_geojson(g))
         atomic_write_text(tmp / "summary.json", json.dumps(summary, indent=2))
-    _progress(f"{args.method}: {summary['flight_time_s']:.1f} s, {summary['n_obstacles']} obstacles -> {args.out}")
     print(json.dumps(summary, indent=2))
     return EXIT_OK
 
 
-def obstacles_geojson(obstacles) -> str:
-    """The buffered obstacles as a GeoJSON FeatureCollection in EPSG:4326 (id, top_amsl_m, source)."""
-    return obstacles.to_lonlat()[["id", "top_amsl_m", "source", "geometry"]].to_json(drop_id=True)
+def cmd_batch(args: argparse.Namespace) -> int:
+    from uamlit.batch import BatchOptions, run_batch, write_table
+    from uamlit.buildings import resolve_buildings_path
+    from uamlit.scenarios import SCENARIOS_CSV, load_scenarios
+
+    scenarios = load_scenarios(getattr(args, "scenarios", None) or SCENARIOS_CSV)
+    for s in scenarios:
+        s.validate()
+    path = resolve_buildings_path(args.buildings)
+    config = _config_from_args(args)
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    opts = BatchOptions(methods=methods, workers=args.workers, scheduler=args.scheduler,
+                        cache_dir=args.cache_dir or args.out / "cache", force=args.force)
+    if opts.workers < 1:
+        raise CliError("--workers must be at least 1")
+    t0 = time.perf_counter()
+    df = run_batch(scenarios, path, opts, config, progress=_progress)
+    csv, pq = write_table(df, args.out)
+    _progress(f"{len(df)} results in {time.perf_counter() - t0:.1f} s -> {csv}, {pq}")
+    counts = df["status"].value_counts().to_dict()
+    print(json.dumps({"rows": len(df), "status": counts, "csv": str(csv), "parquet": str(pq)}, indent=2))
+    return EXIT_OK
 
 
 def cmd_data_info(args: argparse.Namespace) -> int:

@@ -11,10 +11,13 @@ definite) starts as a small disc at the seed. IRIS then alternates two convex st
    disc. For every convex obstacle piece, the point ``y*`` closest to the origin gives the line tangent
    to the disc's level set through ``y*``: ``a = C^{-1} y* / |C^{-1} y*|``, ``a.x <= b``. Pieces are
    visited in increasing whitened distance; a piece lying entirely in ``a.x >= b`` of an earlier line is
-   skipped. ``b`` is taken as the minimum of ``a.v`` over the piece's vertices, which is the tangent value
-   for a convex piece and makes the line *certify* separation in floating point: every vertex, hence the
-   whole piece, lies on the far side. The lines intersected with the corridor rectangle give a convex
-   polygon ``P = {x : A x <= b}`` that contains ``E`` and touches no obstacle.
+   skipped. When ``y*`` is inside an edge the line is that edge's line and its normal is computed from
+   the edge itself; at a vertex the normal is kept inside the vertex's normal cone. (A normal taken from
+   ``y*`` alone would carry the rounding of a tiny vector when the seed hugs an obstacle, tilting the
+   line by up to ~1e-5 m over a 100 m edge.) ``b`` is the minimum of ``a.v`` over the piece's vertices,
+   which equals the tangent value for a convex piece and *certifies* the separation in floating point:
+   every vertex, hence the whole piece, lies on the far side. The lines intersected with the corridor
+   rectangle give a convex polygon ``P = {x : A x <= b}`` that contains ``E`` and touches no obstacle.
 2. *Maximum-area inscribed ellipse* (:func:`mvie`): ``max log det C`` subject to
    ``|C a_i| + a_i.d <= b_i`` for every row of ``P``.
 
@@ -34,21 +37,27 @@ circles or simplifications are used, so no free space is lost. Because lines are
 vertices, correctness never depends on a piece being exactly convex in floating point.
 
 **Vectorised plane step.** Pieces are stored as flat vertex arrays. For one ellipse every piece gets a
-cheap lower bound on its whitened distance from its bounding circle; pieces are admitted in chunks of
-increasing lower bound, tested against the lines found so far (bounding circle first, then all
-vertices), and the survivors' exact whitened distances are computed at once (closest point of every edge,
-``reduceat`` per piece). A piece is turned into a line only once no un-admitted piece can be closer, so
-the visiting order is exactly Deits & Tedrake's order of whitened distance, while far pieces (nearly all
-of them, once the polygon is closed) cost one bounding-circle test. Only the short loop over the lines
-added is in Python.
+cheap lower bound ``lb`` on its whitened distance from its bounding circle. The 48 pieces of smallest
+``lb`` are admitted first: their exact whitened distances are computed at once (closest point of every
+edge, ``reduceat`` per piece), and those closer than every ``lb`` outside the chunk become lines,
+nearest first. All remaining pieces are then tested against those lines in one go (bounding circle,
+then all vertices) -- a piece beyond a line of a closer piece is skipped, exactly as in Deits' order --
+and the few survivors join the pool, processed in order of exact distance. The visiting order is thus
+exactly Deits & Tedrake's, while far pieces cost one bounding-circle test. Only the short loop over the
+lines added is in Python. No spatial prefilter is needed, and correctness does not depend on one.
 
 **Ellipse solver** (:func:`mvie`). In 2-D the inscribed-ellipse problem has five unknowns
 ``z = (C11, C12, C22, d1, d2)``. It is solved by a barrier method: damped Newton on
 ``-t log det C - sum_i log((b_i - a_i.d)^2 - |C a_i|^2)``, the self-concordant barrier of the
-second-order cones, for ``t = t0, mu t0, ...``. On the central path the objective is within ``2 m / t``
-of the optimum, so stopping at ``t >= 2 m / mvie_tol`` bounds the relative area error by about
-``mvie_tol``; the returned ellipse is strictly inside the polygon. :func:`mvie_cvxpy` (CVXPY + Clarabel)
-is the reference the tests compare against.
+second-order cones, for ``t = m, 6 m, 36 m, ...`` with a predictor step along the central path between
+values of ``t``. On the central path the objective is within ``2 m / t`` of the optimum, so stopping at
+``t >= 2 m / tol`` bounds the relative area error by about ``tol``; the ellipse returned is strictly
+inside the polygon. The start is the previous IRIS ellipse (shrunk to fit) or, for the first polygon,
+the polygon's inertia ellipse ``2 sqrt(cov)`` at its centroid, which is within constant factors of the
+optimum wherever the seed is (even on an edge). Intermediate IRIS iterations use a loose tolerance
+(``mvie_iteration_tol``); the final ellipse continues the same barrier path to ``mvie_tol``
+(:func:`mvie_refine`). :func:`mvie_cvxpy` (CVXPY + Clarabel) is the reference the tests compare against
+(areas agree to 1e-4 relative).
 
 **Decomposing a corridor** (:func:`decompose`). Seeds are visited in the order of
 :meth:`uamlit.geo.CorridorGeometry.seed_grid` (centre line first). A seed inside or on an obstacle, or
@@ -72,6 +81,7 @@ from typing import Sequence
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg.lapack import dposv
 
 from uamlit.geo import CorridorGeometry
 from uamlit.params import CorridorOptions
@@ -85,6 +95,7 @@ __all__ = [
     "convex_pieces",
     "mvie",
     "mvie_cvxpy",
+    "mvie_refine",
     "polygon_moments",
     "halfspace_polygon",
     "grow_region",
@@ -117,8 +128,11 @@ class IrisOptions:
     max_iterations: int = 20
     #: Radius of the initial disc at the seed, m (only the first set of separating lines uses it).
     initial_radius_m: float = 1.0
-    #: Relative accuracy of the inscribed-ellipse area (barrier duality-gap bound).
+    #: Relative accuracy of the returned region's inscribed-ellipse area (barrier duality-gap bound).
     mvie_tol: float = 1e-5
+    #: Relative accuracy of the ellipses of the intermediate iterations (refined to ``mvie_tol`` at the
+    #: end); far below the 2 % termination threshold.
+    mvie_iteration_tol: float = 1e-3
     #: Newton-step limit of one inscribed-ellipse solve.
     mvie_max_newton: int = 300
     #: Seed-grid spacing, m; ``None`` uses :attr:`uamlit.params.CorridorOptions.max_seed_spacing_m`.
@@ -143,8 +157,8 @@ class IrisOptions:
             raise ValueError("max_iterations must be at least 1")
         if self.initial_radius_m <= 0:
             raise ValueError("initial_radius_m must be positive")
-        if not (0 < self.mvie_tol < 0.1):
-            raise ValueError("mvie_tol must be in (0, 0.1)")
+        if not (0 < self.mvie_tol < 0.1) or not (0 < self.mvie_iteration_tol < 0.1):
+            raise ValueError("mvie_tol and mvie_iteration_tol must be in (0, 0.1)")
         if self.seed_spacing_m is not None and self.seed_spacing_m <= 0:
             raise ValueError("seed_spacing_m must be positive")
         if self.target_coverage is not None and not (0 < self.target_coverage <= 1):
@@ -340,6 +354,8 @@ class MvieResult:
     C: FloatArray
     d: FloatArray
     newton_steps: int
+    #: Barrier parameter reached (the ellipse is the central point there; 0 for the CVXPY reference).
+    t: float = 0.0
 
     @property
     def area(self) -> float:
@@ -381,8 +397,8 @@ def _inertia_ellipse(A: FloatArray, b: FloatArray, x0: FloatArray) -> tuple[Floa
 _JS = np.array([1.0, -1.0, -1.0])
 
 
-def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float,
-                  max_newton: int) -> tuple[FloatArray, FloatArray, int]:
+def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float, max_newton: int,
+                  t_start: float | None = None) -> tuple[FloatArray, FloatArray, int, float]:
     """Barrier method in a normalised frame where the start is (C0, 0); returns (C, d, Newton steps).
 
     With ``z = (C11, C12, C22, d1, d2)`` each constraint is a second-order cone on the affine image
@@ -393,8 +409,6 @@ def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float,
     self-concordant barrier; a back-tracking check guards against rounding); between values of ``t`` a
     predictor step follows the central path's tangent, extrapolated linearly in ``1/t``.
     """
-    from scipy.linalg.lapack import dposv
-
     m = len(b)
     a1, a2 = A[:, 0], A[:, 1]
     L3 = np.zeros((m, 3, 5))
@@ -410,7 +424,7 @@ def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float,
     v = Lf @ z + c
     V = v.reshape(m, 3)
     w = (V * V) @ _JS
-    t = float(m)
+    t = float(m) if t_start is None else float(t_start)
     t_final = max(t, 2.0 * m / tol)
     mu = 6.0
     steps = 0
@@ -464,7 +478,7 @@ def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float,
             move(-(1.0 - t / t_next) * t * dz, 1.0)
         t = t_next
     p, q, r, d1, d2 = z
-    return np.array([[p, q], [q, r]]), np.array([d1, d2]), steps
+    return np.array([[p, q], [q, r]]), np.array([d1, d2]), steps, t
 
 
 def mvie(A: ArrayLike, b: ArrayLike, C0: ArrayLike | None = None, d0: ArrayLike | None = None,
@@ -505,8 +519,24 @@ def mvie(A: ArrayLike, b: ArrayLike, C0: ArrayLike | None = None, d0: ArrayLike 
     L = math.sqrt(float(np.linalg.det(Cst)))
     if not (L > 0 and math.isfinite(L)):
         raise ValueError("polygon has an empty interior")
-    C, d, steps = _mvie_barrier(A, (b - A @ dst) / L, Cst / L, tol, max_newton)
-    return MvieResult(C * L, dst + d * L, steps)
+    C, d, steps, t = _mvie_barrier(A, (b - A @ dst) / L, Cst / L, tol, max_newton)
+    return MvieResult(C * L, dst + d * L, steps, t)
+
+
+def mvie_refine(A: ArrayLike, b: ArrayLike, previous: MvieResult, tol: float = 1e-6,
+                max_newton: int = 300) -> MvieResult:
+    """Continue the barrier path of ``previous`` (an :func:`mvie` result for the same polygon, solved
+    to a looser tolerance) until the area is accurate to about ``tol``."""
+    A = np.asarray(A, float)
+    b = np.asarray(b, float)
+    norms = np.linalg.norm(A, axis=1)
+    A, b = A / norms[:, None], b / norms
+    if previous.t <= 0 or previous.t >= 2.0 * len(b) / tol:
+        return previous if previous.t > 0 else mvie(A, b, tol=tol, max_newton=max_newton)
+    L = math.sqrt(float(np.linalg.det(previous.C)))
+    C, d, steps, t = _mvie_barrier(A, (b - A @ previous.d) / L, previous.C / L, tol, max_newton,
+                                   t_start=previous.t)
+    return MvieResult(C * L, previous.d + d * L, previous.newton_steps + steps, t)
 
 
 def mvie_cvxpy(A: ArrayLike, b: ArrayLike, solver: str = "CLARABEL") -> MvieResult:
@@ -571,24 +601,16 @@ def _clip_labels(A: FloatArray, b: FloatArray, half: float) -> tuple[FloatArray,
     return V, lab
 
 
-def _line_vertices(A: FloatArray, b: FloatArray, rows: list[int]) -> FloatArray:
-    """Vertices between consecutive lines of a CCW cycle of rows."""
-    a1, b1 = A[rows], b[rows]
-    a2, b2 = np.roll(a1, -1, axis=0), np.roll(b1, -1)
-    det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
-    x = (b1 * a2[:, 1] - b2 * a1[:, 1]) / det
-    y = (a1[:, 0] * b2 - a2[:, 0] * b1) / det
-    return np.stack([x, y], axis=1)
-
-
 def halfspace_polygon(A: ArrayLike, b: ArrayLike, interior_point: ArrayLike,
                       edge_tol: float = 1e-9) -> tuple[list[int], FloatArray]:
     """Non-redundant rows (in CCW edge order) and CCW vertices of the bounded polygon ``{A x <= b}``.
 
-    ``interior_point`` (any point of the polygon) fixes the working frame. A row is kept when its edge is
-    longer than ``edge_tol`` (metres) -- and every row with a non-degenerate edge is kept if dropping
-    the short ones would change the polygon by more than ``1e-7`` m. Vertices are intersections of
-    consecutive kept lines.
+    The polygon is built by clipping a square around ``interior_point`` (any point of or near the
+    polygon: it fixes the working frame) with every row; each edge remembers its row, and vertices are
+    computed on the edges being clipped, which stays accurate for nearly parallel lines. Rows whose edge
+    is shorter than ``edge_tol`` (relative to the polygon's size) are dropped when the polygon of the
+    remaining rows still satisfies every row within ``1e-9`` m (plus rounding); otherwise only rows
+    without an edge are dropped. Row ``k`` of the result is the line of the edge from vertex ``k`` to ``k + 1``.
     """
     A = np.asarray(A, float)
     b = np.asarray(b, float)
@@ -606,18 +628,20 @@ def halfspace_polygon(A: ArrayLike, b: ArrayLike, interior_point: ArrayLike,
         raise ValueError("polygon is unbounded")
     edge_len = np.linalg.norm(np.roll(V, -1, axis=0) - V, axis=1)
     scale = max(1.0, float(np.max(np.abs(V))))
-    for tol in (edge_tol, 0.0):
-        rows: list[int] = []
-        for L, r in zip(edge_len, lab):
-            if L > tol * scale and (not rows or rows[-1] != r):
-                rows.append(r)
-        while len(rows) > 1 and rows[0] == rows[-1]:
-            rows.pop()
+    for tol in (edge_tol, -1.0):
+        rows = [r for L, r in zip(edge_len, lab) if L > tol * scale]
         if len(rows) < 3:
             continue
-        verts = _line_vertices(A, bl, rows)
-        if np.all(np.isfinite(verts)) and np.all(verts @ A.T - bl <= 1e-7 * scale):
-            return rows, verts + x0
+        if tol < 0:
+            V2, lab2 = V, [rows.index(r) for r in lab]
+        else:
+            V2, lab2 = _clip_labels(A[rows], bl[rows], half)
+            if len(lab2) < 3 or -1 in lab2 or np.any(V2 @ A.T - bl > 1e-9 + 1e-13 * scale):
+                continue
+        keep = np.linalg.norm(np.roll(V2, -1, axis=0) - V2, axis=1) > 0
+        if keep.sum() < 3:
+            continue
+        return [rows[lab2[k]] for k in np.flatnonzero(keep)], V2[keep] + x0
     raise ValueError("degenerate polygon")
 
 
@@ -644,18 +668,54 @@ class _Pool:
         self.dist = np.zeros(0)
         self.Q = np.zeros((0, 2))
         self.q2 = np.zeros(0)
+        self.tt = np.zeros(0)
 
     def add(self, p: NDArray[np.int64], V: FloatArray, offs: NDArray[np.int64], dist: FloatArray,
-            Q: FloatArray, q2: FloatArray) -> None:
+            Q: FloatArray, q2: FloatArray, tt: FloatArray) -> None:
         if not len(self.p):
-            self.p, self.V, self.offs, self.dist, self.Q, self.q2 = p, V, offs, dist, Q, q2
+            self.p, self.V, self.offs, self.dist, self.Q, self.q2, self.tt = p, V, offs, dist, Q, q2, tt
             return
+        self.tt = np.concatenate([self.tt, tt])
         self.offs = np.concatenate([self.offs, offs + len(self.V)])
         self.p = np.concatenate([self.p, p])
         self.V = np.concatenate([self.V, V])
         self.dist = np.concatenate([self.dist, dist])
         self.Q = np.concatenate([self.Q, Q])
         self.q2 = np.concatenate([self.q2, q2])
+
+
+def _outward_normal(p0: FloatArray, p1: FloatArray) -> FloatArray:
+    """Outward unit normal of the edge p0 -> p1 of a CCW polygon."""
+    ex, ey = p1[0] - p0[0], p1[1] - p0[1]
+    n = math.hypot(ex, ey)
+    return np.array([ey / n, -ex / n])
+
+
+def _line_normal(Vp: FloatArray, i: int, t: float, a0: FloatArray) -> FloatArray:
+    """Unit normal ``a`` (pointing from the ellipse into the piece) of the separating line of a CCW
+    convex piece ``Vp`` whose closest point in the whitened frame is at parameter ``t`` of edge
+    ``i -> i+1``; ``a0`` is the whitened tangent normal mapped back to the original frame.
+
+    Inside an edge the tangent line *is* the edge's line, so its normal is taken from the edge vector
+    (accurate even when the seed is 1e-9 m away, where ``a0`` would carry the rounding of a tiny
+    vector). At a vertex ``a0`` is projected into the vertex's (inward) normal cone, so the line stays a
+    supporting line of the piece.
+    """
+    k = len(Vp)
+    if 0.0 < t < 1.0:
+        return -_outward_normal(Vp[i], Vp[(i + 1) % k])
+    v = i if t == 0.0 else (i + 1) % k
+    n_prev = _outward_normal(Vp[(v - 1) % k], Vp[v])
+    n_next = _outward_normal(Vp[v], Vp[(v + 1) % k])
+    na = math.hypot(a0[0], a0[1])
+    if not (na > 0 and math.isfinite(na)):
+        u = n_prev + n_next
+        return -u / math.hypot(u[0], u[1])
+    u = -a0 / na  # outward direction at the vertex
+    # in the outward normal cone, spanned counter-clockwise from n_prev to n_next, iff both crosses >= 0
+    if n_prev[0] * u[1] - n_prev[1] * u[0] >= 0 and u[0] * n_next[1] - u[1] * n_next[0] >= 0:
+        return -u
+    return -(n_prev if u @ n_prev >= u @ n_next else n_next)
 
 
 def _separating_planes(pieces: ConvexPieces, C: FloatArray, d: FloatArray, base_A: FloatArray,
@@ -719,7 +779,7 @@ def _separating_planes(pieces: ConvexPieces, C: FloatArray, d: FloatArray, base_
             cross = e[:, 1] * Y0[:, 0] - e[:, 0] * Y0[:, 1]
             if (np.minimum.reduceat(cross, offs)[maybe] >= 0).any() or (dist[maybe] == 0).any():
                 return True
-        pool.add(new, V, offs, dist, Q, q2)
+        pool.add(new, V, offs, dist, Q, q2, tt)
         return False
 
     def drain(bound: float) -> None:
@@ -730,12 +790,11 @@ def _separating_planes(pieces: ConvexPieces, C: FloatArray, d: FloatArray, base_
         ends = np.append(pool.offs[1:], len(pool.V))
         while True:
             j = int(np.argmin(dist))
-            if not dist[j] <= bound:
+            if not (dist[j] <= bound and dist[j] < np.inf):
                 break
             o, o_end = pool.offs[j], ends[j]
-            ystar = pool.Q[o + int(np.argmin(pool.q2[o:o_end]))]
-            a = W.T @ ystar  # normal of the tangent line at ystar, mapped back from the whitened frame
-            a = a / math.hypot(a[0], a[1])
+            i = int(np.argmin(pool.q2[o:o_end]))
+            a = _line_normal(pool.V[o:o_end], i, float(pool.tt[o + i]), W @ pool.Q[o + i])
             bj = float(np.min(pool.V[o:o_end] @ a))  # certified: every vertex of the piece is beyond
             out_A.append(a)
             out_b.append(bj)
@@ -749,7 +808,7 @@ def _separating_planes(pieces: ConvexPieces, C: FloatArray, d: FloatArray, base_
             cnt = (ends - pool.offs)[keep]
             vkeep = np.repeat(keep, ends - pool.offs)
             pool.p, pool.dist = pool.p[keep], pool.dist[keep]
-            pool.V, pool.Q, pool.q2 = pool.V[vkeep], pool.Q[vkeep], pool.q2[vkeep]
+            pool.V, pool.Q, pool.q2, pool.tt = pool.V[vkeep], pool.Q[vkeep], pool.q2[vkeep], pool.tt[vkeep]
             pool.offs = np.cumsum(cnt) - cnt
 
     k = min(_FIRST_CHUNK, n)
@@ -796,7 +855,7 @@ def grow_region(
     C = options.initial_radius_m * np.eye(2)
     d = s_loc.copy()
     area = math.pi * float(np.linalg.det(C))
-    best: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+    best: tuple[FloatArray, FloatArray, MvieResult] | None = None
     iterations = 0
     for it in range(options.max_iterations):
         PA, PB, inside = _separating_planes(pcs, C, d, CA, Cb)
@@ -810,16 +869,19 @@ def grow_region(
             if it == 0:
                 raise ValueError(f"seed {seed.tolist()} is on an obstacle boundary")
             break  # the new polygon lost the seed: keep the previous one
-        res = mvie(A, b, C0=C if it else None, d0=d, tol=options.mvie_tol, max_newton=options.mvie_max_newton)
+        res = mvie(A, b, C0=C if it else None, d0=d, tol=max(options.mvie_iteration_tol, options.mvie_tol),
+                   max_newton=options.mvie_max_newton)
         new_area = res.area
-        best = (A, b, res.C, res.d)
+        best = (A, b, res)
         iterations = it + 1
         growth = (new_area - area) / area
         C, d, area = res.C, res.d, new_area
         if growth < options.termination_threshold:
             break
     assert best is not None
-    A, b, Cf, df = best
+    A, b, res = best
+    res = mvie_refine(A, b, res, tol=options.mvie_tol, max_newton=options.mvie_max_newton)
+    Cf, df = res.C, res.d
     rows, verts = halfspace_polygon(A, b, s_loc if np.all(A @ s_loc <= b) else df)
     Ar = A[rows]
     br = b[rows] + Ar @ origin
@@ -1013,12 +1075,15 @@ def decompose(
             n_covered += 1
             continue
         ts = time.perf_counter()
-        reg = grow_region(seed_xy[k], pieces, CA, Cb, options, region_id=len(regions))
+        try:
+            reg = grow_region(seed_xy[k], pieces, CA, Cb, options, region_id=len(regions))
+        except ValueError:  # touches an obstacle within rounding (shapely saw it just outside)
+            in_obst[k] = True
+            continue
         times.append(time.perf_counter() - ts)
         regions.append(reg)
         rest = slice(k + 1, None)
         covered[rest] |= _covers(reg, seed_xy[rest])
-    n_grid_used = len(regions)
     t2 = time.perf_counter()
 
     # gap filling: seed the largest uncovered free components until the coverage target is reached

@@ -7,10 +7,16 @@ latitude/longitude equations are used by :mod:`uamlit.verify` to measure the dif
 **Decision variables** (all scaled to order one: positions in km, time in units of a reference time,
 thrust in units of ``m g``, angles in units of their limits, power in units of ``P_max``):
 
-* ascent and descent nodes ``k = 0..N_as`` (``N_de``): ``h, V_v, T, theta, v_i, c``; one duration each;
-* cruise nodes ``k = 0..N_cr``: ``east, north, psi, V_l, T, theta, phi, v_i, c, omega``; either one
-  duration per cruise segment (``segment_durations="free"``, equal steps inside a segment) or one
-  duration for the whole cruise (``"shared"``, equal steps everywhere, as in the paper).
+* ascent and descent points: ``h, V_v, T, theta, v_i, c, E``; one duration each;
+* cruise points: ``east, north, psi, V_l, T, theta, phi, v_i, c, omega, E``; either one duration per
+  cruise block (``segment_durations="free"``: a block is a segment, i.e. the part of the cruise in one
+  region, except that the first and last ``end_refinement`` intervals form blocks of their own; equal
+  steps inside a block) or one duration for the whole cruise (``"shared"``, equal steps everywhere, as
+  in the paper).
+
+"Points" are the nodes (Euler, trapezoid) or the nodes and interval midpoints (Hermite-Simpson,
+separated form: states and controls at the midpoints are variables too, and every path constraint and
+bound holds at them). A phase of ``n`` intervals has ``n + 1`` or ``2 n + 1`` points.
 
 ``v_i`` is the induced velocity, tied to Eq. 2 by the squared residual
 :func:`uamlit.dynamics.induced_velocity_residual` ``= 0`` with ``v_i >= 0``. ``c`` is an epigraph
@@ -19,14 +25,15 @@ variable for the non-smooth ``max(T V sin(alpha), 0)`` of the power: ``c >= 0``,
 ``E <= E_max`` (and ``P >= 0`` holds automatically), replacing ``max`` by any ``c >= max`` leaves the
 feasible set unchanged. ``omega`` is the turn rate, defined by ``m V_l omega = T sin(phi)``
 (Eq. 8 multiplied by ``V_l``, no division) and guarded by ``|omega| <= max_turn_rate_rads``
-(a numerical guard that is only active below ~2 m/s airspeed).
+(a numerical guard that is only active below ~2 m/s airspeed). ``E`` is the energy, a state with
+``E' = P`` (the epigraph power), ``E(0) = 0``, ``0 <= E <= E_max`` at every point.
 
-**Constraints.** Dynamics by forward Euler (the paper's) or trapezoidal collocation (default, see
-``OcpOptions``); the path constraints of Section II-C at every node; the bounds of Eq. 9 at every
-node (accelerations are the dynamics' right-hand sides at the nodes); pitch and roll rates by
-differences of consecutive nodes, ``|theta_{k+1} - theta_k| <= thetadot_max dt_k``; total energy
-``sum dt P <= E_max`` (same quadrature as the dynamics; ``E`` is monotone, so its final value is its
-maximum).
+**Constraints.** Dynamics by forward Euler (the paper's), trapezoidal or Hermite-Simpson
+collocation (the default: it re-simulates one to two orders of magnitude more faithfully at equal
+N_cr for a similar IPOPT time; see ``benchmarks/bench_ocp.py``); the path constraints of
+Section II-C at every point; the bounds of Eq. 9 at every point (accelerations are the dynamics'
+right-hand sides there); pitch and roll rates by differences of consecutive points,
+``|theta_{k+1} - theta_k| <= thetadot_max (t_{k+1} - t_k)``.
 
 **Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
 are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the
@@ -35,9 +42,9 @@ wind because the ascent hovers in the wind, position = origin), and so are the c
 satisfies both phases' path constraints, which forces ``dV_v/dt = 0`` there. The same holds at the
 start of descent. Boundary conditions ``h(0) = h_0``, ``h(t_F) = h_F``, ``V_v(0) = V_v(t_F) = 0``.
 
-**Obstacles.** GCS-OCP: cruise segment ``j`` (its nodes, both ends included) lies in region ``j`` of the
-candidate, ``A_j x <= b_j``; a transition node is constrained by both neighbouring regions, so every
-straight piece between consecutive nodes lies in one convex region. D-OCP: obstacles are circles
+**Obstacles.** GCS-OCP: cruise segment ``j`` (its points, both ends included) lies in region ``j`` of
+the candidate, ``A_j x <= b_j``; a transition point is constrained by both neighbouring regions, so
+every straight piece between consecutive points lies in one convex region. D-OCP: obstacles are circles
 (:func:`circles_from_polygons`); for each cruise piece ``p -> q`` and circle ``(c, r)`` a separating
 direction ``n = (cos(beta), sin(beta))`` is a decision variable and ``n.(p - c) >= r``,
 ``n.(q - c) >= r``. This is *exactly* "distance from the segment to ``c`` is at least ``r``" (Eq. 27):
@@ -45,7 +52,14 @@ if both ends lie in the half-plane ``n.(x - c) >= r``, so does the whole segment
 direction from ``c`` to the segment's closest point is such an ``n``. It is smooth, unlike the clipped
 projection. Distances are planar (EPSG:32118) instead of great-circle.
 
-**Objective.** ``min t_F = t_as + sum(cruise durations) + t_de``.
+**Objective.** ``min t_F = t_as + sum(cruise durations) + t_de`` (scaled by a reference time), plus an
+optional quadratic penalty on consecutive control differences (``OcpOptions.control_smoothing``, off by
+default: it changed neither the flight times nor the re-simulation errors measurably).
+
+**Initial guess.** The candidate's waypoint polyline, time-parametrised from hover to hover with
+``guess_speed_fraction * V_l,max`` airspeed in the wind and ``guess_accel_ms2`` at both ends
+(:func:`time_parametrise`); headings, airspeeds, pitch and roll follow from finite differences.
+D-OCP starts from the straight line (the paper's D-OCP has no planner).
 """
 
 from __future__ import annotations
@@ -69,6 +83,8 @@ Scheme = Literal["euler", "trapezoid", "hermite-simpson"]
 NodeAllocation = Literal["equal", "time"]
 SegmentDurations = Literal["free", "shared"]
 
+#: Average battery power assumed by the initial guess of the energy state, W.
+_GUESS_POWER_W = 250e3
 #: IPOPT return statuses counted as converged.
 CONVERGED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -114,20 +130,28 @@ class OcpProblem:
 
 @dataclass(frozen=True)
 class OcpOptions:
-    """Transcription choices (the paper's values are ``scheme="euler"``, ``node_allocation="equal"``,
-    ``segment_durations="shared"``; the defaults are the better-measured ones, see the benchmark)."""
+    """Transcription choices. The paper's are ``scheme="euler"``, ``node_allocation="equal"``,
+    ``segment_durations="shared"``, ``end_refinement=0``; the defaults are the better-measured ones
+    (``benchmarks/bench_ocp.py``): Hermite-Simpson re-simulates to within metres where Euler drifts by
+    kilometres, and free per-segment durations give 15-20 % shorter flights through several regions
+    than one shared step (a shared step forces equal time in every region)."""
 
-    #: Quadrature of the dynamics: ``"euler"`` (paper) or ``"trapezoid"``.
+    #: Quadrature of the dynamics: ``"euler"`` (paper), ``"trapezoid"`` or ``"hermite-simpson"``.
     scheme: Scheme = "hermite-simpson"
     #: Cruise nodes per segment: ``"equal"`` (paper: N_cr divided equally among the regions) or
     #: ``"time"`` (proportional to the guessed time spent in each segment; at least one each).
-    node_allocation: NodeAllocation = "equal"
+    node_allocation: NodeAllocation = "time"
     #: ``"free"``: every cruise segment has its own duration; ``"shared"``: one step for all cruise.
     segment_durations: SegmentDurations = "free"
     #: With ``segment_durations="free"``: the first and the last this many cruise intervals get their
     #: own durations, so that the low-speed turn from the hover heading (into the wind) towards the
     #: route can be resolved by short steps. 0 disables it.
-    end_refinement: int = 0
+    end_refinement: int = 2
+    #: Longest interval allowed in those end blocks, s (``inf``: no limit).
+    end_step_max_s: float = math.inf
+    #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
+    #: in continuous time) instead of by point differences.
+    quadratic_rate_limits: bool = False
     #: Cruise airspeed of the initial guess as a fraction of V_l,max.
     guess_speed_fraction: float = 0.9
     #: Vertical airspeed of the initial guess as a fraction of V_v,max.
@@ -139,6 +163,10 @@ class OcpOptions:
     #: Weight of the quadratic penalty on consecutive control differences (mean of squares, controls
     #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
     control_smoothing: float = 0.0
+    #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
+    #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
+    #: shorter flight times (0.1-0.5 %).
+    mu_strategy: str = "adaptive"
     #: IPOPT print level.
     print_level: int = 0
     #: Extra IPOPT options as (name, value) pairs, e.g. (("mu_strategy", "adaptive"),).
@@ -443,17 +471,6 @@ def _quadrature(scheme: str, x: ca.SX, f: ca.SX, dt: ca.SX) -> ca.SX:
     raise ValueError(f"unknown scheme {scheme!r}")
 
 
-def _quad_sum(scheme: str, f: ca.SX, dt: ca.SX) -> ca.SX:
-    """The matching quadrature of ``integral f dt`` (energy)."""
-    if scheme == "euler":
-        return ca.sum1(dt * f[:-1])
-    if scheme == "trapezoid":
-        return ca.sum1(dt * 0.5 * (f[:-1] + f[1:]))
-    n = (f.shape[0] - 1) // 2
-    i0, im, i1 = list(range(0, 2 * n, 2)), list(range(1, 2 * n, 2)), list(range(2, 2 * n + 1, 2))
-    return ca.sum1(dt * (f[i0] + 4 * f[im] + f[i1]) / 6)
-
-
 @dataclass(frozen=True)
 class _CruiseSpec:
     """Cruise layout: nodes per segment, per-segment half-spaces (or None), circles (or None) and the
@@ -469,6 +486,7 @@ class _CruiseSpec:
     #: last ``end_refinement`` intervals of the cruise split off as blocks of their own.
     block_nodes: tuple[int, ...] = ()
     guess_block_durations: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    block_is_end: tuple[bool, ...] = ()
 
 
 def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, options: OcpOptions,
@@ -501,17 +519,24 @@ def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, 
         hs = tuple((np.asarray(r.A, float), np.asarray(r.b, float)) for r in regions)
     blocks: list[int] = []
     block_t: list[float] = []
+    is_end: list[bool] = []
     e = max(int(options.end_refinement), 0)
     for j, (nj, tj) in enumerate(zip(seg_nodes, seg_t)):
-        parts = [nj]
+        parts, ends = [nj], [False]
         if e and j == 0 and parts[-1] > e + 1:
-            parts = [e, parts[-1] - e]
+            parts, ends = [e, parts[-1] - e], [True, False]
         if e and j == n_seg - 1 and parts[-1] > e + 1:
-            parts = parts[:-1] + [parts[-1] - e, e]
+            parts, ends = parts[:-1] + [parts[-1] - e, e], ends[:-1] + [False, True]
         blocks += parts
+        is_end += ends
         block_t += [tj * p_ / nj for p_ in parts]
     return _CruiseSpec(tuple(seg_nodes), hs, circles, xy, np.diff(t_nodes), seg_t, tuple(blocks),
-                       np.asarray(block_t))
+                       np.asarray(block_t), tuple(is_end))
+
+
+def _calm(wind: Wind) -> bool:
+    """No wind: the hover heading ``atan2(-W_E, -W_N)`` is undefined, and left free."""
+    return wind.speed_ms < 1e-9
 
 
 def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, options: OcpOptions
@@ -523,8 +548,13 @@ def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, option
     vg[0] = vg[-1] = 0.0
     air = vg - np.asarray(wind.vector)
     vl = np.hypot(air[:, 0], air[:, 1])
-    psi = np.unwrap(np.arctan2(air[:, 0], air[:, 1]))
-    psi += dyn.hover_heading(wind) - psi[0]
+    psi = np.arctan2(air[:, 0], air[:, 1])
+    if _calm(wind):   # no wind: the hover heading is free; start and end along the path
+        psi[0], psi[-1] = psi[1], psi[-2]
+        psi = np.unwrap(psi)
+    else:
+        psi = np.unwrap(psi)
+        psi += dyn.hover_heading(wind) - psi[0]
     vl = np.clip(vl, 0.0, lim.max_horizontal_speed_ms)
     omega = np.clip(np.gradient(psi, t), -options.max_turn_rate_rads, options.max_turn_rate_rads)
     acc = np.gradient(vl, t)
@@ -594,9 +624,40 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     nlp = _Nlp()
 
     def rate_limits(u: ca.SX, rate: float, dt_pt: ca.SX, scale: float) -> None:
+        """``|du/dt| <= rate``: by differences of consecutive points; for Hermite-Simpson (optionally)
+        on the quadratic control interpolant through node, midpoint, node, whose derivative is linear
+        in time and so bounded on the interval iff it is at both ends:
+        ``|-3 u_0 + 4 u_m - u_1| <= rate h`` and ``|u_0 - 4 u_m + 3 u_1| <= rate h``."""
+        if m == 2 and options.quadratic_rate_limits:
+            n_int = (u.shape[0] - 1) // 2
+            i0, im, i1 = list(range(0, 2 * n_int, 2)), list(range(1, 2 * n_int, 2)), list(range(2, 2 * n_int + 1, 2))
+            h = dt_pt[i0] + dt_pt[im]
+            for d in (-3 * u[i0] + 4 * u[im] - u[i1], u[i0] - 4 * u[im] + 3 * u[i1]):
+                nlp.constrain(d - rate * h, -np.inf, 0.0, scale)
+                nlp.constrain(d + rate * h, 0.0, np.inf, scale)
+            return
         d = u[1:] - u[:-1]
         nlp.constrain(d - rate * dt_pt, -np.inf, 0.0, scale)
         nlp.constrain(d + rate * dt_pt, 0.0, np.inf, scale)
+
+    # Energy as a state, E' = P (with the epigraph power), chained across the phases from E(0) = 0 and
+    # bounded by E_max at every point. (A single "sum of P dt <= E_max" row would be dense in all
+    # variables and make CasADi's Jacobian construction ~20x slower.)
+    e_prev: list[ca.SX] = []
+    g_e = [0.0]
+
+    def energy_state(prefix: str, P: ca.SX, dt: ca.SX, npt: int, duration_guess: float) -> None:
+        lb = np.zeros(npt)
+        ub = np.full(npt, e_max)
+        if not e_prev:
+            ub[0] = 0.0
+        guess = g_e[0] + np.linspace(0.0, duration_guess, npt) * _GUESS_POWER_W
+        g_e[0] = float(guess[-1])
+        E = nlp.var(f"{prefix}_E", npt, e_max, guess, lb, ub)
+        if e_prev:
+            nlp.eq(E[0] - e_prev[-1], e_max)
+        nlp.eq(_quadrature(scheme, E, P, dt), e_max)
+        e_prev.append(E[-1])
 
     # ---- vertical phases (n intervals, m n + 1 points) -------------------------------------------
     def vertical(prefix: str, g: dict[str, Any], n: int, h_start: float, h_end: float, sign: float):
@@ -629,11 +690,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, p_max)
         P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
         nlp.constrain(P, -np.inf, p_max, p_max)
-        rate_limits(th, thd_max, dur / (m * n), th_max)
+        rate_limits(th, thd_max, ca.repmat(dur / (m * n), m * n, 1), th_max)
+        energy_state(prefix, P, dt, npt, g["duration"])
         return dict(T=T, th=th, vi=vi, dur=dur, dt=dt, P=P)
 
     A = vertical("as", ga, na, h0, hc, +1.0)
-    D = vertical("de", gd, nd, hc, hf, -1.0)
 
     # ---- cruise (nc intervals, m nc + 1 points) ---------------------------------------------------
     n_seg = len(seg_nodes)
@@ -651,8 +712,9 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     psi_end = psi_w + 2 * math.pi * round((gc["psi"][-1] - psi_w) / (2 * math.pi))
     psi_lb = np.full(npc, -np.inf)
     psi_ub = np.full(npc, np.inf)
-    psi_lb[0] = psi_ub[0] = psi_w
-    psi_lb[-1] = psi_ub[-1] = psi_end
+    if not _calm(wind):   # heading into the wind at both ends (free without wind)
+        psi_lb[0] = psi_ub[0] = psi_w
+        psi_lb[-1] = psi_ub[-1] = psi_end
     psi = nlp.var("cr_psi", npc, 1.0, gc["psi"], psi_lb, psi_ub)
     vl_lb = np.zeros(npc)
     vl_ub = np.full(npc, lim.max_horizontal_speed_ms)
@@ -670,7 +732,9 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
                  options.max_turn_rate_rads)
     if options.segment_durations == "free":
         blocks = spec.block_nodes
-        dur = nlp.var("cr_dur", len(blocks), t_ref, spec.guess_block_durations, 1e-3)
+        dur_ub = np.array([options.end_step_max_s * nb if end else np.inf
+                           for nb, end in zip(blocks, spec.block_is_end)])
+        dur = nlp.var("cr_dur", len(blocks), t_ref, spec.guess_block_durations, 1e-3, dur_ub)
         dt = ca.vertcat(*[ca.repmat(dur[j] / blocks[j], blocks[j], 1) for j in range(len(blocks))])
         cruise_time = ca.sum1(dur)
     else:
@@ -693,6 +757,8 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     nlp.constrain(Pc, -np.inf, p_max, p_max)
     rate_limits(th, thd_max, dt_pt, th_max)
     rate_limits(ph, phd_max, dt_pt, ph_max)
+    energy_state("cr", Pc, dt, npc, float(np.sum(spec.guess_dt)))
+    D = vertical("de", gd, nd, hc, hf, -1.0)
     # Phase changes: the shared nodes carry the same controls. (v_i is then equal on both sides by its
     # own residual; an extra v_i continuity row would make the Jacobian rank-deficient.)
     for a_, b_, sc in ((A["T"][-1], T[0], mg), (A["th"][-1], th[0], th_max),
@@ -730,13 +796,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         for ee, nn in ((E[:-1], N[:-1]), (E[1:], N[1:])):
             dist = cb * (ca.repmat(ee, 1, nci) - cx) + sb * (ca.repmat(nn, 1, nci) - cy) - r
             nlp.constrain(dist, 0.0, np.inf, L)
-    # energy
-    energy = _quad_sum(scheme, A["P"], A["dt"]) + _quad_sum(scheme, Pc, dt) + _quad_sum(scheme, D["P"], D["dt"])
-    nlp.constrain(energy, -np.inf, e_max, e_max)
     t_f = A["dur"] + cruise_time + D["dur"]
 
     ipopt = {"ipopt.tol": tr.ipopt_tol, "ipopt.max_iter": tr.ipopt_max_iter,
              "ipopt.print_level": options.print_level, "ipopt.sb": "yes", "print_time": False,
+             "ipopt.mu_strategy": options.mu_strategy,
              "record_time": True}
     ipopt.update({f"ipopt.{k}": v for k, v in options.ipopt_options})
     # Control smoothing: the transcribed t_F does not depend on how the controls vary *between* nodes
@@ -843,7 +907,8 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes:
     north = np.concatenate([np.full(na, problem.origin_xy[1]), val("cr_north")[:-1],
                             np.full(nd + 1, problem.destination_xy[1])])
     psi_end = val("cr_psi")[-1]
-    psi = np.concatenate([np.full(na, psi_w), val("cr_psi")[:-1], np.full(nd + 1, psi_end)])
+    psi_start = val("cr_psi")[0]
+    psi = np.concatenate([np.full(na, psi_start), val("cr_psi")[:-1], np.full(nd + 1, psi_end)])
     vl = np.concatenate([np.full(na, vw), val("cr_vl")[:-1], np.full(nd + 1, vw)])
     T = np.concatenate([val("as_T")[:-1], val("cr_T")[:-1], val("de_T")])
     th = np.concatenate([val("as_theta")[:-1], val("cr_theta")[:-1], val("de_theta")])

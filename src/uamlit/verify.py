@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from uamlit import dynamics as dyn
-from uamlit.geo import to_latlon, to_planar
+from uamlit.geo import to_planar
 from uamlit.ocp import Trajectory, cumulative_integral
 from uamlit.params import Limits, Vehicle, Wind
 
@@ -50,12 +50,17 @@ class VerifyOptions:
     hover_speed_tol_ms: float = 1e-3
     #: A path piece "enters" an obstacle if it meets the obstacle shrunk by this much, m.
     obstacle_tol_m: float = 0.05
-    #: Largest allowed horizontal drift of the lat/lon re-simulation, m.
-    max_drift_m: float = 150.0
-    #: Largest allowed horizontal drift of the planar re-simulation (transcription error), m.
-    max_drift_planar_m: float = 150.0
+    #: Allowed horizontal drift of both re-simulations: the larger of ``max_drift_m`` and
+    #: ``max_drift_fraction`` times the cruise path length. Open-loop re-simulation turns a small
+    #: heading error into a drift that grows with distance (1.5 % ~ a 0.9 degree heading error), hence
+    #: the relative part.
+    max_drift_m: float = 50.0
+    max_drift_fraction: float = 0.015
     #: Largest allowed altitude drift of the re-simulation, m.
     max_alt_drift_m: float = 5.0
+    #: Airspeed floor in the heading equation psi' = T sin(phi) / (m V_l) of the re-simulation, m/s
+    #: (only reached without wind, where the cruise starts at V_l = 0).
+    min_airspeed_ms: float = 0.5
     #: solve_ivp relative and absolute tolerances.
     rtol: float = 1e-8
     atol: float = 1e-9
@@ -91,6 +96,8 @@ class Verification:
     max_alt_drift_m: float
     #: Horizontal drift at the end of cruise (lat/lon re-simulation), m.
     final_drift_m: float
+    #: The drift allowed for this trajectory, m.
+    allowed_drift_m: float
 
     def bound(self, name: str) -> BoundCheck:
         for b in self.bounds:
@@ -256,7 +263,7 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
 
                 def common(tt, psi, vl, u=u):
                     Tj, thj, phj = u(tt)
-                    return dyn.lateral_force_per_mass(Tj, phj, vehicle) / vl, \
+                    return dyn.lateral_force_per_mass(Tj, phj, vehicle) / max(vl, o.min_airspeed_ms), \
                         dyn.horizontal_acceleration(Tj, thj, phj, vl, vehicle)
 
                 def rhs_ll(tt, yy):
@@ -303,11 +310,14 @@ def verify(trajectory: Trajectory, obstacle_polygons: Sequence[shapely.Geometry]
     for b in bounds:
         if not b.ok:
             failures.append(f"{b.name} violated by {b.max_violation:.4g} {b.unit} (tolerance {b.tolerance:.3g})")
-    if not drift <= o.max_drift_m:
-        failures.append(f"lat/lon re-simulation drifts {drift:.1f} m (> {o.max_drift_m:g} m)")
-    if not drift_pl <= o.max_drift_planar_m:
-        failures.append(f"planar re-simulation drifts {drift_pl:.1f} m (> {o.max_drift_planar_m:g} m)")
+    xy = trajectory.cruise_xy()
+    cruise_len = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+    allowed = max(o.max_drift_m, o.max_drift_fraction * cruise_len)
+    if not drift <= allowed:
+        failures.append(f"lat/lon re-simulation drifts {drift:.1f} m (> {allowed:.1f} m)")
+    if not drift_pl <= allowed:
+        failures.append(f"planar re-simulation drifts {drift_pl:.1f} m (> {allowed:.1f} m)")
     if not drift_alt <= o.max_alt_drift_m:
         failures.append(f"altitude re-simulation drifts {drift_alt:.2f} m (> {o.max_alt_drift_m:g} m)")
     return Verification(not failures, tuple(failures), clearance, n_in > 0, n_in, bounds, drift, drift_pl,
-                        drift_alt, final)
+                        drift_alt, final, allowed)

@@ -1,0 +1,170 @@
+"""Benchmark of the OCP transcription choices (run: ``python benchmarks/bench_ocp.py [--quick]``).
+
+Prints
+
+1. per scheme (Euler = the paper's, trapezoid, Hermite-Simpson) and N_cr: flight time, IPOPT
+   iterations and time, and the re-simulation error of :func:`uamlit.verify.verify` (largest
+   horizontal drift with the OCP's planar equations and with the paper's lat/lon equations, altitude
+   drift), on a ~20 km straight run and on a dog-leg through two regions;
+2. the cruise node allocation / duration choices (the paper's equal nodes with one shared step, equal
+   nodes with free per-segment durations, nodes in proportion to the guessed time, and the latter with
+   the first and last two intervals as extra duration blocks) on the straight run and on two dog-legs;
+3. two further options: IPOPT's default barrier strategy ("monotone") against the default "adaptive",
+   and pitch/roll rate limits imposed on the quadratic control interpolant of Hermite-Simpson;
+4. D-OCP around circles;
+5. the median IPOPT time per solve over every solve above (goal: <= 1 s), and the lower bound of
+   :mod:`uamlit.bounds` against every solved flight time.
+
+Timings on a shared machine are noisy; the medians are what to quote.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from uamlit.bounds import lower_bound_s
+from uamlit.geo import to_planar
+from uamlit.ocp import OcpOptions, OcpProblem, OcpResult, circles_from_polygons, solve_d_ocp, solve_gcs_ocp
+from uamlit.regions import Region
+from uamlit.verify import verify
+
+E0, N0 = (float(v) for v in to_planar(40.70, -73.95))
+
+
+def box(rid: int, x0: float, x1: float, y0: float, y1: float) -> Region:
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    b = np.array([x1, -x0, y1, -y0])
+    v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+    return Region(rid, A, b, v.mean(0), np.eye(2), v.mean(0), 1, v)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    regions: list[Region]
+    path: np.ndarray
+    obstacles: list[shapely.Polygon]
+
+    @property
+    def problem(self) -> OcpProblem:
+        return OcpProblem(tuple(self.path[0]), tuple(self.path[-1]), 10.0, 5.0, 150.0)
+
+    @property
+    def path_length_m(self) -> float:
+        return float(np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1)))
+
+
+def scenarios() -> list[Scenario]:
+    g = (E0 + 16000.0, N0 + 12000.0)
+    straight = Scenario("straight-20km", [box(0, E0 - 500, g[0] + 500, N0 - 500, g[1] + 500)],
+                        np.array([[E0, N0], g]), [])
+    dogleg = Scenario("dogleg-4+1km",
+                      [box(0, E0 - 200, E0 + 4200, N0 - 200, N0 + 200), box(1, E0 + 3800, E0 + 4200, N0 - 200, N0 + 1200)],
+                      np.array([[E0, N0], [E0 + 4000, N0], [E0 + 4000, N0 + 1000]]),
+                      [shapely.box(E0 + 500, N0 + 300, E0 + 3700, N0 + 2000)])
+    three = Scenario("three-regions-1.5+1.5+3.5km",
+                     [box(0, E0 - 200, E0 + 1700, N0 - 200, N0 + 200), box(1, E0 + 1300, E0 + 1700, N0 - 200, N0 + 1700),
+                      box(2, E0 + 1300, E0 + 5200, N0 + 1300, N0 + 1700)],
+                     np.array([[E0, N0], [E0 + 1500, N0], [E0 + 1500, N0 + 1500], [E0 + 5000, N0 + 1500]]),
+                     [shapely.box(E0 + 500, N0 + 300, E0 + 1200, N0 + 2000),
+                      shapely.box(E0 + 1800, N0 - 500, E0 + 6000, N0 + 1200)])
+    return [straight, dogleg, three]
+
+
+ALL: list[tuple[str, OcpResult, float]] = []   # (label, result, lower bound)
+
+
+def run(sc: Scenario, n: int, opt: OcpOptions) -> tuple[OcpResult, str]:
+    prob = sc.problem
+    r = solve_gcs_ocp(prob, sc.regions, sc.path, n, opt)
+    ALL.append((sc.name, r, lower_bound_s(prob, prob.distance_m)))
+    rec = r.records[0]
+    line = f"{rec.status[:18]:18s} it={rec.iterations:4d} ipopt={rec.ipopt_time_s:6.3f}s nx={rec.n_variables:5d} ng={rec.n_constraints:5d}"
+    if not r.ok:
+        return r, line + "  DNC"
+    v = verify(r.trajectory, sc.obstacles, prob.vehicle, prob.limits, prob.wind)
+    line += (f" tF={r.flight_time_s:8.2f}s drift_planar={v.max_drift_planar_m:8.1f}m drift_latlon={v.max_drift_m:8.1f}m"
+             f" alt={v.max_alt_drift_m:5.2f}m verified={v.passed}")
+    return r, line
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="N_cr in (20, 60) only")
+    args = ap.parse_args(argv)
+    n_set = (20, 60) if args.quick else (20, 40, 60, 80, 100)
+    straight, dogleg, three = scenarios()
+    t0 = time.perf_counter()
+
+    print("== 1. schemes: re-simulation error and speed (default node allocation) ==")
+    for sc in (straight, dogleg):
+        for scheme in ("euler", "trapezoid", "hermite-simpson"):
+            for n in n_set:
+                _, line = run(sc, n, OcpOptions(scheme=scheme))
+                print(f"{sc.name:14s} {scheme:15s} N={n:3d} {line}", flush=True)
+
+    print("\n== 2. cruise node allocation and segment durations (Hermite-Simpson) ==")
+    variants = {
+        "paper: equal nodes, one step": OcpOptions(node_allocation="equal", segment_durations="shared", end_refinement=0),
+        "equal nodes, free durations": OcpOptions(node_allocation="equal", segment_durations="free", end_refinement=0),
+        "time-proportional, free": OcpOptions(node_allocation="time", segment_durations="free", end_refinement=0),
+        "time-prop., free, end blocks (default)": OcpOptions(),
+    }
+    for sc in (straight, dogleg, three):
+        for name, opt in variants.items():
+            if sc is straight and name.startswith(("equal", "paper")):
+                continue   # one region: identical to the time-proportional variant
+            for n in n_set:
+                _, line = run(sc, n, opt)
+                print(f"{sc.name:28s} {name:40s} N={n:3d} {line}", flush=True)
+
+    print("\n== 3. solver and rate-limit options (Hermite-Simpson, default allocation) ==")
+    extra = {
+        "IPOPT mu_strategy=monotone (IPOPT default)": OcpOptions(mu_strategy="monotone"),
+        "rate limits on quadratic interpolant": OcpOptions(quadratic_rate_limits=True),
+    }
+    for sc in (straight, dogleg, three):
+        for name, opt in extra.items():
+            for n in n_set:
+                _, line = run(sc, n, opt)
+                print(f"{sc.name:28s} {name:44s} N={n:3d} {line}", flush=True)
+
+    print("\n== 4. D-OCP around circles (straight-line guess) ==")
+    prob = OcpProblem((E0, N0), (E0 + 5000, N0 + 1000), 10.0, 5.0, 150.0)
+    polys = [shapely.Point(E0 + 1500, N0 + 300).buffer(150), shapely.box(E0 + 2800, N0 + 400, E0 + 3200, N0 + 900),
+             shapely.Point(E0 + 3800, N0 + 900).buffer(100)]
+    circles = circles_from_polygons(polys)
+    for n in n_set:
+        r = solve_d_ocp(prob, circles, n)
+        ALL.append(("d-ocp", r, lower_bound_s(prob, prob.distance_m)))
+        rec = r.records[0]
+        extra = ""
+        if r.ok:
+            v = verify(r.trajectory, polys, prob.vehicle, prob.limits, prob.wind)
+            extra = f" tF={r.flight_time_s:8.2f}s clearance={v.min_clearance_m:6.2f}m verified={v.passed}"
+        print(f"d-ocp 3 circles N={n:3d} {rec.status[:18]:18s} it={rec.iterations:4d} ipopt={rec.ipopt_time_s:6.3f}s"
+              f" nx={rec.n_variables:5d} ng={rec.n_constraints:5d}{extra}", flush=True)
+
+    print("\n== 5. summary ==")
+    times = [rec.ipopt_time_s for _, r, _ in ALL for rec in r.records]
+    default_times = [rec.ipopt_time_s for _, r, _ in ALL for rec in r.records if rec.scheme == "hermite-simpson"]
+    print(f"solves: {len(times)}, converged: {sum(r.ok for _, r, _ in ALL)}")
+    print(f"median IPOPT time per solve: all {statistics.median(times):.3f} s, "
+          f"Hermite-Simpson {statistics.median(default_times):.3f} s (goal <= 1 s); max {max(times):.3f} s")
+    below = all(lb < r.flight_time_s for _, r, lb in ALL if r.ok)
+    gap = [r.flight_time_s / lb - 1 for _, r, lb in ALL if r.ok]
+    print(f"lower bound below every solved flight time: {below} (flight time above bound by "
+          f"{100 * min(gap):.1f}-{100 * max(gap):.1f} %)")
+    print(f"wall time {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,199 @@
+"""GCS-OCP and D-OCP solves on synthetic regions and circles (small N_cr to stay fast)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import shapely
+
+from uamlit.bounds import lower_bound_s
+from uamlit.geo import to_planar
+from uamlit.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
+                        solve_d_ocp, solve_gcs_ocp, time_parametrise)
+from uamlit.params import Wind
+from uamlit.regions import Region
+from uamlit.verify import verify
+
+_E, _N = (float(v) for v in to_planar(40.70, -73.95))   # somewhere in Brooklyn, EPSG:32118
+
+
+def box(rid: int, x0: float, x1: float, y0: float, y1: float) -> Region:
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    b = np.array([x1, -x0, y1, -y0])
+    v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+    return Region(rid, A, b, v.mean(0), np.eye(2), v.mean(0), 1, v)
+
+
+# Three boxes forcing a dog-leg around two buildings.
+REGIONS = [box(10, _E - 200, _E + 1700, _N - 200, _N + 200), box(11, _E + 1300, _E + 1700, _N - 200, _N + 1700),
+           box(12, _E + 1300, _E + 5200, _N + 1300, _N + 1700)]
+PATH = np.array([[_E, _N], [_E + 1500, _N], [_E + 1500, _N + 1500], [_E + 5000, _N + 1500]])
+OBSTACLES = [shapely.box(_E + 500, _N + 300, _E + 1200, _N + 2000), shapely.box(_E + 1800, _N - 500, _E + 6000, _N + 1200)]
+PROBLEM = OcpProblem(tuple(PATH[0]), tuple(PATH[-1]), 10.0, 5.0, 150.0)
+
+
+@dataclass(frozen=True)
+class FakeCandidate:
+    region_ids: tuple[int, ...]
+    path: np.ndarray
+
+
+@pytest.fixture(scope="module")
+def dogleg():
+    return solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+
+
+def _pieces_inside(traj: Trajectory, regions: list[Region]) -> bool:
+    """Every straight piece between consecutive cruise points lies in one region (both ends in it)."""
+    xy = traj.cruise_xy()
+    inside = np.array([[bool(r.contains(p, tol_m=1e-2)) for r in regions] for p in xy])
+    return bool(np.all(np.any(inside[:-1] & inside[1:], axis=1)))
+
+
+def test_gcs_ocp_dogleg_converges_inside_regions(dogleg) -> None:
+    assert dogleg.ok and dogleg.trajectory is not None
+    rec = dogleg.records[0]
+    assert rec.converged and rec.iterations > 0 and rec.ipopt_time_s > 0
+    assert rec.n_variables > 0 and rec.n_constraints > 0
+    traj = dogleg.trajectory
+    assert _pieces_inside(traj, REGIONS)
+    assert traj.flight_time_s == pytest.approx(dogleg.flight_time_s)
+    assert traj.alt_m[0] == pytest.approx(10.0) and traj.alt_m[-1] == pytest.approx(5.0)
+    assert traj.airspeed_v_ms[0] == pytest.approx(0.0) and traj.airspeed_v_ms[-1] == pytest.approx(0.0)
+    assert np.all(np.diff(traj.t_s) > 0)
+    assert np.all(np.diff(traj.energy_MJ) >= 0)
+
+
+def test_gcs_ocp_dogleg_verifies(dogleg) -> None:
+    v = verify(dogleg.trajectory, OBSTACLES, PROBLEM.vehicle, PROBLEM.limits, PROBLEM.wind)
+    assert v.passed, v.failures
+    assert not v.enters_obstacle and v.min_clearance_m > 0
+    assert all(b.ok for b in v.bounds)
+
+
+def test_lower_bound_below_solutions(dogleg) -> None:
+    # the shortest obstacle-free path through the boxes is longer than the straight line
+    lb = lower_bound_s(PROBLEM, PROBLEM.distance_m)
+    assert lb < dogleg.flight_time_s
+
+
+@pytest.mark.parametrize("scheme", ["euler", "trapezoid"])
+def test_other_schemes_converge(scheme: str) -> None:
+    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(scheme=scheme))
+    assert r.ok
+    assert _pieces_inside(r.trajectory, REGIONS)
+    assert lower_bound_s(PROBLEM, PROBLEM.distance_m) < r.flight_time_s
+
+
+def test_free_durations_not_slower_than_paper_allocation() -> None:
+    paper = OcpOptions(node_allocation="equal", segment_durations="shared", end_refinement=0)
+    free = OcpOptions(node_allocation="equal", segment_durations="free", end_refinement=0)
+    rp = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, paper)
+    rf = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, free)
+    assert rp.ok and rf.ok
+    # free per-segment durations contain the shared-step solutions: never (meaningfully) slower
+    assert rf.flight_time_s <= rp.flight_time_s + 1.0
+
+
+def test_real_scale_straight_run() -> None:
+    goal = (_E + 16000.0, _N + 12000.0)   # 20 km
+    prob = OcpProblem((_E, _N), goal, 10.0, 5.0, 150.0)
+    reg = box(0, _E - 500, goal[0] + 500, _N - 500, goal[1] + 500)
+    path = np.array([prob.origin_xy, goal])
+    # The paper's Euler scheme: converges, but its controls do not reproduce its states (km of drift).
+    euler = solve_gcs_ocp(prob, [reg], path, 20, OcpOptions(scheme="euler"))
+    assert euler.ok
+    ve = verify(euler.trajectory, [], prob.vehicle, prob.limits, prob.wind)
+    assert not ve.passed and ve.max_drift_planar_m > 1000
+    # N_cr = 40 resolves the low-speed turn out of the into-wind hover well enough to verify.
+    r = solve_gcs_ocp(prob, [reg], path, 40)
+    assert r.ok
+    lb = lower_bound_s(prob, prob.distance_m)
+    assert lb < r.flight_time_s < 1.1 * lb
+    v = verify(r.trajectory, [], prob.vehicle, prob.limits, prob.wind)
+    assert v.passed, v.failures
+    # most of the cruise at the speed limit, energy well inside the battery
+    assert np.max(r.trajectory.airspeed_h_ms) == pytest.approx(prob.limits.max_horizontal_speed_ms, rel=1e-2)
+    assert r.trajectory.energy_MJ[-1] < 0.2 * prob.vehicle.max_energy_mj
+
+
+def test_d_ocp_avoids_circles() -> None:
+    prob = OcpProblem((_E, _N), (_E + 5000, _N + 1000), 10.0, 5.0, 150.0)
+    polys = [shapely.Point(_E + 1500, _N + 300).buffer(150), shapely.box(_E + 2800, _N + 400, _E + 3200, _N + 900),
+             shapely.Point(_E + 3800, _N + 900).buffer(100)]
+    circles = circles_from_polygons(polys)
+    r = solve_d_ocp(prob, circles, 20)
+    assert r.ok
+    circle_polys = [shapely.Point(c[0], c[1]).buffer(c[2] * (1 - 1e-4), 256) for c in circles]
+    v = verify(r.trajectory, polys, prob.vehicle, prob.limits, prob.wind)
+    assert v.passed, v.failures
+    vc = verify(r.trajectory, circle_polys, prob.vehicle, prob.limits, prob.wind)
+    assert not vc.enters_obstacle
+    # the straight line would hit the first circle, so the detour costs time over the bound
+    assert lower_bound_s(prob, prob.distance_m) < r.flight_time_s
+
+
+def test_run_d_ocp_reports_every_solve() -> None:
+    prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
+    circles = np.array([[_E + 1500, _N + 50, 120.0]])
+    r = run_d_ocp(prob, circles, n_cruise_set=(20, 24))
+    assert len(r.records) == 2 and r.ok
+    assert r.flight_time_s == pytest.approx(min(x.flight_time_s for x in r.records if x.converged))
+    assert r.ipopt_time_s == pytest.approx(sum(x.ipopt_time_s for x in r.records))
+
+
+def test_circles_from_polygons() -> None:
+    c = circles_from_polygons([shapely.box(0, 0, 2, 2), shapely.box(10, 0, 16, 2)])
+    np.testing.assert_allclose(c, [[1, 1, np.sqrt(2)], [13, 1, np.sqrt(10)]])
+
+
+def test_run_gcs_ocp_keeps_best_candidate() -> None:
+    # a second, longer candidate: up first, then east (through other boxes)
+    regions = REGIONS + [box(20, _E - 200, _E + 200, _N - 200, _N + 1700), box(21, _E - 200, _E + 5200, _N + 1300, _N + 1700)]
+    cands = [FakeCandidate((20, 21), np.array([PATH[0], [_E, _N + 1500], PATH[-1]])),
+             FakeCandidate((10, 11, 12), PATH)]
+    r = run_gcs_ocp(PROBLEM, regions, cands, n_cruise_set=(20,))
+    assert r.ok and len(r.records) == 2
+    times = {rec.label: rec.flight_time_s for rec in r.records}
+    assert r.flight_time_s == pytest.approx(min(times.values()))
+    assert r.best_label == min(times, key=times.get)
+    df = r.trajectory.to_dataframe()
+    assert list(df.columns[:16]) == ["t_s", "phase", "east_m", "north_m", "alt_m", "lat", "lon", "heading_deg",
+                                     "airspeed_h_ms", "airspeed_v_ms", "ground_speed_ms", "pitch_deg", "roll_deg",
+                                     "thrust_N", "power_kW", "energy_MJ"]
+    assert set(df["phase"]) == {"ascent", "cruise", "descent"}
+
+
+def test_input_errors() -> None:
+    with pytest.raises(ValueError, match="not inside region"):
+        solve_gcs_ocp(PROBLEM, REGIONS[1:], PATH[1:], 20)
+    with pytest.raises(ValueError, match="points"):
+        solve_gcs_ocp(PROBLEM, REGIONS, PATH[:-1], 20)
+    with pytest.raises(ValueError, match="cruise altitude"):
+        OcpProblem((0, 0), (1000, 0), 10.0, 5.0, 100.0)
+    with pytest.raises(ValueError, match="not below"):
+        OcpProblem((0, 0), (1000, 0), 200.0, 5.0, 150.0)
+    with pytest.raises(ValueError, match="scheme"):
+        solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(scheme="rk4"))  # type: ignore[arg-type]
+
+
+def test_time_parametrisation_respects_wind() -> None:
+    path = np.array([[0.0, 0.0], [0.0, 10000.0], [0.0, 0.0]])
+    prof = time_parametrise(path, 45.0, 1.0, Wind(0.0, 5.0))
+    t_out = prof.t_of_s(10000.0)
+    t_back = prof.t_of_s(20000.0) - t_out
+    assert t_back > t_out   # against the wind on the way back
+    assert prof.speed(5000.0) == pytest.approx(50.0, rel=1e-3)
+
+
+def test_calm_air_leaves_hover_heading_free() -> None:
+    prob = OcpProblem(PROBLEM.origin_xy, PROBLEM.destination_xy, 10.0, 5.0, 150.0, wind=Wind(0.0, 0.0))
+    r = solve_gcs_ocp(prob, REGIONS, PATH, 40)
+    assert r.ok
+    traj = r.trajectory
+    s = traj.cruise_slice()
+    assert traj.airspeed_h_ms[s.start] == pytest.approx(0.0, abs=1e-6)
+    v = verify(traj, OBSTACLES, prob.vehicle, prob.limits, prob.wind)
+    assert v.passed, v.failures
