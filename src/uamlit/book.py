@@ -17,7 +17,7 @@ from uamlit.scenarios import table3_scenarios
 REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
 #: Chapter notebooks, in reading and execution order.
-CHAPTERS: tuple[str, ...] = ("01_data",)
+CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs")
 
 
 def _example():

@@ -51,3 +51,54 @@ def corridor_map(obstacles: ObstacleSet, *, zoom_start: int = 12, tiles: str | N
     m.fit_bounds([[rect.bounds[1], rect.bounds[0]], [rect.bounds[3], rect.bounds[2]]])
     folium.LayerControl(collapsed=True).add_to(m)
     return m
+
+
+def add_polygons(m: folium.Map, geoms: Sequence[shapely.Geometry], name: str, colour: str,
+                 tooltips: Sequence[str] | None = None, fill_opacity: float = 0.1) -> None:
+    """Add planar polygons (EPSG:32118) to a folium map as one layer."""
+    gdf = gpd.GeoDataFrame({"tip": list(tooltips) if tooltips else [name] * len(geoms)},
+                           geometry=list(geoms), crs=PLANAR_CRS).to_crs(LONLAT_CRS)
+    folium.GeoJson(gdf.to_json(drop_id=True), name=name,
+                   style_function=lambda _: {"color": colour, "weight": 1, "fillOpacity": fill_opacity},
+                   tooltip=folium.GeoJsonTooltip(["tip"], labels=False)).add_to(m)
+
+
+def add_path(m: folium.Map, xy: np.ndarray, name: str, colour: str = "orange", weight: float = 3) -> None:
+    lat, lon = to_latlon(np.asarray(xy)[:, 0], np.asarray(xy)[:, 1])
+    folium.PolyLine(list(zip(lat.tolist(), lon.tolist())), color=colour, weight=weight, tooltip=name).add_to(
+        folium.FeatureGroup(name=name).add_to(m))
+
+
+def regions_map(regions, obstacles: ObstacleSet, highlight: Sequence[int] = ()) -> folium.Map:
+    """Obstacles, IRIS regions (highlighted ones in blue) on a folium map."""
+    m = corridor_map(obstacles)
+    hl = set(int(i) for i in highlight)
+    add_polygons(m, [r.polygon for r in regions if int(r.id) not in hl], "regions", "green",
+                 [f"region {r.id}, {r.area_m2 / 1e6:.3f} km²" for r in regions if int(r.id) not in hl])
+    if hl:
+        add_polygons(m, [r.polygon for r in regions if int(r.id) in hl], "selected regions", "blue",
+                     [f"region {r.id}" for r in regions if int(r.id) in hl], fill_opacity=0.25)
+    return m
+
+
+def trajectory_map(traj, regions, obstacles: ObstacleSet, highlight: Sequence[int] = (),
+                   departure_iso: str = "2026-01-01T12:00:00") -> folium.Map:
+    """The cruise over regions and obstacles, with a time slider that plays the flight
+    (folium's TimestampedGeoJson)."""
+    import datetime as dt
+
+    from folium.plugins import TimestampedGeoJson
+
+    m = regions_map(regions, obstacles, highlight) if regions is not None else corridor_map(obstacles)
+    add_path(m, traj.cruise_xy(), "cruise")
+    t0 = dt.datetime.fromisoformat(departure_iso)
+    feats = [{
+        "type": "Feature",
+        "geometry": {"type": "Point", "coordinates": [float(lo), float(la)]},
+        "properties": {"time": (t0 + dt.timedelta(seconds=float(t))).isoformat(),
+                       "popup": f"t = {t:.0f} s, {ph}, altitude {h:.0f} m",
+                       "icon": "circle", "iconstyle": {"color": "darkorange", "fillColor": "orange", "radius": 6}},
+    } for t, la, lo, h, ph in zip(traj.t_s, traj.lat, traj.lon, traj.alt_m, traj.phase)]
+    TimestampedGeoJson({"type": "FeatureCollection", "features": feats}, period="PT10S", duration="PT10S",
+                       add_last_point=True, auto_play=False, loop=False, transition_time=100).add_to(m)
+    return m

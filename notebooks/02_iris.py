@@ -1,0 +1,162 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown] papermill={"duration": 0.008223, "end_time": "2026-12-13T09:36:55.240271+00:00", "exception": false, "start_time": "2026-12-13T09:36:55.232048+00:00", "status": "completed"}
+# # 2. Convex decomposition of the free space (IRIS)
+#
+# GCS-OCP never asks the optimiser to *avoid* obstacles. Instead, it fills the obstacle-free part of the
+# corridor with intersecting convex polygons and asks the trajectory to *pass through* a sequence of them
+# (Section III-A of the paper). The polygons are grown by IRIS {cite}`deits2014` from every seed of the
+# corridor grid (at most 141 m apart):
+#
+# 1. from the current ellipse $\mathcal{E}(C, d) = \{C\tilde x + d : \|\tilde x\|_2 \le 1\}$, find
+#    separating lines to the obstacles (the closest point of each obstacle in the ellipse's whitened
+#    frame, the tangent line there; obstacles already cut off by an earlier line are skipped), and
+#    intersect them with the corridor rectangle: a convex polygon $\{x : A x \le b\}$;
+# 2. find the largest ellipse inscribed in that polygon, $\max \log\det C$ subject to
+#    $\|C a_i\|_2 + a_i^\top d \le b_i$;
+# 3. repeat until the ellipse area grows by less than 2 %.
+#
+# Building planforms are not convex. uamlit splits each buffered planform *exactly* into convex pieces
+# (a constrained Delaunay triangulation merged into larger convex pieces), so no free space is lost to
+# hulls or circles, and certifies every separating line against the piece's vertices. The inscribed
+# ellipse, a problem with five unknowns in 2D, is solved by a dedicated Newton barrier method; a CVXPY +
+# Clarabel version is kept as the reference it is tested against.
+
+# %% papermill={"duration": 0.017236, "end_time": "2026-12-13T09:36:55.261549+00:00", "exception": false, "start_time": "2026-12-13T09:36:55.244313+00:00", "status": "completed"} tags=["parameters"]
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
+buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
+workdir = "../_out/book"
+
+# %% papermill={"duration": 0.013423, "end_time": "2026-12-13T09:36:55.282762+00:00", "exception": false, "start_time": "2026-12-13T09:36:55.269339+00:00", "status": "completed"} tags=["injected-parameters"]
+# Parameters
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
+buildings = None
+workdir = "../_out/book"
+
+
+# %% papermill={"duration": 2.799582, "end_time": "2026-12-13T09:36:58.090161+00:00", "exception": false, "start_time": "2026-12-13T09:36:55.290579+00:00", "status": "completed"}
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import shapely
+
+from uamlit import iris, maps, plots
+from uamlit.buildings import load_buildings
+from uamlit.obstacles import ObstacleSet
+from uamlit.pipeline import prepare
+from uamlit.scenarios import table3_scenarios
+
+out = Path(workdir)
+obstacles = ObstacleSet.load(out / "obstacles.json")  # saved by chapter 1
+print(f"{obstacles.count} obstacles at {obstacles.altitude_m:g} m")
+
+# %% [markdown] papermill={"duration": 0.008141, "end_time": "2026-12-13T09:36:58.108210+00:00", "exception": false, "start_time": "2026-12-13T09:36:58.100069+00:00", "status": "completed"}
+# ## The regions of the book's corridor
+
+# %% papermill={"duration": 0.668682, "end_time": "2026-12-13T09:36:58.781064+00:00", "exception": false, "start_time": "2026-12-13T09:36:58.112382+00:00", "status": "completed"}
+dec = iris.decompose(obstacles.polygons, obstacles.corridor)
+print(f"{len(dec.regions)} regions from {dec.seeds_used} of {dec.seeds_tried} seeds "
+      f"({dec.seeds_in_obstacle} in obstacles, {dec.seeds_covered} already covered, "
+      f"{dec.regions_discarded} regions discarded as contained or near-duplicate)")
+print(f"coverage of the free corridor area: {100 * dec.coverage:.2f} %")
+
+# %% papermill={"duration": 0.031196, "end_time": "2026-12-13T09:36:58.816850+00:00", "exception": false, "start_time": "2026-12-13T09:36:58.785654+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+print(f"time: {dec.total_s:.2f} s in all; median {1000 * np.median(dec.region_times_s):.1f} ms per region")
+pd.Series(dec.timings, name="seconds").round(3)
+
+# %% papermill={"duration": 0.268138, "end_time": "2026-12-13T09:36:59.096187+00:00", "exception": false, "start_time": "2026-12-13T09:36:58.828049+00:00", "status": "completed"}
+ax = plots.regions_axes(dec.regions, obstacles)
+ax.set_title(f"{len(dec.regions)} IRIS regions at {obstacles.altitude_m:g} m")
+plt.show()
+
+# %% [markdown] papermill={"duration": 0.007739, "end_time": "2026-12-13T09:36:59.109682+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.101943+00:00", "status": "completed"}
+# *Figure 2.1: the obstacle-free corridor covered by intersecting convex regions (green) around the
+# buffered obstacles (red).*
+
+# %% papermill={"duration": 0.137016, "end_time": "2026-12-13T09:36:59.252081+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.115065+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+maps.regions_map(dec.regions, obstacles)
+
+# %% [markdown] papermill={"duration": 0.006577, "end_time": "2026-12-13T09:36:59.268255+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.261678+00:00", "status": "completed"}
+# *Figure 2.2: the same regions on the map (interactive; hover for a region's id and area).*
+
+# %% [markdown] papermill={"duration": 0.008178, "end_time": "2026-12-13T09:36:59.284412+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.276234+00:00", "status": "completed"}
+# ## One region, iteration by iteration
+#
+# The region grown from the seed closest to the nearest obstacle, stopped after 1, 2, 3, ... iterations:
+# each polygon (solid) contains its inscribed ellipse (dashed); the ellipse grows until its area gains
+# less than 2 %.
+
+# %% papermill={"duration": 0.18526, "end_time": "2026-12-13T09:36:59.476272+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.291012+00:00", "status": "completed"}
+pieces = iris.ConvexPieces.from_polygons(obstacles.polygons)
+A, b = obstacles.corridor.halfspaces
+grid = obstacles.corridor.seed_grid(141.0)
+clearance = shapely.distance(shapely.points(grid), obstacles.union)
+seed = grid[np.argmin(np.where(clearance > 0, clearance, np.inf))]
+final = iris.grow_region(seed, pieces, A, b)
+steps = [iris.grow_region(seed, pieces, A, b, replace(iris.IrisOptions(), max_iterations=k))
+         for k in range(1, final.iterations + 1)]
+pd.DataFrame({"iteration": [r.iterations for r in steps], "polygon sides": [len(r.b) for r in steps],
+              "ellipse area, m²": [np.pi * abs(np.linalg.det(r.C)) for r in steps],
+              "polygon area, m²": [r.area_m2 for r in steps]}).round(0)
+
+# %% papermill={"duration": 0.348237, "end_time": "2026-12-13T09:36:59.838191+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.489954+00:00", "status": "completed"}
+plots.region_growth_axes(steps, obstacles)
+plt.show()
+
+# %% [markdown] papermill={"duration": 0.012536, "end_time": "2026-12-13T09:36:59.864842+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.852306+00:00", "status": "completed"}
+# *Figure 2.3: IRIS growth of one region near an obstacle: polygons (solid) and inscribed ellipses
+# (dashed), later iterations darker.*
+
+# %% [markdown] papermill={"duration": 0.01237, "end_time": "2026-12-13T09:36:59.892716+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.880346+00:00", "status": "completed"}
+# ## Coverage and timing for every row of Table III
+
+# %% papermill={"duration": 11.018527, "end_time": "2026-12-13T09:37:10.924609+00:00", "exception": false, "start_time": "2026-12-13T09:36:59.906082+00:00", "status": "completed"}
+data = load_buildings(buildings)
+rows = []
+for s in table3_scenarios():
+    p = prepare(s, data)
+    d = iris.decompose(p.obstacles.polygons, p.corridor)
+    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "obstacles": p.obstacles.count,
+                 "convex pieces": d.n_pieces, "regions": len(d.regions), "coverage_pct": 100 * d.coverage,
+                 "time_s": d.total_s, "median_ms_per_region": 1000 * np.median(d.region_times_s)})
+table = pd.DataFrame(rows)
+table[["origin", "altitude_m", "obstacles", "convex pieces", "regions", "coverage_pct"]].round(2)
+
+# %% papermill={"duration": 0.033301, "end_time": "2026-12-13T09:37:10.969686+00:00", "exception": false, "start_time": "2026-12-13T09:37:10.936385+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+table[["origin", "altitude_m", "regions", "time_s", "median_ms_per_region"]].round(3)
+
+# %% [markdown] papermill={"duration": 0.008658, "end_time": "2026-12-13T09:37:10.990200+00:00", "exception": false, "start_time": "2026-12-13T09:37:10.981542+00:00", "status": "completed"}
+# Every corridor is decomposed in about a second on a 2-core machine with more than 98 % of its free
+# area covered (the benchmark `benchmarks/bench_iris.py` measures this for the hardest row). The paper's
+# IRIS, GCS and OCP together took 400-2400 s per row.
+
+# %% papermill={"duration": 0.017004, "end_time": "2026-12-13T09:37:11.019227+00:00", "exception": false, "start_time": "2026-12-13T09:37:11.002223+00:00", "status": "completed"}
+dec.save(out / "regions.json")
