@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 import pytest
 
 from uamlit.bounds import lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2, rest_to_rest_time_s
@@ -44,8 +46,11 @@ def test_lower_bound_terms() -> None:
     assert lb.ground_speed_ms == pytest.approx(lim.max_horizontal_speed_ms + wind.speed_ms)
     assert lb.cruise_s == pytest.approx(20000.0 / lb.ground_speed_ms + lb.ground_speed_ms / lb.accel_h_ms2)
     prob = OcpProblem((0.0, 0.0), (20000.0, 0.0), 30.0, 4.0, 136.0)
-    assert lower_bound_s(prob, 20000.0) == pytest.approx(lb.total_s)
-    assert lower_bound(prob, 20000.0) == lb
+    # With the displacement known, the wind-direction bound (a cross wind here) is the tighter one.
+    with_wind = lower_bound_terms(20000.0, 30.0, 4.0, 136.0, displacement_m=(20000.0, 0.0))
+    assert with_wind.cruise_wind_s > lb.cruise_s
+    assert lower_bound_s(prob, 20000.0) == pytest.approx(with_wind.total_s)
+    assert lower_bound(prob, 20000.0) == with_wind
     # longer paths and higher cruise altitudes can only increase the bound; stronger wind lowers it
     assert lower_bound_terms(21000.0, 30.0, 4.0, 136.0).total_s > lb.total_s
     assert lower_bound_terms(20000.0, 30.0, 4.0, 200.0).total_s > lb.total_s
@@ -59,3 +64,22 @@ def test_bound_below_paper_bl1_style_estimate() -> None:
     d, h0, hf, hc = 16000.0, 30.0, 4.0, 136.0
     bl1 = (hc - h0) / lim.max_vertical_speed_ms + d / lim.max_horizontal_speed_ms + (hc - hf) / lim.max_vertical_speed_ms
     assert lower_bound_terms(d, h0, hf, hc, wind=Wind(0.0, 0.0)).total_s > bl1
+
+
+def test_wind_cruise_bound_hand_cases() -> None:
+    from uamlit.bounds import rest_to_rest_time_s, wind_cruise_time_s
+
+    # No wind: the same as rest to rest along the straight line.
+    assert wind_cruise_time_s((30000.0, 0.0), Wind(0.0, 0.0), 50.0, 2.0) == pytest.approx(
+        rest_to_rest_time_s(30000.0, 50.0, 2.0), abs=1e-5)
+    # A tail wind of 5 m/s: hover at air speed 5 backwards (u = -W); ramp 10 -> ... ground speed 55 at most.
+    tail = wind_cruise_time_s((30000.0, 0.0), Wind(5.0, 0.0), 50.0, 2.0)
+    head = wind_cruise_time_s((30000.0, 0.0), Wind(-5.0, 0.0), 50.0, 2.0)
+    assert 30000.0 / 55.0 < tail < 30000.0 / 50.0 < 30000.0 / 45.0 < head
+    # Brute force over T: the bound is the first T at which the reachable air distance covers |Delta - W T|.
+    t = np.linspace(0, 1000, 200001)
+    v, a, w = 50.0, 2.0, np.array([5.0, 0.0])
+    r = np.hypot(30000.0 - w[0] * t, -w[1] * t)
+    c = -(w[0] * (30000.0 - w[0] * t)) / r
+    reach = np.where(t >= 2 * (v - c) / a, v * t - (v - c) ** 2 / a, c * t + a * t * t / 4)
+    assert tail == pytest.approx(t[np.argmax(reach >= r)], abs=0.01)

@@ -66,8 +66,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Literal, Protocol, Sequence
 
 import casadi as ca
 import numpy as np
@@ -175,7 +175,11 @@ class OcpOptions:
 
 @dataclass(frozen=True)
 class SolveRecord:
-    """One IPOPT run."""
+    """One IPOPT run.
+
+    ``flight_time_s`` is NaN for a solve that did not converge; :meth:`to_dict` gives JSON-safe values
+    (``None`` instead of NaN / inf).
+    """
 
     label: str
     n_cruise: int
@@ -188,6 +192,29 @@ class SolveRecord:
     n_variables: int
     n_constraints: int
     flight_time_s: float
+    #: Whether the selection's ``accept`` test approved the converged solution: ``True`` / ``False``;
+    #: ``None`` if the solve did not converge or no test was given.
+    accepted: bool | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a JSON-safe dict: non-finite floats become ``None``."""
+        from dataclasses import asdict
+
+        return {k: json_safe(v) for k, v in asdict(self).items()}
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with non-finite floats (NaN, +-inf) replaced by ``None``, recursively through dicts,
+    lists and tuples (tuples become lists); numpy scalars become Python numbers."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,14 +283,25 @@ class Trajectory:
 
 @dataclass(frozen=True, eq=False)
 class OcpResult:
-    """Outcome of one OCP or of the best over several (Algorithm 1)."""
+    """Outcome of one OCP or of the best over several (Algorithm 1).
 
-    status: Literal["ok", "dnc"]
+    ``status``:
+
+    * ``"ok"``: at least one solve converged (and, if an ``accept`` test was given, was accepted);
+      ``trajectory`` is the accepted one with the least flight time;
+    * ``"rejected"``: solves converged but ``accept`` rejected every one of them; ``trajectory`` is the
+      rejected one with the least flight time (so that the caller can report why it failed);
+    * ``"dnc"``: no solve converged; ``trajectory`` is ``None`` and ``flight_time_s`` NaN.
+    """
+
+    status: Literal["ok", "rejected", "dnc"]
     flight_time_s: float
     trajectory: Trajectory | None
     records: tuple[SolveRecord, ...]
     #: Label of the run that gave the trajectory (candidate index and N_cr), "" if dnc.
     best_label: str = ""
+    #: Converged solves that the ``accept`` test rejected.
+    n_rejected: int = 0
 
     @property
     def ipopt_time_s(self) -> float:
@@ -273,6 +311,10 @@ class OcpResult:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def n_converged(self) -> int:
+        return sum(1 for r in self.records if r.converged)
 
 
 class CandidateLike(Protocol):
@@ -504,32 +546,44 @@ def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, 
     else:
         raise ValueError(f"unknown node allocation {options.node_allocation!r}")
     m = points_per_interval(options.scheme)
-    times = [np.array([0.0])]
-    for j in range(n_seg):
-        times.append(np.linspace(t_knots[j], t_knots[j + 1], m * seg_nodes[j] + 1)[1:])
-    t_nodes = np.concatenate(times)
-    xy = prof.point(prof.s_of_t(t_nodes))
-    # Pin the segment ends exactly on the guess path's vertices (they lie in the intersections).
-    ends = np.concatenate([[0], np.cumsum(m * np.asarray(seg_nodes))])
-    xy[ends] = path
     hs = None
     if regions is not None:
         if len(regions) != n_seg:
             raise ValueError(f"{len(regions)} regions but the guess path has {n_seg} pieces")
         hs = tuple((np.asarray(r.A, float), np.asarray(r.b, float)) for r in regions)
+    # Duration blocks. With free durations and end refinement, ``e`` extra intervals open the first
+    # segment and close the last (on top of N_cr), each end block with its own duration.
+    e = max(int(options.end_refinement), 0) if options.segment_durations == "free" else 0
+    seg_nodes = list(seg_nodes)
+    if e:
+        seg_nodes[0] += e
+        seg_nodes[-1] += e
     blocks: list[int] = []
     block_t: list[float] = []
     is_end: list[bool] = []
-    e = max(int(options.end_refinement), 0)
     for j, (nj, tj) in enumerate(zip(seg_nodes, seg_t)):
-        parts, ends = [nj], [False]
-        if e and j == 0 and parts[-1] > e + 1:
-            parts, ends = [e, parts[-1] - e], [True, False]
-        if e and j == n_seg - 1 and parts[-1] > e + 1:
-            parts, ends = parts[:-1] + [parts[-1] - e, e], ends[:-1] + [False, True]
-        blocks += parts
-        is_end += ends
-        block_t += [tj * p_ / nj for p_ in parts]
+        first, last = bool(e and j == 0), bool(e and j == n_seg - 1)
+        n_end = e * (first + last)
+        # guess: end intervals as long as the segment's average step, but no longer than the cap
+        step_end = min(options.end_step_max_s, tj / nj)
+        t_mid = tj - n_end * step_end
+        parts = ([(e, True, e * step_end)] if first else []) + [(nj - n_end, False, t_mid)] \
+            + ([(e, True, e * step_end)] if last else [])
+        for nb, end, tb in parts:
+            blocks.append(nb)
+            is_end.append(end)
+            block_t.append(tb)
+    # guessed time of every collocation point: equal steps inside every block
+    times = [np.array([0.0])]
+    t0 = 0.0
+    for nb, tb in zip(blocks, block_t):
+        times.append(t0 + np.linspace(0.0, tb, m * nb + 1)[1:])
+        t0 += tb
+    t_nodes = np.concatenate(times)
+    xy = prof.point(prof.s_of_t(t_nodes))
+    # Pin the segment ends exactly on the guess path's vertices (they lie in the intersections).
+    ends = np.concatenate([[0], np.cumsum(m * np.asarray(seg_nodes))])
+    xy[ends] = path
     return _CruiseSpec(tuple(seg_nodes), hs, circles, xy, np.diff(t_nodes), seg_t, tuple(blocks),
                        np.asarray(block_t), tuple(is_end))
 
@@ -929,11 +983,14 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes:
 # --------------------------------------------------------------------------------------------------
 # Public entry points
 # --------------------------------------------------------------------------------------------------
-def _result(records: list[SolveRecord], best: tuple[float, str, Trajectory | None]) -> OcpResult:
-    ft, label, traj = best
+#: An acceptance test on a converged trajectory (e.g. ``lambda tr: verify(tr, ...).passed``).
+Accept = Callable[[Trajectory], bool]
+
+
+def _result(record: SolveRecord, traj: Trajectory | None, label: str) -> OcpResult:
     if traj is None:
-        return OcpResult("dnc", float("nan"), None, tuple(records), "")
-    return OcpResult("ok", ft, traj, tuple(records), label)
+        return OcpResult("dnc", float("nan"), None, (record,), "")
+    return OcpResult("ok", record.flight_time_s, traj, (record,), label)
 
 
 def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess_path: ArrayLike,
@@ -953,7 +1010,7 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
     n_cr = max(int(n_cruise), len(regions_in_order))
     spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
     record, traj = _solve(problem, spec, options, label)
-    return _result([record], (record.flight_time_s, label, traj))
+    return _result(record, traj, label)
 
 
 def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options: OcpOptions | None = None,
@@ -965,22 +1022,51 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     path = np.array([problem.origin_xy, problem.destination_xy])
     spec = _cruise_spec(problem, path, int(n_cruise), options, None, circ)
     record, traj = _solve(problem, spec, options, label)
-    return _result([record], (record.flight_time_s, label, traj))
+    return _result(record, traj, label)
 
 
-def _best(results: Sequence[OcpResult]) -> OcpResult:
-    records = [r for res in results for r in res.records]
-    ok = [res for res in results if res.ok]
-    if not ok:
-        return OcpResult("dnc", float("nan"), None, tuple(records), "")
-    b = min(ok, key=lambda r: r.flight_time_s)
-    return OcpResult("ok", b.flight_time_s, b.trajectory, tuple(records), b.best_label)
+def _best(results: Sequence[OcpResult], accept: Accept | None = None) -> OcpResult:
+    """The least flight time among the converged solves of ``results`` that ``accept`` approves (all
+    converged solves if ``accept`` is None). Every record is kept, marked ``accepted`` when a test was
+    given; "rejected" with the least-time rejected trajectory if the test rejected every converged
+    solve, "dnc" if none converged. ``accept`` is called on every converged trajectory once (results
+    already "rejected" are not re-tested)."""
+    records: list[SolveRecord] = []
+    passed: list[OcpResult] = []
+    failed: list[OcpResult] = []
+    n_rejected = 0
+    for res in results:
+        if res.status == "dnc" or res.trajectory is None:
+            records.extend(res.records)
+            continue
+        if accept is None:
+            records.extend(res.records)
+            (passed if res.ok else failed).append(res)
+            n_rejected += res.n_rejected
+            continue
+        good = res.ok and bool(accept(res.trajectory))
+        marked = tuple(replace(r, accepted=good) if r.converged and r.label == res.best_label else r
+                       for r in res.records)
+        records.extend(marked)
+        n_rejected += res.n_rejected + (0 if good else 1)
+        (passed if good else failed).append(res)
+    if passed:
+        b = min(passed, key=lambda r: r.flight_time_s)
+        return OcpResult("ok", b.flight_time_s, b.trajectory, tuple(records), b.best_label, n_rejected)
+    if failed:
+        b = min(failed, key=lambda r: r.flight_time_s)
+        return OcpResult("rejected", b.flight_time_s, b.trajectory, tuple(records), b.best_label, n_rejected)
+    return OcpResult("dnc", float("nan"), None, tuple(records), "", n_rejected)
 
 
 def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequence[CandidateLike],
-                n_cruise_set: Sequence[int] | None = None, options: OcpOptions | None = None) -> OcpResult:
-    """Algorithm 1, lines 6-10: every candidate x every N_cr, keep the least flight time. Every solve is
-    recorded (status, iterations, IPOPT time, NLP size). ``candidate.region_ids`` are ``Region.id``."""
+                n_cruise_set: Sequence[int] | None = None, options: OcpOptions | None = None,
+                accept: Accept | None = None) -> OcpResult:
+    """Algorithm 1, lines 6-10: every candidate x every N_cr, keep the least flight time among the
+    converged solves that ``accept`` approves (every converged solve if ``accept`` is None; e.g.
+    ``accept=lambda tr: verify(tr, ...).passed`` keeps the fastest *verified* solution). Every solve is
+    recorded (status, iterations, IPOPT time, NLP size, accepted). ``candidate.region_ids`` are
+    ``Region.id``. Statuses: see :class:`OcpResult`."""
     by_id = {int(r.id): r for r in regions}
     n_set = tuple(n_cruise_set) if n_cruise_set is not None else problem.transcription.n_cruise
     results = []
@@ -988,11 +1074,13 @@ def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequ
         regs = [by_id[int(i)] for i in cand.region_ids]
         for n_cr in n_set:
             results.append(solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{ci}/N{n_cr}"))
-    return _best(results)
+    return _best(results, accept)
 
 
 def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[int] | None = None,
-              options: OcpOptions | None = None) -> OcpResult:
-    """D-OCP over the N_cr set, keeping the least flight time; "dnc" if no solve converged."""
+              options: OcpOptions | None = None, accept: Accept | None = None) -> OcpResult:
+    """D-OCP over the N_cr set, keeping the least flight time among the converged solves that
+    ``accept`` approves (all if None); "rejected" if it rejected every converged solve, "dnc" if no
+    solve converged (see :class:`OcpResult`)."""
     n_set = tuple(n_cruise_set) if n_cruise_set is not None else problem.transcription.n_cruise
-    return _best([solve_d_ocp(problem, circles, n, options, label=f"d-ocp/N{n}") for n in n_set])
+    return _best([solve_d_ocp(problem, circles, n, options, label=f"d-ocp/N{n}") for n in n_set], accept)
