@@ -12,7 +12,7 @@ from uamlit.bounds import lower_bound_s
 from uamlit.geo import to_planar
 from uamlit.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
                         solve_d_ocp, solve_gcs_ocp, time_parametrise)
-from uamlit.params import Wind
+from uamlit.params import Transcription, Wind
 from uamlit.regions import Region
 from uamlit.verify import verify
 
@@ -142,6 +142,10 @@ def test_run_d_ocp_reports_every_solve() -> None:
     assert len(r.records) == 2 and r.ok
     assert r.flight_time_s == pytest.approx(min(x.flight_time_s for x in r.records if x.converged))
     assert r.ipopt_time_s == pytest.approx(sum(x.ipopt_time_s for x in r.records))
+    # with an acceptance test that rejects the fastest, the other N_cr is chosen
+    ra = run_d_ocp(prob, circles, n_cruise_set=(20, 24), accept=lambda tr: tr.flight_time_s > r.flight_time_s + 1e-6)
+    assert ra.ok and ra.n_rejected == 1 and ra.best_label != r.best_label
+    assert sorted(x.accepted for x in ra.records) == [False, True]
 
 
 def test_circles_from_polygons() -> None:
@@ -149,13 +153,22 @@ def test_circles_from_polygons() -> None:
     np.testing.assert_allclose(c, [[1, 1, np.sqrt(2)], [13, 1, np.sqrt(10)]])
 
 
-def test_run_gcs_ocp_keeps_best_candidate() -> None:
-    # a second, longer candidate: up first, then east (through other boxes)
-    regions = REGIONS + [box(20, _E - 200, _E + 200, _N - 200, _N + 1700), box(21, _E - 200, _E + 5200, _N + 1300, _N + 1700)]
-    cands = [FakeCandidate((20, 21), np.array([PATH[0], [_E, _N + 1500], PATH[-1]])),
+# a second, longer candidate: up first, then east (through other boxes)
+TWO_REGIONS = REGIONS + [box(20, _E - 200, _E + 200, _N - 200, _N + 1700),
+                         box(21, _E - 200, _E + 5200, _N + 1300, _N + 1700)]
+TWO_CANDS = [FakeCandidate((20, 21), np.array([PATH[0], [_E, _N + 1500], PATH[-1]])),
              FakeCandidate((10, 11, 12), PATH)]
-    r = run_gcs_ocp(PROBLEM, regions, cands, n_cruise_set=(20,))
-    assert r.ok and len(r.records) == 2
+
+
+@pytest.fixture(scope="module")
+def two_candidates():
+    return run_gcs_ocp(PROBLEM, TWO_REGIONS, TWO_CANDS, n_cruise_set=(20,))
+
+
+def test_run_gcs_ocp_keeps_best_candidate(two_candidates) -> None:
+    r = two_candidates
+    assert r.ok and len(r.records) == 2 and r.n_rejected == 0
+    assert all(rec.accepted is None for rec in r.records)     # no acceptance test given
     times = {rec.label: rec.flight_time_s for rec in r.records}
     assert r.flight_time_s == pytest.approx(min(times.values()))
     assert r.best_label == min(times, key=times.get)
@@ -164,6 +177,49 @@ def test_run_gcs_ocp_keeps_best_candidate() -> None:
                                      "airspeed_h_ms", "airspeed_v_ms", "ground_speed_ms", "pitch_deg", "roll_deg",
                                      "thrust_N", "power_kW", "energy_MJ"]
     assert set(df["phase"]) == {"ascent", "cruise", "descent"}
+
+
+def test_accept_chooses_fastest_accepted_solve(two_candidates) -> None:
+    fastest = two_candidates.flight_time_s
+    seen = []
+
+    def accept(tr: Trajectory) -> bool:         # reject the fastest: the other candidate must win
+        seen.append(tr.flight_time_s)
+        return tr.flight_time_s > fastest + 1e-6
+
+    r = run_gcs_ocp(PROBLEM, TWO_REGIONS, TWO_CANDS, n_cruise_set=(20,), accept=accept)
+    assert len(seen) == 2                         # every converged solve tested once
+    assert r.ok and r.n_rejected == 1 and r.n_converged == 2
+    assert r.flight_time_s > fastest
+    assert r.best_label != two_candidates.best_label
+    by_label = {rec.label: rec for rec in r.records}
+    assert by_label[r.best_label].accepted is True
+    assert by_label[two_candidates.best_label].accepted is False
+
+
+def test_all_rejected_keeps_best_rejected_trajectory() -> None:
+    r = run_gcs_ocp(PROBLEM, REGIONS, [FakeCandidate((10, 11, 12), PATH)], n_cruise_set=(20, 24),
+                    accept=lambda tr: False)
+    assert r.status == "rejected" and not r.ok
+    assert r.n_rejected == 2 and all(rec.accepted is False for rec in r.records)
+    assert r.trajectory is not None                # kept so the caller can report why it failed
+    assert r.flight_time_s == pytest.approx(min(rec.flight_time_s for rec in r.records))
+    assert r.trajectory.flight_time_s == pytest.approx(r.flight_time_s)
+
+
+def test_dnc_records_are_json_safe() -> None:
+    import json
+
+    prob = OcpProblem(PROBLEM.origin_xy, PROBLEM.destination_xy, 10.0, 5.0, 150.0,
+                      transcription=Transcription(ipopt_max_iter=2))
+    r = run_gcs_ocp(prob, REGIONS, [FakeCandidate((10, 11, 12), PATH)], n_cruise_set=(20,),
+                    accept=lambda tr: True)
+    assert r.status == "dnc" and r.trajectory is None and r.n_rejected == 0
+    rec = r.records[0]
+    assert not rec.converged and np.isnan(rec.flight_time_s) and rec.accepted is None
+    d = rec.to_dict()
+    assert d["flight_time_s"] is None and d["label"] == rec.label
+    json.dumps(d, allow_nan=False)
 
 
 def test_input_errors() -> None:

@@ -105,3 +105,16 @@ def test_planar_and_latlon_resimulations_differ_by_frame_only(solved) -> None:
     length = float(np.sum(np.hypot(*np.diff(solved.cruise_xy(), axis=0).T)))
     # spherical R_e + h vs the ellipsoid + EPSG:32118 projection: a fraction of a percent of the distance
     assert 0.0 < d.max() < 0.005 * length
+
+
+def test_to_dict_is_json_safe(solved) -> None:
+    import json
+
+    v = _verify(solved, [])                      # no obstacles: infinite clearance
+    assert v.min_clearance_m == float("inf")
+    d = v.to_dict()
+    assert d["min_clearance_m"] is None and d["passed"] is v.passed
+    assert d["bounds"][0]["name"] == v.bounds[0].name and "ok" in d["bounds"][0]
+    json.dumps(d, allow_nan=False)
+    assert _verify(solved).to_dict()["min_clearance_m"] == pytest.approx(_verify(solved).min_clearance_m)
+    assert 0.0 <= v.max_bound_violation_ratio <= 1.0

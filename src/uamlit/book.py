@@ -17,7 +17,11 @@ from uamlit.scenarios import table3_scenarios
 REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
 #: Chapter notebooks, in reading and execution order.
-CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs")
+CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines")
+#: The results chapter, executed over the Table III results table.
+RESULTS_CHAPTER = "06_results"
+#: The Table III results table (committed: chapter 6's regression tests read it).
+RESULTS_DIR = REPO / "data" / "results"
 
 
 def _example():
@@ -59,6 +63,27 @@ def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
         subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(nb)], check=True)
 
 
+def run_table3(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:
+    """Run BL1, D-OCP and GCS-OCP on every Table III row (Dask; cached under ``_out/cache``)."""
+    from uamlit.batch import BatchOptions, run_batch, write_table
+    from uamlit.buildings import resolve_buildings_path
+
+    df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
+                   BatchOptions(workers=workers, cache_dir=REPO / "_out" / "cache"), progress=progress)
+    csv, _ = write_table(df.drop(columns=["cached", "cache_key"], errors="ignore"), RESULTS_DIR, "table3")
+    return csv
+
+
+def execute_results_chapter(progress: Callable[[str], None] = print) -> None:
+    import papermill as pm
+
+    nb = NOTEBOOKS / f"{RESULTS_CHAPTER}.ipynb"
+    progress(f"executing {nb.name}")
+    pm.execute_notebook(str(nb), str(nb), parameters={"results_csv": "../data/results/table3.csv"},
+                        cwd=str(NOTEBOOKS), kernel_name="python3", progress_bar=False)
+    subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(nb)], check=True)
+
+
 def build_html(progress: Callable[[str], None] = print) -> Path:
     progress("building the HTML book")
     jb = Path(sys.executable).with_name("jupyter-book")
@@ -68,8 +93,13 @@ def build_html(progress: Callable[[str], None] = print) -> Path:
     return out
 
 
-def build_book(options: BookOptions | None = None, *, html: bool = True,
+def build_book(options: BookOptions | None = None, *, html: bool = True, table3: bool = True,
                progress: Callable[[str], None] = print) -> None:
-    execute_chapters(options or BookOptions(), progress=progress)
+    """Chapters 1-5 for the book's scenario, Table III (cached) and chapter 6 over it, then the HTML."""
+    options = options or BookOptions()
+    execute_chapters(options, progress=progress)
+    if table3:
+        run_table3(options.buildings, progress)
+    execute_results_chapter(progress)
     if html:
         build_html(progress)

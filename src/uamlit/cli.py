@@ -88,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_plan_args(regions)
     regions.set_defaults(func=cmd_regions)
 
-    for name, helptext in (("table3", "run BL1, D-OCP and GCS-OCP on every row of data/scenarios.csv"),
+    for name, helptext in (("table3", "run BL1, D-OCP and GCS-OCP on every row of data/scenarios.csv (Dask)"),
                            ("batch", "run methods on every row of a scenario CSV")):
         b = sub.add_parser(name, help=helptext)
         if name == "batch":
@@ -126,6 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
     book.add_argument("--altitude", type=float, default=None, metavar="M")
     book.add_argument("--buildings", type=Path, default=None, metavar="PATH")
     book.add_argument("--no-html", action="store_true", help="only execute the notebooks")
+    book.add_argument("--no-table3", action="store_true",
+                      help="do not re-run Table III; chapter 6 reads the committed data/results/table3.csv")
     book.set_defaults(func=cmd_book)
     return parser
 
@@ -295,7 +297,7 @@ def cmd_book(args: argparse.Namespace) -> int:
 
         opts = replace(opts, origin=args.origin or opts.origin, altitude_m=args.altitude or opts.altitude_m,
                        buildings=str(args.buildings) if args.buildings else opts.buildings)
-    build_book(opts, html=not args.no_html, progress=_progress)
+    build_book(opts, html=not args.no_html, table3=not args.no_table3, progress=_progress)
     return EXIT_OK
 
 

@@ -146,9 +146,9 @@ class OcpOptions:
     #: With ``segment_durations="free"``: the first and the last this many cruise intervals get their
     #: own durations, so that the low-speed turn from the hover heading (into the wind) towards the
     #: route can be resolved by short steps. 0 disables it.
-    end_refinement: int = 2
+    end_refinement: int = 10
     #: Longest interval allowed in those end blocks, s (``inf``: no limit).
-    end_step_max_s: float = math.inf
+    end_step_max_s: float = 3.0
     #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
     #: in continuous time) instead of by point differences.
     quadratic_rate_limits: bool = False
@@ -162,7 +162,7 @@ class OcpOptions:
     max_turn_rate_rads: float = 1.0
     #: Weight of the quadratic penalty on consecutive control differences (mean of squares, controls
     #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
-    control_smoothing: float = 0.0
+    control_smoothing: float = 1e-3
     #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
     #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
     #: shorter flight times (0.1-0.5 %).

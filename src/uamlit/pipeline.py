@@ -119,6 +119,13 @@ class PlanResult:
     def trajectory(self):
         return None if self.ocp is None else self.ocp.trajectory
 
+    @property
+    def chosen_candidate(self):
+        """The GCS candidate whose solve gave the trajectory (labels are ``cand<i>/N<n_cr>``)."""
+        if self.gcs is None or self.ocp is None or not self.ocp.best_label.startswith("cand"):
+            return None
+        return self.gcs.candidates[int(self.ocp.best_label.split("/")[0].removeprefix("cand"))]
+
     def summary(self) -> dict:
         """The content of ``summary.json``."""
         s = self.prepared.scenario
@@ -255,22 +262,61 @@ def _plan_bl1(prepared, config, say, t0, times) -> PlanResult:
     return PlanResult("bl1", "ok", prepared, time.perf_counter() - t0, b.flight_time_s, bl1=b, stage_times_s=times)
 
 
-def _finish(method, prepared, ocp_result, t0, times, say, **stages) -> PlanResult:
-    verification, status, flight = None, ocp_result.status, None
-    if ocp_result.ok:
-        tv = time.perf_counter()
-        verification = _verify(prepared, ocp_result.trajectory)
-        times["verification"] = time.perf_counter() - tv
-        status = "ok" if verification.passed else "failed_verification"
-        flight = ocp_result.flight_time_s
+def _acceptor(prepared: Prepared, cache: dict):
+    """``accept(trajectory)`` for Algorithm 1: a solve counts only if it passes verification. The findings
+    are kept (by trajectory identity) so the chosen trajectory is not verified twice."""
+
+    def accept(trajectory) -> bool:
+        v = _verify(prepared, trajectory)
+        cache[id(trajectory)] = v
+        return bool(v.passed)
+
+    return accept
+
+
+def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, **stages) -> PlanResult:
+    """Status from the OCP outcome: ``ok`` (the least-time verified solve), ``failed_verification`` (solves
+    converged but none passed verification; the least-time one is reported with its findings) or ``dnc``."""
+    traj = ocp_result.trajectory
+    verification = verified.get(id(traj)) if traj is not None else None
+    if traj is not None and verification is None:
+        verification = _verify(prepared, traj)
+    if ocp_result.status == "ok" and verification is not None and verification.passed:
+        status = "ok"
+    elif traj is not None:
+        status = "failed_verification"
+    else:
+        status = "dnc"
+    flight = ocp_result.flight_time_s if traj is not None else None
+    if verification is not None:
         say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")
     return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
-                      verification=verification, stage_times_s=times, **stages)
+                      verification=verification, stage_times_s=times, lower_bound_s=lower_bound(prepared),
+                      **stages)
+
+
+def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: PlanConfig | None = None,
+                     progress: Callable[[str], None] | None = None, t0: float | None = None,
+                     times: dict | None = None) -> PlanResult:
+    """Algorithm 1 on the candidates of chapter 3: every candidate x every N_cr, the least flight time
+    among the solves that pass verification (chapter 4)."""
+    from uamlit.ocp import run_gcs_ocp
+
+    config = config or PlanConfig()
+    say = progress or (lambda _msg: None)
+    t0 = time.perf_counter() if t0 is None else t0
+    times = {} if times is None else times
+    ts = time.perf_counter()
+    verified: dict = {}
+    n_cr = config.n_cruise or prepared.params.transcription.n_cruise
+    res = run_gcs_ocp(ocp_problem(prepared), decomposition.regions, gcs_result.candidates, n_cr,
+                      accept=_acceptor(prepared, verified))
+    times["ocp"] = time.perf_counter() - ts
+    say(f"OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
+    return _finish("gcs-ocp", prepared, res, t0, times, say, verified, decomposition=decomposition, gcs=gcs_result)
 
 
 def _plan_gcs_ocp(prepared, config, say, t0, times) -> PlanResult:
-    from uamlit.ocp import run_gcs_ocp
-
     ts = time.perf_counter()
     dec = decompose_regions(prepared)
     times["iris"] = time.perf_counter() - ts
@@ -279,13 +325,7 @@ def _plan_gcs_ocp(prepared, config, say, t0, times) -> PlanResult:
     g = plan_candidates(prepared, dec, config)
     times["gcs"] = time.perf_counter() - ts
     say(f"GCS: {len(g.candidates)} candidates, best {g.best_time_s:.1f} s ({times['gcs']:.2f} s)")
-    ts = time.perf_counter()
-    n_cr = config.n_cruise or prepared.params.transcription.n_cruise
-    res = run_gcs_ocp(ocp_problem(prepared), dec.regions, g.candidates, n_cr)
-    times["ocp"] = time.perf_counter() - ts
-    say(f"OCP: {len(res.records)} solves, {res.status}, {res.flight_time_s:.1f} s ({times['ocp']:.2f} s)")
-    out = _finish("gcs-ocp", prepared, res, t0, times, say, decomposition=dec, gcs=g)
-    return _with_bound(out, lower_bound(prepared))
+    return trajectory_stage(prepared, dec, g, config, say, t0, times)
 
 
 def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
@@ -294,17 +334,11 @@ def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
     ts = time.perf_counter()
     circles = circles_from_polygons(list(prepared.obstacles.gdf.geometry.values))
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
-    res = run_d_ocp(ocp_problem(prepared), circles, n_cr)
+    verified: dict = {}
+    res = run_d_ocp(ocp_problem(prepared), circles, n_cr, accept=_acceptor(prepared, verified))
     times["ocp"] = time.perf_counter() - ts
     say(f"D-OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
-    out = _finish("d-ocp", prepared, res, t0, times, say)
-    return _with_bound(out, lower_bound(prepared))
-
-
-def _with_bound(result: PlanResult, lb: float) -> PlanResult:
-    from dataclasses import replace
-
-    return replace(result, lower_bound_s=lb)
+    return _finish("d-ocp", prepared, res, t0, times, say, verified)
 
 
 METHODS: dict[str, Callable[..., PlanResult]] = {"bl1": _plan_bl1, "gcs-ocp": _plan_gcs_ocp, "d-ocp": _plan_d_ocp}

@@ -32,3 +32,80 @@ def data_stage_table(scenarios: Sequence[Scenario], buildings: BuildingData, par
             "bl1_diff_pct": round(100.0 * (b.flight_time_s - p["bl1_flight_s"]) / p["bl1_flight_s"], 2),
         })
     return pd.DataFrame(rows)
+
+
+def solver_scaling(scenarios: Sequence[Scenario], buildings: BuildingData, n_cruise: int = 40,
+                   params: Params | None = None) -> pd.DataFrame:
+    """The paper's Fig. 4: one IPOPT solve of each method per scenario (GCS-OCP on its best candidate,
+    D-OCP on the straight line) with its time, NLP variables and constraints, against the obstacle count."""
+    from uamlit import ocp
+    from uamlit.pipeline import PlanConfig, decompose_regions, ocp_problem, plan_candidates
+
+    config = PlanConfig(params=params or Params())
+    rows = []
+    for s in scenarios:
+        p = prepare(s, buildings, config.params)
+        problem = ocp_problem(p)
+        dec = decompose_regions(p)
+        best = plan_candidates(p, dec, config).best
+        by_id = {r.id: r for r in dec.regions}
+        solved = {
+            "gcs-ocp": ocp.solve_gcs_ocp(problem, [by_id[i] for i in best.region_ids], best.path, n_cruise),
+            "d-ocp": ocp.solve_d_ocp(problem, ocp.circles_from_polygons(list(p.obstacles.gdf.geometry.values)),
+                                     n_cruise),
+        }
+        for method, r in solved.items():
+            rec = r.records[-1]
+            rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "n_obstacles": p.obstacles.count,
+                         "method": method, "status": r.status, "ipopt_time_s": rec.ipopt_time_s,
+                         "iterations": rec.iterations, "n_variables": rec.n_variables,
+                         "n_constraints": rec.n_constraints})
+    return pd.DataFrame(rows)
+
+
+def table3_side_by_side(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Our Table III next to the paper's: one row per (origin, altitude), the paper's columns with ours
+    beside them and the differences. ``results`` is the tidy table of :func:`uamlit.batch.run_batch`."""
+    paper = load_paper_table3() if paper is None else paper
+    wide = results.pivot_table(index=["origin", "altitude_m"], columns="method",
+                               values=["flight_time_s", "runtime_s", "ipopt_time_s", "n_obstacles"],
+                               aggfunc="first")
+    status = results.pivot_table(index=["origin", "altitude_m"], columns="method", values="status", aggfunc="first")
+    rows = []
+    for _, p in paper.iterrows():
+        key = (str(int(p["origin"])), float(p["altitude_m"]))
+        g = lambda col, m: _get(wide, key, col, m)  # noqa: E731
+        st = lambda m: _get(status, key, None, m)  # noqa: E731
+        ours_gcs, ours_d = g("flight_time_s", "gcs-ocp"), g("flight_time_s", "d-ocp")
+        rows.append({
+            "origin": key[0], "altitude_m": key[1],
+            "obs": g("n_obstacles", "gcs-ocp"), "paper obs": int(p["n_obstacles"]),
+            "BL1": g("flight_time_s", "bl1"), "paper BL1": p["bl1_flight_s"],
+            "D-OCP": ours_d if st("d-ocp") == "ok" else st("d-ocp"),
+            "paper D-OCP": "DNC" if p["docp_dnc"] else p["docp_flight_s"],
+            "GCS-OCP": ours_gcs if st("gcs-ocp") == "ok" else st("gcs-ocp"),
+            "paper GCS-OCP": p["gcsocp_flight_s"],
+            "GCS-OCP vs paper %": _pct(ours_gcs, p["gcsocp_flight_s"]) if st("gcs-ocp") == "ok" else None,
+            "BL1 vs GCS-OCP %": _pct(g("flight_time_s", "bl1"), ours_gcs) if st("gcs-ocp") == "ok" else None,
+            "paper BL1 vs GCS-OCP %": p["diff_bl1_pct"],
+            "D-OCP vs GCS-OCP %": (_pct(ours_d, ours_gcs) if st("d-ocp") == "ok" and st("gcs-ocp") == "ok" else None),
+            "paper D-OCP vs GCS-OCP %": None if p["docp_dnc"] else p["diff_docp_pct"],
+            "GCS-OCP run s": g("runtime_s", "gcs-ocp"), "paper GCS-OCP run s": p["gcsocp_runtime_s"],
+            "GCS-OCP IPOPT s": g("ipopt_time_s", "gcs-ocp"), "paper GCS-OCP IPOPT s": p["gcsocp_ipopt_s"],
+            "D-OCP run s": g("runtime_s", "d-ocp"),
+            "paper D-OCP run s": None if p["docp_dnc"] else p["docp_runtime_s"],
+        })
+    return pd.DataFrame(rows)
+
+
+def _get(df: pd.DataFrame, key, col, method):
+    try:
+        return df.loc[key, (col, method)] if col is not None else df.loc[key, method]
+    except KeyError:
+        return None
+
+
+def _pct(a, b):
+    if a is None or b is None or pd.isna(a) or pd.isna(b):
+        return None
+    return round(100.0 * (float(a) - float(b)) / float(b), 1)

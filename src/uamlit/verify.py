@@ -24,8 +24,8 @@ A trajectory that fails any check has ``passed = False`` and its reasons in ``fa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Sequence
 
 import numpy as np
 import shapely
@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 
 from uamlit import dynamics as dyn
 from uamlit.geo import to_planar
-from uamlit.ocp import Trajectory, cumulative_integral
+from uamlit.ocp import Trajectory, cumulative_integral, json_safe
 from uamlit.params import Limits, Vehicle, Wind
 
 
@@ -79,11 +79,19 @@ class BoundCheck:
     def ok(self) -> bool:
         return bool(self.max_violation <= self.tolerance)
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe fields plus ``ok`` (non-finite floats become ``None``)."""
+        return json_safe({**asdict(self), "ok": self.ok})
+
 
 @dataclass(frozen=True)
 class Verification:
+    """The outcome of :func:`verify`. Floats may be non-finite (``min_clearance_m`` is ``inf`` without
+    obstacles, ``final_drift_m`` NaN if the cruise was not re-simulated): use :meth:`to_dict` for JSON."""
+
     passed: bool
     failures: tuple[str, ...]
+    #: Smallest distance from the cruise path to an obstacle, m (``inf`` without obstacles).
     min_clearance_m: float
     enters_obstacle: bool
     n_obstacles_entered: int
@@ -104,6 +112,19 @@ class Verification:
             if b.name == name:
                 return b
         raise KeyError(name)
+
+    @property
+    def max_bound_violation_ratio(self) -> float:
+        """Largest ``max_violation / tolerance`` over the bounds (<= 1 when all hold; 0 if none)."""
+        return max((b.max_violation / b.tolerance if b.tolerance > 0 else (math.inf if b.max_violation > 0 else 0.0)
+                    for b in self.bounds), default=0.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-safe dict: every field (``bounds`` as a list of :meth:`BoundCheck.to_dict`, ``failures``
+        as a list) with non-finite floats as ``None`` (e.g. ``min_clearance_m`` without obstacles)."""
+        out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "bounds"}
+        out["bounds"] = [b.to_dict() for b in self.bounds]
+        return json_safe(out)
 
 
 def _viol(x: NDArray[np.float64], lo: float | NDArray, hi: float | NDArray) -> float:

@@ -1,0 +1,199 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown] papermill={"duration": 0.003934, "end_time": "2026-12-13T09:41:27.687641+00:00", "exception": false, "start_time": "2026-12-13T09:41:27.683707+00:00", "status": "completed"}
+# # 4. The trajectory: a minimum-time optimal control problem through the regions
+#
+# For each candidate sequence of chapter 3, an optimal control problem (OCP) designs the whole flight:
+# vertical ascent, level cruise, vertical descent (Sections II and III-C of the paper).
+#
+# **States and controls.** Ascent and descent: $s = [h, V_v]$, $u = [T, \theta]$. Cruise:
+# $s = [x_E, x_N, \psi, V_l]$ at $h = h_c$, $u = [T, \theta, \phi]$.
+#
+# **Model.** Airspeed $V = \sqrt{V_l^2 + V_v^2}$, drag $D = \tfrac12 \rho V^2 S C_D$, rotor angle of attack
+# $\alpha = \theta + \tan^{-1}(V_v / V_l)$, induced velocity $v_i$ from
+# $v_i = v_h^2 / \sqrt{(V\cos\alpha)^2 + (V\sin\alpha + v_i)^2}$ with $v_h^2 = T / (2 n_r \rho \pi R^2)$
+# (a decision variable with this equation, squared, as a constraint), profile power factor
+# $F_p = 1 + 4.6 (V\cos\alpha / \Omega R)^2$, battery power
+# $P = [\kappa T v_i + \tfrac18 \rho \pi \Omega^3 R^5 \sigma C_{d_r} F_p + \max(T V \sin\alpha, 0)] / \eta$
+# and energy $E = \int P\,dt$. Dynamics: $\dot h = V_v$, $\dot V_v = (T\cos\theta - D\sin\gamma)/m - g$
+# in the vertical phases; in cruise
+#
+# $$\dot x_E = V_l \sin\psi + W_E,\quad \dot x_N = V_l\cos\psi + W_N,\quad
+#   \dot\psi = \frac{T \sin\phi}{m V_l},\quad \dot V_l = \frac{T\cos\phi\sin\theta - D\cos\gamma}{m}.$$
+#
+# **Frame.** The paper writes the cruise in latitude and longitude,
+# $\dot\lambda = (V_l\cos\psi + W_N)/(R_e + h)$, $\dot\tau = (V_l\sin\psi + W_E)/((R_e + h)\cos\lambda)$.
+# uamlit solves it in EPSG:32118 metres, where the polygons of chapter 2 are linear constraints
+# $A_i x \le b_i$; the verification below re-simulates the solved controls on the paper's own
+# latitude/longitude equations and reports the difference.
+#
+# **Constraints.** Hover in the wind during the vertical phases ($V_l = |W|$, $\phi = 0$, heading into
+# the wind, $T\sin\theta = D\cos\gamma$); level flight in cruise ($V_v = 0$, $T\cos\phi\cos\theta = mg$);
+# the bounds of Eq. 9 and Table II; continuity of the states across phase changes;
+# $h(0) = h_0$, $h(t_F) = h_F$, $V_v(0) = V_v(t_F) = 0$. The objective is $t_F$.
+#
+# **GCS-OCP.** The cruise is split into segments, one per region of the candidate, in order (Eq. 28). Every
+# node of a segment lies in its region, and the node where two segments meet lies in *both* regions, so
+# every straight piece between nodes stays inside one region. Algorithm 1 solves the OCP for every
+# candidate and every $N_{cr}$ and keeps the least flight time among the solves that pass verification.
+
+# %% papermill={"duration": 0.020533, "end_time": "2026-12-13T09:41:27.712556+00:00", "exception": false, "start_time": "2026-12-13T09:41:27.692023+00:00", "status": "completed"} tags=["parameters"]
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
+buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
+workdir = "../_out/book"
+
+# %% papermill={"duration": 0.009327, "end_time": "2026-12-13T09:41:27.726213+00:00", "exception": false, "start_time": "2026-12-13T09:41:27.716886+00:00", "status": "completed"} tags=["injected-parameters"]
+# Parameters
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
+buildings = None
+workdir = "../_out/book"
+
+
+# %% papermill={"duration": 2.979309, "end_time": "2026-12-13T09:41:30.708610+00:00", "exception": false, "start_time": "2026-12-13T09:41:27.729301+00:00", "status": "completed"}
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from uamlit import gcs, iris, maps, ocp, plots
+from uamlit.obstacles import ObstacleSet
+from uamlit.outputs import write_plan
+from uamlit.params import Params
+from uamlit.pipeline import Prepared, ocp_problem, trajectory_stage
+from uamlit.scenarios import Scenario
+from uamlit.verify import verify
+
+out = Path(workdir)
+scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
+obstacles = ObstacleSet.load(out / "obstacles.json")    # chapter 1
+dec = iris.Decomposition.load(out / "regions.json")      # chapter 2
+cands = gcs.load_result(out / "candidates.json")         # chapter 3
+p = Params()
+prepared = Prepared(scenario, p, obstacles.corridor, obstacles)
+
+# %% [markdown] papermill={"duration": 0.003564, "end_time": "2026-12-13T09:41:30.716504+00:00", "exception": false, "start_time": "2026-12-13T09:41:30.712940+00:00", "status": "completed"}
+# ## Algorithm 1 on the book's flight
+
+# %% papermill={"duration": 34.071705, "end_time": "2026-12-13T09:42:04.791948+00:00", "exception": false, "start_time": "2026-12-13T09:41:30.720243+00:00", "status": "completed"}
+result = trajectory_stage(prepared, dec, cands)
+traj = result.trajectory
+print(f"status {result.status}: flight time {result.flight_time_s:.1f} s, energy {traj.energy_MJ[-1]:.1f} MJ "
+      f"({100 * traj.energy_MJ[-1] / Params().vehicle.max_energy_mj:.1f} % of the usable battery)")
+print(f"lower bound {result.lower_bound_s:.1f} s: gap {result.summary()['gap_pct']:.2f} %")
+
+# %% papermill={"duration": 0.030486, "end_time": "2026-12-13T09:42:04.827382+00:00", "exception": false, "start_time": "2026-12-13T09:42:04.796896+00:00", "status": "completed"}
+records = pd.DataFrame([r.__dict__ for r in result.ocp.records])
+records[["label", "n_cruise", "status", "iterations", "n_variables", "n_constraints", "flight_time_s", "accepted"]].round(2)
+
+# %% papermill={"duration": 0.014555, "end_time": "2026-12-13T09:42:04.846209+00:00", "exception": false, "start_time": "2026-12-13T09:42:04.831654+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+records[["label", "ipopt_time_s", "build_time_s"]].round(3)
+
+# %% [markdown] papermill={"duration": 0.002789, "end_time": "2026-12-13T09:42:04.851956+00:00", "exception": false, "start_time": "2026-12-13T09:42:04.849167+00:00", "status": "completed"}
+# ## The example flight (the paper's Fig. 3)
+
+# %% papermill={"duration": 1.268356, "end_time": "2026-12-13T09:42:06.123205+00:00", "exception": false, "start_time": "2026-12-13T09:42:04.854849+00:00", "status": "completed"}
+plots.trajectory_profiles(traj)
+plt.show()
+
+# %% [markdown] papermill={"duration": 0.006089, "end_time": "2026-12-13T09:42:06.135519+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.129430+00:00", "status": "completed"}
+# *Figure 4.1: (a) altitude, latitude and longitude, (c) airspeeds and ground speed, (d) heading, pitch and
+# roll, (e) energy, thrust and power against time; dotted lines mark the phase changes.*
+
+# %% papermill={"duration": 0.144548, "end_time": "2026-12-13T09:42:06.286652+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.142104+00:00", "status": "completed"}
+best = result.chosen_candidate or cands.best
+plots.cruise_axes(traj, dec.regions, obstacles, highlight=best.region_ids)
+plt.show()
+
+# %% [markdown] papermill={"duration": 0.005773, "end_time": "2026-12-13T09:42:06.298022+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.292249+00:00", "status": "completed"}
+# *Figure 4.2: the cruise (orange) through the regions of the chosen candidate (blue), the other regions
+# (green) and the obstacles (red), seen from above.*
+
+# %% papermill={"duration": 0.305806, "end_time": "2026-12-13T09:42:06.610228+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.304422+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
+
+# %% [markdown] papermill={"duration": 0.007326, "end_time": "2026-12-13T09:42:06.627230+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.619904+00:00", "status": "completed"}
+# *Figure 4.3: the flight on the map; the time slider plays it (10 s per step).*
+
+# %% [markdown] papermill={"duration": 0.007372, "end_time": "2026-12-13T09:42:06.642105+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.634733+00:00", "status": "completed"}
+# ## Verification
+#
+# Every trajectory uamlit reports is checked against the real buffered planforms (every cruise segment,
+# not only the nodes), every bound of Table II, and a re-simulation of the solved controls with an
+# adaptive integrator on the paper's latitude/longitude equations.
+
+# %% papermill={"duration": 0.025919, "end_time": "2026-12-13T09:42:06.675337+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.649418+00:00", "status": "completed"}
+v = result.verification
+print(f"passed: {v.passed}; collision-free: {not v.enters_obstacle}; minimum clearance {v.min_clearance_m:.1f} m; "
+      f"re-simulation drift {v.max_drift_m:.1f} m horizontally, {v.max_alt_drift_m:.2f} m in altitude")
+pd.DataFrame([{"bound": b.name, "largest violation": b.max_violation, "tolerance": b.tolerance, "unit": b.unit,
+               "ok": b.ok} for b in v.bounds])
+
+# %% [markdown] papermill={"duration": 0.009036, "end_time": "2026-12-13T09:42:06.695299+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.686263+00:00", "status": "completed"}
+# ## Transcription: Forward Euler against Hermite-Simpson
+#
+# The paper transcribes the dynamics with Forward Euler. The same problem with the trapezoidal rule and
+# with Hermite-Simpson collocation, on the best candidate at $N_{cr} = 40$: the re-simulation drift is the
+# honest measure of accuracy.
+
+# %% papermill={"duration": 2.150369, "end_time": "2026-12-13T09:42:08.855105+00:00", "exception": false, "start_time": "2026-12-13T09:42:06.704736+00:00", "status": "completed"}
+problem = ocp_problem(prepared)
+regs = {r.id: r for r in dec.regions}
+seq = [regs[i] for i in best.region_ids]
+rows = []
+for scheme in ("euler", "trapezoid", "hermite-simpson"):
+    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, replace(ocp.OcpOptions(), scheme=scheme))
+    vv = verify(r.trajectory, obstacles.polygons, p.vehicle, p.limits, p.wind) if r.trajectory is not None else None
+    rec = r.records[-1]
+    rows.append({"scheme": scheme, "status": r.status, "flight_time_s": r.flight_time_s, "variables": rec.n_variables,
+                 "iterations": rec.iterations, "drift_m": vv.max_drift_m if vv else None,
+                 "alt_drift_m": vv.max_alt_drift_m if vv else None, "ipopt_s": rec.ipopt_time_s})
+schemes = pd.DataFrame(rows)
+schemes.drop(columns="ipopt_s").round(2)
+
+# %% papermill={"duration": 0.023219, "end_time": "2026-12-13T09:42:08.887638+00:00", "exception": false, "start_time": "2026-12-13T09:42:08.864419+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+schemes[["scheme", "ipopt_s"]].round(3)
+
+# %% [markdown] papermill={"duration": 0.009621, "end_time": "2026-12-13T09:42:08.907326+00:00", "exception": false, "start_time": "2026-12-13T09:42:08.897705+00:00", "status": "completed"}
+# ## Node allocation: the paper's equal split against free segment durations
+#
+# The paper divides the cruise nodes equally among the regions with one common time step. uamlit's default
+# gives each segment its own duration (equal steps inside a segment) and splits the nodes in proportion to
+# the time the initial guess spends in each segment.
+
+# %% papermill={"duration": 1.599049, "end_time": "2026-12-13T09:42:10.515895+00:00", "exception": false, "start_time": "2026-12-13T09:42:08.916846+00:00", "status": "completed"}
+rows = []
+for name, o in {"paper: equal nodes, one step": replace(ocp.OcpOptions(), node_allocation="equal", segment_durations="shared"),
+                "uamlit default": ocp.OcpOptions()}.items():
+    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
+    rows.append({"allocation": name, "status": r.status, "flight_time_s": r.flight_time_s,
+                 "iterations": r.records[-1].iterations})
+pd.DataFrame(rows).round(2)
+
+# %% papermill={"duration": 0.360767, "end_time": "2026-12-13T09:42:10.886382+00:00", "exception": false, "start_time": "2026-12-13T09:42:10.525615+00:00", "status": "completed"}
+_ = write_plan(result, out / "gcs-ocp")

@@ -1,0 +1,98 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 5. Baselines: BL1, D-OCP and GCS-OCP
+#
+# Two baselines frame GCS-OCP (Section V-B of the paper):
+#
+# * **BL1**, the back-of-the-envelope estimate: vertical climb and descent at 1.5 m/s and the geodesic
+#   distance at 50.4 m/s, with no wind, no obstacles and no dynamics;
+# * **D-OCP**, the direct approach: one OCP with the same model that *avoids* the obstacles, each
+#   approximated by a circle (centre: the centroid of the buffered planform; radius: its largest distance
+#   to a vertex), by requiring every cruise segment to keep at least the radius from every centre (Eq. 27).
+#   The segment-circle distance is written with one separating direction per segment and circle, which is
+#   exact and smooth. The initial guess is the straight line, as the paper's D-OCP has no planner. When
+#   IPOPT does not converge for any $N_{cr}$ the result is reported as DNC (did not converge).
+
+# %% tags=["parameters"]
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
+buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
+workdir = "../_out/book"
+
+# %%
+import json
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from uamlit import tables
+from uamlit.buildings import load_buildings
+from uamlit.pipeline import plan
+from uamlit.scenarios import Scenario, table3_scenarios
+
+out = Path(workdir)
+scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
+data = load_buildings(buildings)
+gcs_ocp = json.loads((out / "gcs-ocp" / "summary.json").read_text())   # chapter 4
+
+# %% [markdown]
+# ## The three methods on the book's flight
+
+# %%
+results = {m: plan(scenario, data, m).summary() for m in ("bl1", "d-ocp")}
+results["gcs-ocp"] = gcs_ocp
+keys = ["status", "flight_time_s", "n_obstacles", "lower_bound_s", "gap_pct", "energy_MJ", "n_solves"]
+side = pd.DataFrame({m: {k: r.get(k) for k in keys} for m, r in results.items()})
+side.loc["verified"] = [r.get("verification", {}).get("passed") if m != "bl1" else None for m, r in results.items()]
+side
+
+# %% tags=["nbval-ignore-output"]
+pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_time_s")} for m, r in results.items()})
+
+# %% [markdown]
+# ## Scaling with the number of obstacles (the paper's Fig. 4)
+#
+# One IPOPT solve of each method ($N_{cr} = 40$) for every row of Table III: the size of the NLP and the
+# solver time against the number of obstacles. GCS-OCP's size depends on the number of regions in its
+# candidate and their sides; D-OCP's grows with every obstacle (one separating direction per segment and
+# circle).
+
+# %%
+scaling = tables.solver_scaling(table3_scenarios(), data)
+scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "n_variables", "n_constraints", "iterations"]]
+
+# %% tags=["nbval-ignore-output"]
+fig, axs = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
+for method, g in scaling.groupby("method"):
+    g = g.sort_values("n_obstacles")
+    for ax, col in zip(axs, ("ipopt_time_s", "n_variables", "n_constraints")):
+        ax.plot(g["n_obstacles"], g[col], "o-", label=method)
+        ax.set_xlabel("number of obstacles")
+        ax.set_ylabel(col.replace("_", " "))
+axs[0].set_yscale("log")
+axs[0].legend()
+plt.show()
+
+# %% [markdown]
+# *Figure 5.1: one IPOPT solve of D-OCP and GCS-OCP: solver time, NLP variables and constraints against the
+# number of obstacles (every row of Table III).*

@@ -1,0 +1,145 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 6. Results: Table III, reproduced
+#
+# `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask and
+# writes one tidy table (`data/results/table3.csv` and `.parquet`), cached by a hash of every input. This
+# chapter reads that table and puts it next to the paper's Table III (`data/paper_table3.csv`).
+#
+# Our origins are reconstructed (chapter 1), our building data are not the paper's (heights to the tip of
+# spires and antennas, FAA obstacles as circles, 2014 polygons outside two OSM boxes), and our
+# transcription and node allocation differ from the paper's where measurements favoured other choices
+# (chapter 4). Nothing below was adjusted to match the paper.
+
+# %% tags=["parameters"]
+results_csv = "../data/results/table3.csv"
+workdir = "../_out/book"
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from uamlit import tables
+from uamlit.scenarios import load_paper_table3, table3_scenarios
+
+results = pd.read_csv(results_csv, dtype={"origin": str})
+paper = load_paper_table3()
+side = tables.table3_side_by_side(results, paper)
+print(f"{len(results)} results: " + ", ".join(f"{n} {s}" for s, n in results["status"].value_counts().items()))
+
+# %% [markdown]
+# ## Flight times, ours and the paper's
+
+# %%
+cols = ["origin", "altitude_m", "obs", "paper obs", "BL1", "paper BL1", "D-OCP", "paper D-OCP", "GCS-OCP",
+        "paper GCS-OCP", "GCS-OCP vs paper %"]
+num = lambda x: f"{x:.0f}" if isinstance(x, (int, float, np.floating)) and pd.notna(x) else ("–" if x is None or (isinstance(x, float) and np.isnan(x)) else str(x))  # noqa: E731
+side[cols].style.format(num, subset=cols[2:]).format("{:g}", subset=["altitude_m"]).hide(axis="index")
+
+# %% [markdown]
+# *Table 6.1: total flight times (s). "dnc": IPOPT did not converge for any $N_{cr}$;
+# "failed_verification": converged, but no solve passed the verification of chapter 4.*
+
+# %% [markdown]
+# ## The paper's four findings, on our numbers
+#
+# **(1) BL1 underestimates the flight time.**
+
+# %%
+ok = side[side["BL1 vs GCS-OCP %"].notna()]
+print(f"BL1 is below GCS-OCP on {int((ok['BL1 vs GCS-OCP %'] < 0).sum())} of {len(ok)} rows, by "
+      f"{-ok['BL1 vs GCS-OCP %'].max():.1f} to {-ok['BL1 vs GCS-OCP %'].min():.1f} % "
+      f"(the paper: {-paper['diff_bl1_pct'].max():.0f} to {-paper['diff_bl1_pct'].min():.0f} %)")
+side[["origin", "altitude_m", "BL1 vs GCS-OCP %", "paper BL1 vs GCS-OCP %"]]
+
+# %% [markdown]
+# **(2) GCS-OCP gives shorter flights than D-OCP**, and **(3) D-OCP fails or degrades with many
+# obstacles while GCS-OCP does not.**
+
+# %%
+both = side[side["D-OCP vs GCS-OCP %"].notna()]
+print(f"where both converged and verified ({len(both)} rows), D-OCP is longer than GCS-OCP on "
+      f"{int((both['D-OCP vs GCS-OCP %'] > 0).sum())}, by up to {both['D-OCP vs GCS-OCP %'].max():.1f} %")
+d = results[results["method"] == "d-ocp"]
+g = results[results["method"] == "gcs-ocp"]
+for name, r in (("D-OCP", d), ("GCS-OCP", g)):
+    bad = r[r["status"] != "ok"]
+    print(f"{name}: {len(bad)} rows not ok" + (f", with {bad['n_obstacles'].min()}-{bad['n_obstacles'].max()} obstacles"
+                                                 if len(bad) else "") +
+          f"; ok up to {r[r['status'] == 'ok']['n_obstacles'].max()} obstacles")
+side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %", "paper D-OCP vs GCS-OCP %"]]
+
+# %% [markdown]
+# **(4) The flight time grows with the cruise altitude** (for the same origin).
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+for origin, r in g[g["status"] == "ok"].groupby("origin"):
+    r = r.sort_values("altitude_m")
+    ax.plot(r["altitude_m"], r["flight_time_s"], "o-", label=f"origin {origin} (ours)")
+for origin, r in paper.groupby("origin"):
+    ax.plot(r["altitude_m"], r["gcsocp_flight_s"], "x:", color="0.5")
+ax.plot([], [], "x:", color="0.5", label="the paper")
+ax.set_xlabel("cruise altitude, m AMSL")
+ax.set_ylabel("GCS-OCP flight time, s")
+ax.legend(fontsize=8)
+plt.show()
+mono = {o: bool(np.all(np.diff(r.sort_values("altitude_m")["flight_time_s"]) > 0))
+        for o, r in g[g["status"] == "ok"].groupby("origin")}
+print("flight time increasing with altitude:", mono)
+
+# %% [markdown]
+# *Figure 6.1: GCS-OCP flight time against the cruise altitude for each origin; the paper's values in grey.*
+
+# %% [markdown]
+# ## The lower bound and the gap
+
+# %%
+lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct", "energy_MJ",
+        "collision_free", "min_clearance_m", "max_drift_m"]]
+lb.style.format(precision=1).hide(axis="index")
+
+# %% [markdown]
+# *Table 6.2: GCS-OCP flight time against the lower bound of chapter 4 (no feasible trajectory can be
+# faster), with the verification findings.*
+
+# %% [markdown]
+# ## Run times
+
+# %% tags=["nbval-ignore-output"]
+side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP IPOPT s", "paper GCS-OCP IPOPT s",
+      "D-OCP run s", "paper D-OCP run s"]].round(1)
+
+# %% tags=["nbval-ignore-output"]
+print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, the paper's {paper['gcsocp_runtime_s'].sum():.0f} s")
+
+# %% [markdown]
+# ## The five routes
+
+# %% tags=["nbval-ignore-output"]
+import folium
+
+m = folium.Map(location=[40.72, -73.87], zoom_start=11)
+for s in {s.origin_id: s for s in table3_scenarios()}.values():
+    folium.PolyLine([(s.origin_lat, s.origin_lon), (s.dest_lat, s.dest_lon)], tooltip=f"origin {s.origin_id}: {s.name}",
+                    weight=3).add_to(m)
+    folium.Marker((s.origin_lat, s.origin_lon), tooltip=f"origin {s.origin_id}: {s.name}").add_to(m)
+m
+
+# %% [markdown]
+# *Figure 6.2: the five origins of Table III and their straight lines to JFK.*
