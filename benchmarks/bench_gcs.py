@@ -34,6 +34,7 @@ from uamlit import gcs, iris  # noqa: E402
 from uamlit.buildings import load_buildings  # noqa: E402
 from uamlit.geo import CorridorGeometry, to_planar  # noqa: E402
 from uamlit.obstacles import obstacles_at_altitude  # noqa: E402
+from uamlit.visibility import shortest_path  # noqa: E402
 from uamlit.params import Limits, Wind  # noqa: E402
 
 JFK = (40.63972, -73.77889)
@@ -75,7 +76,7 @@ def main() -> None:
         t_iris = time.perf_counter() - t0
         print(f"\n== {name} -> JFK at {args.altitude:g} m: {corridor.length_m / 1000:.2f} km, "
               f"{obs.count} obstacles, {len(dec.regions)} IRIS regions ({t_iris:.1f} s)")
-        exact_len, _ = gcs.shortest_free_path(obs.polygons, corridor.polygon, s, g)
+        exact_len = shortest_path(obs.polygons, s, g, bounds=corridor.polygon).length_m
         if not math.isfinite(exact_len):
             print("   the goal is not reachable from the start in the free space: no plan possible")
             continue

@@ -37,6 +37,7 @@ dest_elev_m = 4.0
 altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
+results_csv = "../data/results/table3.csv"
 
 # %%
 import json
@@ -45,10 +46,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from uamlit import tables
 from uamlit.buildings import load_buildings
 from uamlit.pipeline import plan
-from uamlit.scenarios import Scenario, table3_scenarios
+from uamlit.scenarios import Scenario
 
 out = Path(workdir)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
@@ -72,21 +72,22 @@ pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_
 # %% [markdown]
 # ## Scaling with the number of obstacles (the paper's Fig. 4)
 #
-# One IPOPT solve of each method ($N_{cr} = 40$) for every row of Table III: the size of the NLP and the
-# solver time against the number of obstacles. GCS-OCP's size depends on the number of regions in its
-# candidate and their sides; D-OCP's grows with every obstacle (one separating direction per segment and
-# circle).
+# For every row of Table III (the results table of chapter 6, `data/results/table3.csv`): the size of one
+# NLP (at the smallest $N_{cr}$ of the set) and the median IPOPT time of one solve, against the number of
+# obstacles. GCS-OCP's size depends on the regions of its candidate and their sides; D-OCP's grows with
+# every obstacle (one separating direction per cruise segment and circle).
 
 # %%
-scaling = tables.solver_scaling(table3_scenarios(), data)
-scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "n_variables", "n_constraints", "iterations"]]
+table = pd.read_csv(results_csv, dtype={"origin": str})
+scaling = table[table["method"].isin(["gcs-ocp", "d-ocp"])]
+scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "nlp_variables", "nlp_constraints", "nlp_iterations"]]
 
 # %% tags=["nbval-ignore-output"]
 fig, axs = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
 for method, g in scaling.groupby("method"):
     g = g.sort_values("n_obstacles")
-    for ax, col in zip(axs, ("ipopt_time_s", "n_variables", "n_constraints")):
-        ax.plot(g["n_obstacles"], g[col], "o-", label=method)
+    for ax, col in zip(axs, ("ipopt_s_per_solve", "nlp_variables", "nlp_constraints")):
+        ax.plot(g["n_obstacles"], g[col], "o", label=method)
         ax.set_xlabel("number of obstacles")
         ax.set_ylabel(col.replace("_", " "))
 axs[0].set_yscale("log")
@@ -94,5 +95,5 @@ axs[0].legend()
 plt.show()
 
 # %% [markdown]
-# *Figure 5.1: one IPOPT solve of D-OCP and GCS-OCP: solver time, NLP variables and constraints against the
-# number of obstacles (every row of Table III).*
+# *Figure 5.1: one IPOPT solve of D-OCP and GCS-OCP: median solver time, NLP variables and constraints
+# against the number of obstacles (every row of Table III).*

@@ -16,6 +16,7 @@ from uamlit import gcs
 from uamlit.gcs import GcsOptions
 from uamlit.params import Limits, Wind
 from uamlit.regions import Region
+from uamlit.visibility import shortest_path
 
 V = Limits().max_horizontal_speed_ms
 NO_WIND = (0.0, 0.0)
@@ -403,29 +404,19 @@ def test_relaxation_matches_gcsopt_two_routes():
 # ----------------------------------------------------------------------------------------------------
 
 
-def test_shortest_free_path_matches_brute_force_visibility_graph():
+def test_shortest_path_with_bounds_matches_brute_force_visibility_graph():
     rng = np.random.default_rng(11)
     obs = box_obstacles(rng, 6)
     bounds = shapely.box(-100, -600, 4100, 600)
     exact = visibility_graph_path(obs, bounds, (0, 0), (4000, 0))
-    length, path = gcs.shortest_free_path(obs, bounds, (0, 0), (4000, 0))
-    assert length == pytest.approx(exact, rel=1e-12) and exact > 4000
-    assert float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) == pytest.approx(length)
-    assert bounds.difference(shapely.union_all(obs)).buffer(1e-6).covers(shapely.LineString(path))
-
-
-def test_shortest_free_path_matches_uamlit_visibility():
-    """Cross-check against the lead's lazy visibility graph (unbounded plane; the corridor here is wide
-    enough not to matter)."""
-    visibility = pytest.importorskip("uamlit.visibility")
-    obs = box_obstacles(np.random.default_rng(5))
-    ours = gcs.shortest_free_path_length(obs, shapely.box(-2000, -3000, 6000, 3000), (0, 0), (4000, 0))
-    assert ours == pytest.approx(visibility.shortest_path(obs, (0, 0), (4000, 0)).length_m, rel=1e-9)
+    sp = shortest_path(obs, (0, 0), (4000, 0), bounds=bounds)
+    assert sp.length_m == pytest.approx(exact, rel=1e-9) and exact > 4000
+    assert bounds.difference(shapely.union_all(obs)).buffer(1e-6).covers(shapely.LineString(sp.path))
 
 
 def _check_near_shortest(regions, obstacles, bounds, start, goal) -> gcs.GcsResult:
     res = gcs.plan(regions, start, goal, NO_WIND)
-    exact = gcs.shortest_free_path_length(obstacles, bounds, start, goal)
+    exact = shortest_path(obstacles, start, goal, bounds=bounds).length_m
     union = shapely.union_all(obstacles)
     for c in res.candidates:
         check_candidate(list(regions), c, start, goal)

@@ -57,6 +57,7 @@ def test_gcs_ocp_dogleg_converges_inside_regions(dogleg) -> None:
     rec = dogleg.records[0]
     assert rec.converged and rec.iterations > 0 and rec.ipopt_time_s > 0
     assert rec.n_variables > 0 and rec.n_constraints > 0
+    assert rec.n_cruise == 20 and rec.n_cruise_intervals == 20 + 2 * OcpOptions().end_refinement
     traj = dogleg.trajectory
     assert _pieces_inside(traj, REGIONS)
     assert traj.flight_time_s == pytest.approx(dogleg.flight_time_s)

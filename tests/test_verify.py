@@ -41,6 +41,7 @@ def _verify(traj, obstacles=OBSTACLES):
 
 def test_solution_passes(solved) -> None:
     v = _verify(solved)
+    assert v.to_dict()["min_clearance_m"] == pytest.approx(v.min_clearance_m)
     assert v.passed, v.failures
     assert v.min_clearance_m > 50
     assert v.max_drift_m < v.allowed_drift_m and v.max_alt_drift_m < VerifyOptions().max_alt_drift_m
@@ -116,5 +117,4 @@ def test_to_dict_is_json_safe(solved) -> None:
     assert d["min_clearance_m"] is None and d["passed"] is v.passed
     assert d["bounds"][0]["name"] == v.bounds[0].name and "ok" in d["bounds"][0]
     json.dumps(d, allow_nan=False)
-    assert _verify(solved).to_dict()["min_clearance_m"] == pytest.approx(_verify(solved).min_clearance_m)
     assert 0.0 <= v.max_bound_violation_ratio <= 1.0

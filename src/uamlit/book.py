@@ -17,9 +17,9 @@ from uamlit.scenarios import table3_scenarios
 REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
 #: Chapter notebooks, in reading and execution order.
-CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines")
-#: The results chapter, executed over the Table III results table.
-RESULTS_CHAPTER = "06_results"
+CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines", "06_results")
+#: Chapters that also read the Table III results table (run after it).
+TABLE_CHAPTERS: tuple[str, ...] = ("05_baselines", "06_results")
 #: The Table III results table (committed: chapter 6's regression tests read it).
 RESULTS_DIR = REPO / "data" / "results"
 
@@ -58,7 +58,8 @@ def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
     for name in chapters:
         nb = NOTEBOOKS / f"{name}.ipynb"
         progress(f"executing {nb.name}")
-        pm.execute_notebook(str(nb), str(nb), parameters=options.parameters(), cwd=str(NOTEBOOKS),
+        params = {"results_csv": "../data/results/table3.csv"} if name == "06_results" else options.parameters()
+        pm.execute_notebook(str(nb), str(nb), parameters=params, cwd=str(NOTEBOOKS),
                             kernel_name="python3", progress_bar=False)
         subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(nb)], check=True)
 
@@ -74,16 +75,6 @@ def run_table3(buildings: str | None, progress: Callable[[str], None] = print, w
     return csv
 
 
-def execute_results_chapter(progress: Callable[[str], None] = print) -> None:
-    import papermill as pm
-
-    nb = NOTEBOOKS / f"{RESULTS_CHAPTER}.ipynb"
-    progress(f"executing {nb.name}")
-    pm.execute_notebook(str(nb), str(nb), parameters={"results_csv": "../data/results/table3.csv"},
-                        cwd=str(NOTEBOOKS), kernel_name="python3", progress_bar=False)
-    subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(nb)], check=True)
-
-
 def build_html(progress: Callable[[str], None] = print) -> Path:
     progress("building the HTML book")
     jb = Path(sys.executable).with_name("jupyter-book")
@@ -95,11 +86,11 @@ def build_html(progress: Callable[[str], None] = print) -> Path:
 
 def build_book(options: BookOptions | None = None, *, html: bool = True, table3: bool = True,
                progress: Callable[[str], None] = print) -> None:
-    """Chapters 1-5 for the book's scenario, Table III (cached) and chapter 6 over it, then the HTML."""
+    """Chapters 1-4 for the book's scenario, Table III (cached), chapters 5-6 (which also read it), then the HTML."""
     options = options or BookOptions()
-    execute_chapters(options, progress=progress)
+    execute_chapters(options, tuple(c for c in CHAPTERS if c not in TABLE_CHAPTERS), progress)
     if table3:
         run_table3(options.buildings, progress)
-    execute_results_chapter(progress)
+    execute_chapters(options, TABLE_CHAPTERS, progress)
     if html:
         build_html(progress)

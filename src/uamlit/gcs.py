@@ -126,9 +126,7 @@ the sum of the optima). The best ``max_candidates`` are kept.
 
 from __future__ import annotations
 
-import heapq
 import json
-import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -147,7 +145,7 @@ from uamlit.regions import Region
 __all__ = [
     "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "Relaxation", "build_graph",
     "ground_speed", "load_result", "plan", "round_candidates", "save_result", "segment_time",
-    "sequence_times", "shortest_free_path", "shortest_free_path_length", "solve_relaxation",
+    "sequence_times", "solve_relaxation",
 ]
 
 CostModel = Literal["exact", "constant"]
@@ -919,85 +917,3 @@ def plan(
         start=(float(graph.start[0]), float(graph.start[1])), goal=(float(graph.goal[0]), float(graph.goal[1])),
         options=options, n_unique_sequences=n_unique, relaxation_status=relax.status,
     )
-
-
-# ----------------------------------------------------------------------------------------------------
-# Reference: the exact obstacle-free shortest path (no wind), for validation
-# ----------------------------------------------------------------------------------------------------
-
-
-def _cross(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def shortest_free_path(
-    obstacles: Sequence[shapely.Geometry], bounds: shapely.Polygon, start: ArrayLike, goal: ArrayLike
-) -> tuple[float, NDArray[np.float64]]:
-    """Exact shortest path from ``start`` to ``goal`` inside ``bounds`` avoiding the obstacles' interiors:
-    (length m, polyline (k, 2)); ``(inf, empty)`` when the goal is not reachable.
-
-    Independent of the regions, for validating the planner. A shortest path is a polyline bending only
-    at reflex vertices of the free domain (convex obstacle corners, including where obstacles cross the
-    corridor boundary), and each of its segments is tangent to the obstacles at its end vertices. This
-    is A* (Euclidean heuristic: admissible and consistent, so the result is exact) over the visibility
-    graph of those vertices, built lazily: the neighbours of a vertex are found when it is expanded
-    (tangency first, cheap, then visibility: the segment is covered by the free domain).
-    """
-    a = np.asarray(start, float).reshape(2)
-    b = np.asarray(goal, float).reshape(2)
-    union = shapely.union_all(list(obstacles)) if len(obstacles) else shapely.Polygon()
-    free = shapely.geometry.polygon.orient(bounds.difference(union), 1.0) if not union.is_empty \
-        else shapely.geometry.polygon.orient(bounds, 1.0)
-    doms = [p for p in shapely.get_parts(free) if p.covers(shapely.Point(a))]
-    if not doms or not doms[0].covers(shapely.Point(b)):
-        return math.inf, np.zeros((0, 2))
-    dom = doms[0]
-    pts_l, e1_l, e2_l = [a[None], b[None]], [np.zeros((2, 2))], [np.zeros((2, 2))]
-    for ring in [dom.exterior, *dom.interiors]:  # free space on the left of every ring
-        v = np.asarray(ring.coords)[:-1]
-        prv, nxt = np.roll(v, 1, 0), np.roll(v, -1, 0)
-        k = _cross(v - prv, nxt - v) < 0  # right turn: reflex for the free space
-        pts_l.append(v[k])
-        e1_l.append(prv[k] - v[k])
-        e2_l.append(nxt[k] - v[k])
-    pts, e1, e2 = np.vstack(pts_l), np.vstack(e1_l), np.vstack(e2_l)
-    shapely.prepare(dom)
-
-    def tangent_at(i: NDArray[np.int64], d: NDArray[np.float64]) -> NDArray[np.bool_]:
-        # both boundary edges at vertex i on one side of the line with direction d (or i is an end point)
-        return (_cross(d, e1[i]) * _cross(d, e2[i]) >= -1e-9) | (i < 2)
-
-    dist = np.full(len(pts), np.inf)
-    dist[0] = 0.0
-    prev = np.full(len(pts), -1)
-    done = np.zeros(len(pts), bool)
-    heap = [(float(np.linalg.norm(b - a)), 0)]
-    while heap:
-        _, i = heapq.heappop(heap)
-        if done[i]:
-            continue
-        if i == 1:
-            chain = [1]
-            while chain[-1] != 0:
-                chain.append(int(prev[chain[-1]]))
-            return float(dist[1]), pts[chain[::-1]]
-        done[i] = True
-        js = np.flatnonzero(~done)
-        js = js[dist[i] + np.linalg.norm(pts[js] - pts[i], axis=1) < dist[js]]
-        d = pts[js] - pts[i]
-        js = js[tangent_at(np.full(len(js), i), d) & tangent_at(js, -d)]
-        lines = shapely.linestrings(np.stack([np.repeat(pts[i][None], len(js), 0), pts[js]], 1))
-        for j in js[shapely.covers(dom, lines)]:
-            nd = dist[i] + float(np.linalg.norm(pts[j] - pts[i]))
-            if nd < dist[j]:
-                dist[j] = nd
-                prev[j] = i
-                heapq.heappush(heap, (nd + float(np.linalg.norm(b - pts[j])), int(j)))
-    return math.inf, np.zeros((0, 2))
-
-
-def shortest_free_path_length(
-    obstacles: Sequence[shapely.Geometry], bounds: shapely.Polygon, start: ArrayLike, goal: ArrayLike
-) -> float:
-    """Length of :func:`shortest_free_path`, m."""
-    return shortest_free_path(obstacles, bounds, start, goal)[0]

@@ -10,9 +10,19 @@ thrust in units of ``m g``, angles in units of their limits, power in units of `
 * ascent and descent points: ``h, V_v, T, theta, v_i, c, E``; one duration each;
 * cruise points: ``east, north, psi, V_l, T, theta, phi, v_i, c, omega, E``; either one duration per
   cruise block (``segment_durations="free"``: a block is a segment, i.e. the part of the cruise in one
-  region, except that the first and last ``end_refinement`` intervals form blocks of their own; equal
-  steps inside a block) or one duration for the whole cruise (``"shared"``, equal steps everywhere, as
-  in the paper).
+  region, plus two *end blocks* of ``end_refinement`` extra intervals each that open the first segment
+  and close the last; equal steps inside a block) or one duration for the whole cruise (``"shared"``,
+  equal steps everywhere, as in the paper; no end blocks).
+
+**End blocks.** The cruise starts and ends hovering into the wind (``V_l = |W|``, ~5 m/s), so it begins
+with a turn towards the route at low airspeed, where the turn rate ``T sin(phi) / (m V_l)`` is large and
+varies like ``1 / V_l`` while the vehicle accelerates. A heading error made there persists along the
+whole route, so an open-loop re-simulation drifts by ``distance x error``: on the real 20-30 km rows a
+3-10 s interval over that turn cost 1-7 degrees, i.e. 0.4-3 km (above the 1.5 % tolerance of
+:mod:`uamlit.verify`). The end blocks (default 10 intervals of at most ``end_step_max_s = 3`` s at each
+end, *in addition to* N_cr, so that they exist however many regions share N_cr) resolve that turn and
+the acceleration to within ~0.1 degree. With ``end_refinement = 0`` the cruise has exactly N_cr
+intervals (the paper's count).
 
 "Points" are the nodes (Euler, trapezoid) or the nodes and interval midpoints (Hermite-Simpson,
 separated form: states and controls at the midpoints are variables too, and every path constraint and
@@ -52,9 +62,14 @@ if both ends lie in the half-plane ``n.(x - c) >= r``, so does the whole segment
 direction from ``c`` to the segment's closest point is such an ``n``. It is smooth, unlike the clipped
 projection. Distances are planar (EPSG:32118) instead of great-circle.
 
-**Objective.** ``min t_F = t_as + sum(cruise durations) + t_de`` (scaled by a reference time), plus an
-optional quadratic penalty on consecutive control differences (``OcpOptions.control_smoothing``, off by
-default: it changed neither the flight times nor the re-simulation errors measurably).
+**Objective.** ``min t_F = t_as + sum(cruise durations) + t_de`` (scaled by a reference time), plus a
+small quadratic penalty on consecutive control differences (``OcpOptions.control_smoothing = 1e-3``;
+0 disables it). Without it the NLP is free to let the roll alternate in sign between nodes and
+midpoints of the long mid-route intervals (tens of seconds) with a zero Simpson sum of the turn rate,
+so that the transcribed heading stays put while the continuous-time controls turn the vehicle
+(nonlinearly in ``phi``): on the real rows this "ringing" accumulated 1-2 degrees of heading error, i.e.
+several hundred metres of drift. The penalty picks the smooth representative at a cost of ~0.1 % of
+flight time (measured on Table III rows; see the report in ``benchmarks/bench_ocp.py --real``).
 
 **Initial guess.** The candidate's waypoint polyline, time-parametrised from hover to hover with
 ``guess_speed_fraction * V_l,max`` airspeed in the wind and ``guess_accel_ms2`` at both ends
@@ -131,7 +146,8 @@ class OcpProblem:
 @dataclass(frozen=True)
 class OcpOptions:
     """Transcription choices. The paper's are ``scheme="euler"``, ``node_allocation="equal"``,
-    ``segment_durations="shared"``, ``end_refinement=0``; the defaults are the better-measured ones
+    ``segment_durations="shared"``, ``end_refinement=0``, ``control_smoothing=0``; the defaults are the
+    better-measured ones
     (``benchmarks/bench_ocp.py``): Hermite-Simpson re-simulates to within metres where Euler drifts by
     kilometres, and free per-segment durations give 15-20 % shorter flights through several regions
     than one shared step (a shared step forces equal time in every region)."""
@@ -143,11 +159,14 @@ class OcpOptions:
     node_allocation: NodeAllocation = "time"
     #: ``"free"``: every cruise segment has its own duration; ``"shared"``: one step for all cruise.
     segment_durations: SegmentDurations = "free"
-    #: With ``segment_durations="free"``: the first and the last this many cruise intervals get their
-    #: own durations, so that the low-speed turn from the hover heading (into the wind) towards the
-    #: route can be resolved by short steps. 0 disables it.
+    #: With ``segment_durations="free"``: this many extra cruise intervals (on top of N_cr) open the
+    #: first segment and as many close the last, each group with its own duration, so that the
+    #: low-speed turn from the hover heading (into the wind) towards the route and the acceleration are
+    #: resolved by short steps (see the module docstring). 0 disables them (exactly N_cr intervals).
     end_refinement: int = 10
-    #: Longest interval allowed in those end blocks, s (``inf``: no limit).
+    #: Longest interval allowed in those end blocks, s (``inf``: no limit). 10 x 3 s covers the turn and
+    #: most of the acceleration to V_l,max; longer first intervals (5-10 s) left 1-7 degrees of heading
+    #: error on the real rows.
     end_step_max_s: float = 3.0
     #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
     #: in continuous time) instead of by point differences.
@@ -162,6 +181,7 @@ class OcpOptions:
     max_turn_rate_rads: float = 1.0
     #: Weight of the quadratic penalty on consecutive control differences (mean of squares, controls
     #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
+    #: It suppresses node/midpoint roll ringing (see the module docstring).
     control_smoothing: float = 1e-3
     #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
     #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
@@ -192,6 +212,9 @@ class SolveRecord:
     n_variables: int
     n_constraints: int
     flight_time_s: float
+    #: Cruise intervals actually transcribed: ``n_cruise`` (N_cr, raised to the number of segments if
+    #: smaller) plus the end blocks' ``2 * OcpOptions.end_refinement``.
+    n_cruise_intervals: int = 0
     #: Whether the selection's ``accept`` test approved the converged solution: ``True`` / ``False``;
     #: ``None`` if the solve did not converge or no test was given.
     accepted: bool | None = None
@@ -524,11 +547,13 @@ class _CruiseSpec:
     guess_xy: NDArray[np.float64]   # at every collocation point
     guess_dt: NDArray[np.float64]   # per point-to-point step
     guess_seg_durations: NDArray[np.float64]
-    #: Intervals per duration block (``segment_durations="free"``): the segments, with the first and
-    #: last ``end_refinement`` intervals of the cruise split off as blocks of their own.
+    #: Intervals per duration block (``segment_durations="free"``): the segments, with the
+    #: ``end_refinement`` extra intervals at each end of the cruise as blocks of their own.
     block_nodes: tuple[int, ...] = ()
     guess_block_durations: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     block_is_end: tuple[bool, ...] = ()
+    #: Intervals added by the end blocks (``2 * end_refinement`` or 0).
+    n_extra: int = 0
 
 
 def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, options: OcpOptions,
@@ -585,7 +610,7 @@ def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, 
     ends = np.concatenate([[0], np.cumsum(m * np.asarray(seg_nodes))])
     xy[ends] = path
     return _CruiseSpec(tuple(seg_nodes), hs, circles, xy, np.diff(t_nodes), seg_t, tuple(blocks),
-                       np.asarray(block_t), tuple(is_end))
+                       np.asarray(block_t), tuple(is_end), 2 * e)
 
 
 def _calm(wind: Wind) -> bool:
@@ -859,8 +884,9 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     ipopt.update({f"ipopt.{k}": v for k, v in options.ipopt_options})
     # Control smoothing: the transcribed t_F does not depend on how the controls vary *between* nodes
     # (e.g. thrust alternating about the same mean), so the NLP can have near-free "ringing"
-    # directions; an optional tiny quadratic penalty on consecutive control differences picks the
-    # smooth representative. Its effect on t_F is measured in the benchmark.
+    # directions; a tiny quadratic penalty on consecutive control differences picks the smooth
+    # representative (on the real rows the roll ringing cost several hundred metres of re-simulation
+    # drift; the penalty ~0.1 % of t_F).
     w = options.control_smoothing
     objective = t_f / t_ref
     if w > 0:
@@ -878,8 +904,8 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     converged = status in CONVERGED_STATUSES
     ipopt_s = float(stats.get("t_wall_total", float("nan")))
     ft = float(nlp.value(x, "as_dur")[0] + np.sum(nlp.value(x, "cr_dur")) + nlp.value(x, "de_dur")[0])
-    record = SolveRecord(label, nc, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
-                         nlp.nx, nlp.ng, ft if converged else float("nan"))
+    record = SolveRecord(label, nc - spec.n_extra, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
+                         nlp.nx, nlp.ng, ft if converged else float("nan"), nc)
     if not converged:
         return record, None
     return record, _assemble(nlp, x, problem, spec.block_nodes, options)
@@ -997,7 +1023,9 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
                   n_cruise: int, options: OcpOptions | None = None, label: str = "gcs") -> OcpResult:
     """One GCS-OCP solve: the cruise split into ``len(regions_in_order)`` segments, segment ``j`` inside
     region ``j`` (Eq. 28); the initial guess follows ``guess_path`` (start, transition points, goal;
-    ``len(regions) + 1`` rows). ``n_cruise`` is raised to the number of segments if smaller."""
+    ``len(regions) + 1`` rows). ``n_cruise`` is raised to the number of segments if smaller; the
+    default end blocks add ``2 * options.end_refinement`` intervals (``SolveRecord.n_cruise`` is the
+    N_cr asked for)."""
     options = options or OcpOptions()
     path = np.asarray(guess_path, float).reshape(-1, 2)
     if len(path) != len(regions_in_order) + 1:

@@ -184,7 +184,19 @@ class PlanResult:
             "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
             "max_bound_violation": v.get("max_bound_violation"), "max_drift_m": v.get("max_drift_m"),
             "distance_km": s["distance_km"],
+            **self._solver_size(),
         }
+
+    def _solver_size(self) -> dict:
+        """For the paper's Fig. 4: the median IPOPT time of one solve, and the NLP size and iterations
+        of the solve at the smallest N_cr (present for every method and status)."""
+        if self.ocp is None or not self.ocp.records:
+            return {}
+        recs = self.ocp.records
+        first = min(recs, key=lambda r: r.n_cruise)
+        return {"ipopt_s_per_solve": _r(float(np.median([r.ipopt_time_s for r in recs]))),
+                "nlp_n_cruise": first.n_cruise, "nlp_variables": first.n_variables,
+                "nlp_constraints": first.n_constraints, "nlp_iterations": first.iterations}
 
 
 def _r(x, nd: int = 3):

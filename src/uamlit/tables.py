@@ -34,35 +34,6 @@ def data_stage_table(scenarios: Sequence[Scenario], buildings: BuildingData, par
     return pd.DataFrame(rows)
 
 
-def solver_scaling(scenarios: Sequence[Scenario], buildings: BuildingData, n_cruise: int = 40,
-                   params: Params | None = None) -> pd.DataFrame:
-    """The paper's Fig. 4: one IPOPT solve of each method per scenario (GCS-OCP on its best candidate,
-    D-OCP on the straight line) with its time, NLP variables and constraints, against the obstacle count."""
-    from uamlit import ocp
-    from uamlit.pipeline import PlanConfig, decompose_regions, ocp_problem, plan_candidates
-
-    config = PlanConfig(params=params or Params())
-    rows = []
-    for s in scenarios:
-        p = prepare(s, buildings, config.params)
-        problem = ocp_problem(p)
-        dec = decompose_regions(p)
-        best = plan_candidates(p, dec, config).best
-        by_id = {r.id: r for r in dec.regions}
-        solved = {
-            "gcs-ocp": ocp.solve_gcs_ocp(problem, [by_id[i] for i in best.region_ids], best.path, n_cruise),
-            "d-ocp": ocp.solve_d_ocp(problem, ocp.circles_from_polygons(list(p.obstacles.gdf.geometry.values)),
-                                     n_cruise),
-        }
-        for method, r in solved.items():
-            rec = r.records[-1]
-            rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "n_obstacles": p.obstacles.count,
-                         "method": method, "status": r.status, "ipopt_time_s": rec.ipopt_time_s,
-                         "iterations": rec.iterations, "n_variables": rec.n_variables,
-                         "n_constraints": rec.n_constraints})
-    return pd.DataFrame(rows)
-
-
 def table3_side_by_side(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:
     """Our Table III next to the paper's: one row per (origin, altitude), the paper's columns with ours
     beside them and the differences. ``results`` is the tidy table of :func:`uamlit.batch.run_batch`."""

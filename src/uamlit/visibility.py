@@ -95,9 +95,14 @@ def _solve(nodes: NDArray[np.float64], prev: NDArray[np.float64], nxt: NDArray[n
 
 
 def shortest_path(obstacles: Sequence[shapely.Polygon], start: ArrayLike, goal: ArrayLike,
-                  tol_m: float = 1e-6, max_iterations: int = 100) -> ShortestPath:
-    """The shortest path from ``start`` to ``goal`` (planar metres) avoiding the interiors of ``obstacles``."""
+                  bounds: shapely.Polygon | None = None, tol_m: float = 1e-6,
+                  max_iterations: int = 100) -> ShortestPath:
+    """The shortest path from ``start`` to ``goal`` (planar metres) avoiding the interiors of ``obstacles``
+    and, if ``bounds`` is given, staying inside it (its outside is one more obstacle)."""
     polys = [p for g in obstacles for p in getattr(g, "geoms", [g])]
+    if bounds is not None:
+        frame = shapely.box(*bounds.buffer(max(bounds.length, 1.0)).bounds)
+        polys.append(frame.difference(bounds))
     shrunk_all = shapely.buffer(np.asarray(polys, dtype=object), -tol_m) if polys else np.array([], object)
     tree_all = shapely.STRtree(shrunk_all)
     ends = np.asarray([start, goal], float)
