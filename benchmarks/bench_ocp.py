@@ -16,6 +16,13 @@ Prints
    :mod:`uamlit.bounds` against every solved flight time.
 
 Timings on a shared machine are noisy; the medians are what to quote.
+
+With ``--real ROWS`` (e.g. ``--real 0,7,15``; needs ``UAMLIT_BUILDINGS``) it instead runs the pipeline's
+IRIS and GCS stages on those rows of Table III (:func:`uamlit.scenarios.table3_scenarios`, 0-based) and
+then every candidate x N_cr with the default options and with ``--variant`` (keyword arguments of
+:class:`uamlit.ocp.OcpOptions`, e.g. ``--variant "end_refinement=0, control_smoothing=0"``), printing
+each solve's flight time, drifts and verification, and per row the fastest converged and the fastest
+verified solve (Algorithm 1 with ``accept`` = verification).
 """
 
 from __future__ import annotations
@@ -95,11 +102,69 @@ def run(sc: Scenario, n: int, opt: OcpOptions) -> tuple[OcpResult, str]:
     return r, line
 
 
+def real_rows(rows: list[int], n_set: tuple[int, ...], variants: dict[str, OcpOptions]) -> None:
+    """Every candidate x N_cr on real Table III rows, per option set (see the module docstring)."""
+    import os
+
+    from uamlit.buildings import load_buildings
+    from uamlit.ocp import run_gcs_ocp
+    from uamlit.pipeline import PlanConfig, decompose_regions, ocp_problem, plan_candidates, prepare
+    from uamlit.scenarios import table3_scenarios
+
+    data = load_buildings(os.environ["UAMLIT_BUILDINGS"])
+    table = table3_scenarios()
+    for ri in rows:
+        s = table[ri]
+        prep = prepare(s, data)
+        dec = decompose_regions(prep)
+        g = plan_candidates(prep, dec, PlanConfig())
+        prob, p = ocp_problem(prep), prep.params
+        for name, opt in variants.items():
+            checks: dict[str, object] = {}
+
+            def accept(tr, checks=checks) -> bool:
+                v = verify(tr, prep.obstacles.polygons, p.vehicle, p.limits, p.wind)
+                checks[id(tr)] = v
+                return v.passed
+
+            t0 = time.perf_counter()
+            solves = []
+            for ci, cand in enumerate(g.candidates):
+                by_id = {int(r.id): r for r in dec.regions}
+                regs = [by_id[int(i)] for i in cand.region_ids]
+                for n in n_set:
+                    r = solve_gcs_ocp(prob, regs, cand.path, n, opt, label=f"cand{ci}/N{n}")
+                    rec = r.records[0]
+                    line = f"row {ri:2d} origin {s.origin_id} {s.altitude_m:5.0f} m {name:10s} {rec.label:11s} {rec.status[:18]:18s}"
+                    if r.ok:
+                        v = verify(r.trajectory, prep.obstacles.polygons, p.vehicle, p.limits, p.wind)
+                        line += (f" tF={r.flight_time_s:8.2f}s drift_latlon={v.max_drift_m:7.1f}m "
+                                 f"drift_planar={v.max_drift_planar_m:7.1f}m allowed={v.allowed_drift_m:6.1f}m "
+                                 f"verified={v.passed}")
+                    solves.append(r)
+                    print(line, flush=True)
+            conv = [r for r in solves if r.ok]
+            best = run_gcs_ocp(prob, dec.regions, g.candidates, n_set, opt, accept=accept)
+            fastest = min(conv, key=lambda r: r.flight_time_s) if conv else None
+            print(f"row {ri:2d} {name}: fastest converged "
+                  f"{'-' if fastest is None else f'{fastest.flight_time_s:.2f} s ({fastest.best_label})'}, "
+                  f"fastest verified: {best.status} {best.flight_time_s:.2f} s ({best.best_label}), "
+                  f"{best.n_rejected}/{best.n_converged} rejected, {time.perf_counter() - t0:.0f} s", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N_cr in (20, 60) only")
+    ap.add_argument("--real", default="", help="comma-separated Table III rows (0-based): real-data mode")
+    ap.add_argument("--variant", default="", help='OcpOptions keyword arguments compared in real-data mode')
     args = ap.parse_args(argv)
     n_set = (20, 60) if args.quick else (20, 40, 60, 80, 100)
+    if args.real:
+        variants = {"default": OcpOptions()}
+        if args.variant:
+            variants["variant"] = eval(f"OcpOptions({args.variant})")  # noqa: S307 - a benchmark's CLI
+        real_rows([int(x) for x in args.real.split(",")], n_set, variants)
+        return 0
     straight, dogleg, three = scenarios()
     t0 = time.perf_counter()
 

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import json
 import socket
-import threading
 import time
 import urllib.parse
 from dataclasses import replace
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Callable, Iterator
 
 import pytest
 
+from localserver import LocalServer as _Server
 from uamlit.download import (
     FOOT_M,
     DownloadError,
@@ -33,52 +32,8 @@ Reply = tuple[int, bytes]
 Handler = Callable[[str, dict[str, str], int], Reply]
 
 
-class LocalServer:
-    """An HTTP server on 127.0.0.1 in a thread; ``reply(path, query, n)`` answers request number ``n``."""
-
-    def __init__(self, reply: Handler) -> None:
-        self.reply = reply
-        self.requests: list[tuple[str, dict[str, str]]] = []
-        self._lock = threading.Lock()
-        outer = self
-
-        class _H(BaseHTTPRequestHandler):
-            def do_GET(self) -> None:  # noqa: N802
-                parts = urllib.parse.urlsplit(self.path)
-                query = {k: v[0] for k, v in urllib.parse.parse_qs(parts.query, keep_blank_values=True).items()}
-                with outer._lock:
-                    outer.requests.append((parts.path, query))
-                    n = len(outer.requests)
-                status, body = outer.reply(parts.path, query, n)
-                try:
-                    self.send_response(status)
-                    self.send_header("Content-Type", "application/json")
-                    self.send_header("Content-Length", str(len(body)))
-                    self.end_headers()
-                    self.wfile.write(body)
-                except (BrokenPipeError, ConnectionResetError):
-                    pass  # the client gave up (timeout test)
-
-            def log_message(self, *args: object) -> None:
-                pass
-
-        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), _H)
-        self.httpd.daemon_threads = True
-        self.thread = threading.Thread(target=self.httpd.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)
-
-    @property
-    def url(self) -> str:
-        host, port = self.httpd.server_address[:2]
-        return f"http://{host}:{port}"
-
-    def __enter__(self) -> "LocalServer":
-        self.thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.httpd.shutdown()
-        self.httpd.server_close()
-        self.thread.join(timeout=5)
+def LocalServer(reply) -> _Server:  # noqa: N802 - reads like the class it configures
+    return _Server(reply, flat_query=True)
 
 
 def feature(i: int) -> dict:

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import json
 import math
-import threading
 import urllib.parse
 from dataclasses import replace
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Callable
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from localserver import LocalServer as _Server
 from uamlit.params import Params, Wind
 from uamlit.wind import (
     OPEN_METEO_ARCHIVE_URL,
@@ -28,48 +27,8 @@ from uamlit.wind import (
 Reply = tuple[int, bytes]
 
 
-class LocalServer:
-    """An HTTP server on 127.0.0.1 in a thread; ``reply(path, query, n)`` answers request number ``n``."""
-
-    def __init__(self, reply: Callable[[str, dict[str, list[str]], int], Reply]) -> None:
-        self.reply = reply
-        self.requests: list[tuple[str, dict[str, list[str]]]] = []
-        outer = self
-
-        class _H(BaseHTTPRequestHandler):
-            def do_GET(self) -> None:  # noqa: N802
-                parts = urllib.parse.urlsplit(self.path)
-                query = urllib.parse.parse_qs(parts.query, keep_blank_values=True)
-                outer.requests.append((parts.path, query))
-                status, body = outer.reply(parts.path, query, len(outer.requests))
-                self.send_response(status)
-                self.send_header("Content-Type", "application/json")
-                self.send_header("Content-Length", str(len(body)))
-                self.end_headers()
-                self.wfile.write(body)
-
-            def log_message(self, *args: object) -> None:
-                pass
-
-        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), _H)
-        self.httpd.daemon_threads = True
-        self.thread = threading.Thread(
-            target=self.httpd.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True
-        )
-
-    @property
-    def url(self) -> str:
-        host, port = self.httpd.server_address[:2]
-        return f"http://{host}:{port}/v1/archive"
-
-    def __enter__(self) -> "LocalServer":
-        self.thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.httpd.shutdown()
-        self.httpd.server_close()
-        self.thread.join(timeout=5)
+def LocalServer(reply) -> _Server:  # noqa: N802 - reads like the class it configures
+    return _Server(reply, base_path="/v1/archive")
 
 
 @pytest.fixture(autouse=True)

@@ -21,8 +21,10 @@ whole route, so an open-loop re-simulation drifts by ``distance x error``: on th
 3-10 s interval over that turn cost 1-7 degrees, i.e. 0.4-3 km (above the 1.5 % tolerance of
 :mod:`uamlit.verify`). The end blocks (default 10 intervals of at most ``end_step_max_s = 3`` s at each
 end, *in addition to* N_cr, so that they exist however many regions share N_cr) resolve that turn and
-the acceleration to within ~0.1 degree. With ``end_refinement = 0`` the cruise has exactly N_cr
-intervals (the paper's count).
+the acceleration to within ~0.1 degree, together with the airspeed-ratio guard (without it the
+optimiser shrank an end block to 2 s and crossed the low-speed phase in one 120 s interval: 30 degrees
+of heading error). With ``end_refinement = 0`` the cruise has exactly N_cr intervals (the paper's
+count).
 
 "Points" are the nodes (Euler, trapezoid) or the nodes and interval midpoints (Hermite-Simpson,
 separated form: states and controls at the midpoints are variables too, and every path constraint and
@@ -43,7 +45,10 @@ collocation (the default: it re-simulates one to two orders of magnitude more fa
 N_cr for a similar IPOPT time; see ``benchmarks/bench_ocp.py``); the path constraints of
 Section II-C at every point; the bounds of Eq. 9 at every point (accelerations are the dynamics'
 right-hand sides there); pitch and roll rates by differences of consecutive points,
-``|theta_{k+1} - theta_k| <= thetadot_max (t_{k+1} - t_k)``.
+``|theta_{k+1} - theta_k| <= thetadot_max (t_{k+1} - t_k)``. One mesh-accuracy guard (not a model
+constraint): over every cruise interval ``(V_l + 1 m/s)`` changes by at most a factor
+``OcpOptions.max_airspeed_ratio = 2`` (see there), so that the free durations cannot put the whole
+acceleration from hover into one long interval.
 
 **Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
 are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the
@@ -168,6 +173,14 @@ class OcpOptions:
     #: most of the acceleration to V_l,max; longer first intervals (5-10 s) left 1-7 degrees of heading
     #: error on the real rows.
     end_step_max_s: float = 3.0
+    #: Mesh-accuracy guard: over one cruise interval (node to node) ``V_l + airspeed_ratio_offset_ms``
+    #: may change by at most this factor (``inf`` disables it). The turn rate ``T sin(phi) / (m V_l)``
+    #: varies like ``1 / V_l``; Simpson's rule on ``1 / V`` over an interval where V grows by a factor
+    #: 2 errs by 0.2 %, by a factor 10 (the free grid's choice: hover speed to V_l,max in one long
+    #: interval) by 18 %, which left 30 degrees of heading error (km of drift) on real rows.
+    max_airspeed_ratio: float = 2.0
+    #: Offset in that ratio, m/s (> 0, so that a cruise from V_l = 0 in calm air can accelerate).
+    airspeed_ratio_offset_ms: float = 1.0
     #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
     #: in continuous time) instead of by point differences.
     quadratic_rate_limits: bool = False
@@ -799,6 +812,13 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     vl_ub = np.full(npc, lim.max_horizontal_speed_ms)
     vl_lb[[0, -1]] = vl_ub[[0, -1]] = vw
     vl = nlp.var("cr_vl", npc, lim.max_horizontal_speed_ms, gc["vl"], vl_lb, vl_ub)
+    rho = options.max_airspeed_ratio
+    if math.isfinite(rho):
+        # mesh-accuracy guard: (V_l + v0) changes by at most the factor rho over one interval
+        v0 = options.airspeed_ratio_offset_ms
+        a_, b_ = vl[0:npc - 1:m] + v0, vl[m:npc:m] + v0
+        nlp.constrain(b_ - rho * a_, -np.inf, 0.0, lim.max_horizontal_speed_ms)
+        nlp.constrain(a_ - rho * b_, -np.inf, 0.0, lim.max_horizontal_speed_ms)
     T = nlp.var("cr_T", npc, mg, gc["T"], 0.0)
     th = nlp.var("cr_theta", npc, th_max, gc["theta"], -th_max, th_max)
     ph_lb = np.full(npc, -ph_max)
