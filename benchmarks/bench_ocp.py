@@ -7,8 +7,10 @@ Prints
    horizontal drift with the OCP's planar equations and with the paper's lat/lon equations, altitude
    drift), on a ~20 km straight run and on a dog-leg through two regions;
 2. the cruise node allocation / duration choices (the paper's equal nodes with one shared step, equal
-   nodes with free per-segment durations, nodes in proportion to the guessed time, and the latter with
-   the first and last two intervals as extra duration blocks) on the straight run and on two dog-legs;
+   nodes with free per-segment durations, nodes in proportion to the guessed time, the latter with two
+   uncapped extra end intervals and no smoothing / airspeed-ratio guard, and the default: 10 extra
+   end intervals of <= 3 s at each end, control smoothing 1e-3, airspeed-ratio guard 2) on the
+   straight run and on two dog-legs (the guards matter on the real rows: ``--real``);
 3. two further options: IPOPT's default barrier strategy ("monotone") against the default "adaptive",
    and pitch/roll rate limits imposed on the quadratic control interpolant of Hermite-Simpson;
 4. D-OCP around circles;
@@ -120,34 +122,29 @@ def real_rows(rows: list[int], n_set: tuple[int, ...], variants: dict[str, OcpOp
         g = plan_candidates(prep, dec, PlanConfig())
         prob, p = ocp_problem(prep), prep.params
         for name, opt in variants.items():
-            checks: dict[str, object] = {}
+            checks: list = []       # verifications, in the order of the converged records
 
             def accept(tr, checks=checks) -> bool:
                 v = verify(tr, prep.obstacles.polygons, p.vehicle, p.limits, p.wind)
-                checks[id(tr)] = v
+                checks.append(v)
                 return v.passed
 
             t0 = time.perf_counter()
-            solves = []
-            for ci, cand in enumerate(g.candidates):
-                by_id = {int(r.id): r for r in dec.regions}
-                regs = [by_id[int(i)] for i in cand.region_ids]
-                for n in n_set:
-                    r = solve_gcs_ocp(prob, regs, cand.path, n, opt, label=f"cand{ci}/N{n}")
-                    rec = r.records[0]
-                    line = f"row {ri:2d} origin {s.origin_id} {s.altitude_m:5.0f} m {name:10s} {rec.label:11s} {rec.status[:18]:18s}"
-                    if r.ok:
-                        v = verify(r.trajectory, prep.obstacles.polygons, p.vehicle, p.limits, p.wind)
-                        line += (f" tF={r.flight_time_s:8.2f}s drift_latlon={v.max_drift_m:7.1f}m "
-                                 f"drift_planar={v.max_drift_planar_m:7.1f}m allowed={v.allowed_drift_m:6.1f}m "
-                                 f"verified={v.passed}")
-                    solves.append(r)
-                    print(line, flush=True)
-            conv = [r for r in solves if r.ok]
             best = run_gcs_ocp(prob, dec.regions, g.candidates, n_set, opt, accept=accept)
+            it = iter(checks)
+            for rec in best.records:
+                line = (f"row {ri:2d} origin {s.origin_id} {s.altitude_m:5.0f} m {name:8s} {rec.label:11s} "
+                        f"{rec.status[:18]:18s} it={rec.iterations:4d} ipopt={rec.ipopt_time_s:6.3f}s")
+                if rec.converged:
+                    v = next(it)
+                    line += (f" tF={rec.flight_time_s:8.2f}s drift_latlon={v.max_drift_m:7.1f}m "
+                             f"drift_planar={v.max_drift_planar_m:7.1f}m allowed={v.allowed_drift_m:6.1f}m "
+                             f"verified={v.passed}")
+                print(line, flush=True)
+            conv = [r for r in best.records if r.converged]
             fastest = min(conv, key=lambda r: r.flight_time_s) if conv else None
             print(f"row {ri:2d} {name}: fastest converged "
-                  f"{'-' if fastest is None else f'{fastest.flight_time_s:.2f} s ({fastest.best_label})'}, "
+                  f"{'-' if fastest is None else f'{fastest.flight_time_s:.2f} s ({fastest.label})'}, "
                   f"fastest verified: {best.status} {best.flight_time_s:.2f} s ({best.best_label}), "
                   f"{best.n_rejected}/{best.n_converged} rejected, {time.perf_counter() - t0:.0f} s", flush=True)
 
@@ -180,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         "paper: equal nodes, one step": OcpOptions(node_allocation="equal", segment_durations="shared", end_refinement=0),
         "equal nodes, free durations": OcpOptions(node_allocation="equal", segment_durations="free", end_refinement=0),
         "time-proportional, free": OcpOptions(node_allocation="time", segment_durations="free", end_refinement=0),
+        "time-prop., free, 2 uncapped end intervals, no guards": OcpOptions(
+            end_refinement=2, end_step_max_s=float("inf"), control_smoothing=0.0, max_airspeed_ratio=float("inf")),
         "time-prop., free, end blocks (default)": OcpOptions(),
     }
     for sc in (straight, dogleg, three):

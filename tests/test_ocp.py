@@ -65,6 +65,15 @@ def test_gcs_ocp_dogleg_converges_inside_regions(dogleg) -> None:
     assert traj.airspeed_v_ms[0] == pytest.approx(0.0) and traj.airspeed_v_ms[-1] == pytest.approx(0.0)
     assert np.all(np.diff(traj.t_s) > 0)
     assert np.all(np.diff(traj.energy_MJ) >= 0)
+    # mesh guard: over every cruise interval (node to node) V_l + 1 m/s changes by at most a factor 2
+    s = traj.cruise_slice()
+    v = traj.airspeed_h_ms[s][::2] + OcpOptions().airspeed_ratio_offset_ms
+    ratio = np.maximum(v[1:] / v[:-1], v[:-1] / v[1:])
+    assert ratio.max() <= OcpOptions().max_airspeed_ratio * (1 + 1e-6)
+    # end blocks: the first and last end_refinement intervals no longer than end_step_max_s
+    e, cap = OcpOptions().end_refinement, OcpOptions().end_step_max_s
+    t = traj.t_s[s][::2]
+    assert np.all(np.diff(t)[:e] <= cap * (1 + 1e-6)) and np.all(np.diff(t)[-e:] <= cap * (1 + 1e-6))
 
 
 def test_gcs_ocp_dogleg_verifies(dogleg) -> None:

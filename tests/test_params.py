@@ -35,4 +35,6 @@ def test_parameter_table_lists_every_field_with_units():
     names = {(g, n) for g, n, _, _ in rows}
     assert ("vehicle", "mass") in names and ("limits", "max_horizontal_speed") in names
     units = {(g, n): u for g, n, _, u in rows}
+    values = {(g, n): v for g, n, v, _ in rows}
+    assert values[("transcription", "ipopt_tol")] == "0.0001" and values[("vehicle", "solidity")] == "0.055"
     assert units[("vehicle", "mass")] == "kg" and units[("limits", "max_pitch")] == "°"

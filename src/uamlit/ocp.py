@@ -196,6 +196,11 @@ class OcpOptions:
     #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
     #: It suppresses node/midpoint roll ringing (see the module docstring).
     control_smoothing: float = 1e-3
+    #: Weight of the battery energy E(t_F) / E_guess added to the objective t_F / t_ref. The minimum
+    #: time is nearly degenerate in cruise (pitch and thrust can alternate between node and midpoint at
+    #: the same mean acceleration while V_l sits on its bound); a tiny energy term picks the
+    #: least-energy trajectory among the (almost) fastest ones. 0 disables it.
+    energy_weight: float = 1e-2
     #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
     #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
     #: shorter flight times (0.1-0.5 %).
@@ -918,6 +923,8 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
             reg += ca.sumsqr(d_)
             n_diffs += d_.shape[0]
         objective = objective + w * reg / n_diffs
+    if options.energy_weight > 0:
+        objective = objective + options.energy_weight * e_prev[-1] / max(g_e[0], 1.0)
     build_s = time.perf_counter() - t_build
     x, stats = nlp.solve(objective, ipopt)
     status = str(stats.get("return_status", "unknown"))
@@ -1092,7 +1099,12 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None) -> OcpResu
             (passed if res.ok else failed).append(res)
             n_rejected += res.n_rejected
             continue
-        good = res.ok and bool(accept(res.trajectory))
+        if not res.ok:                    # already "rejected" by an earlier test: not re-tested
+            records.extend(res.records)
+            n_rejected += res.n_rejected
+            failed.append(res)
+            continue
+        good = bool(accept(res.trajectory))
         marked = tuple(replace(r, accepted=good) if r.converged and r.label == res.best_label else r
                        for r in res.records)
         records.extend(marked)

@@ -161,20 +161,20 @@ class Params:
     corridor: CorridorOptions = field(default_factory=CorridorOptions)
 
 
-def parameter_table(params: Params | None = None) -> list[tuple[str, str, float | int, str]]:
-    """Rows (group, name, value, unit) of every parameter, for the book's parameter table."""
+def parameter_table(params: Params | None = None) -> list[tuple[str, str, str, str]]:
+    """Rows (group, name, value, unit) of every parameter, for the book's parameter table; values are
+    formatted exactly (``%g`` with 6 significant digits), never rounded to a display precision."""
     from dataclasses import fields
 
     params = params or Params()
-    rows: list[tuple[str, str, float | int, str]] = []
+    rows: list[tuple[str, str, str, str]] = []
     for group_field in fields(params):
         group = getattr(params, group_field.name)
         for f in fields(group):
             value = getattr(group, f.name)
             name, unit = _split_unit(f.name)
-            if isinstance(value, tuple):
-                value = ", ".join(str(v) for v in value)  # type: ignore[assignment]
-            rows.append((group_field.name, name, value, unit))
+            text = ", ".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:g}"
+            rows.append((group_field.name, name, text, unit))
     return rows
 
 

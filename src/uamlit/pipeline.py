@@ -7,7 +7,7 @@ against the data and hands results from one stage to the next.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import geopandas as gpd
@@ -155,7 +155,8 @@ class PlanResult:
             out["ipopt_time_s"] = _r(self.ocp.ipopt_time_s)
             out["n_solves"] = len(self.ocp.records)
             out["best_solve"] = self.ocp.best_label
-            out["solves"] = [asdict(r) for r in self.ocp.records]
+            out["n_rejected"] = self.ocp.n_rejected
+            out["solves"] = [r.to_dict() for r in self.ocp.records]
             traj = self.ocp.trajectory
             out["energy_MJ"] = _r(float(traj.energy_MJ[-1])) if traj is not None else None
         if self.lower_bound_s is not None:
@@ -200,7 +201,9 @@ class PlanResult:
 
 
 def _r(x, nd: int = 3):
-    return None if x is None else round(float(x), nd)
+    """Rounded for JSON; None for missing or non-finite values (e.g. the clearance when there are no
+    obstacles)."""
+    return None if x is None or not np.isfinite(float(x)) else round(float(x), nd)
 
 
 def _max_violation(v) -> float:
