@@ -96,6 +96,15 @@ class PlanConfig:
     n_candidates: int = 5
     #: Seed of the randomized rounding.
     seed: int = 0
+    #: Wall-time budget of one IPOPT solve, s (IPOPT's ``max_wall_time``); a solve that exceeds it has
+    #: not converged. The paper gives no budget, only the 3000-iteration limit, which a D-OCP solve with
+    #: a hundred or more circles can take many minutes to reach; GCS-OCP solves take seconds.
+    max_solve_wall_s: float = 60.0
+
+    def ocp_options(self):
+        from uamlit.ocp import OcpOptions
+
+        return OcpOptions(ipopt_options=(("max_wall_time", float(self.max_solve_wall_s)),))
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,6 +205,7 @@ class PlanResult:
         recs = self.ocp.records
         first = min(recs, key=lambda r: r.n_cruise)
         return {"ipopt_s_per_solve": _r(float(np.median([r.ipopt_time_s for r in recs]))),
+                "ipopt_statuses": ";".join(sorted({r.status for r in recs})),
                 "nlp_n_cruise": first.n_cruise, "nlp_variables": first.n_variables,
                 "nlp_constraints": first.n_constraints, "nlp_iterations": first.iterations}
 
@@ -325,7 +335,7 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     verified: dict = {}
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
     res = run_gcs_ocp(ocp_problem(prepared), decomposition.regions, gcs_result.candidates, n_cr,
-                      accept=_acceptor(prepared, verified))
+                      config.ocp_options(), accept=_acceptor(prepared, verified))
     times["ocp"] = time.perf_counter() - ts
     say(f"OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
     return _finish("gcs-ocp", prepared, res, t0, times, say, verified, decomposition=decomposition, gcs=gcs_result)
@@ -350,7 +360,7 @@ def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
     circles = circles_from_polygons(list(prepared.obstacles.gdf.geometry.values))
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
     verified: dict = {}
-    res = run_d_ocp(ocp_problem(prepared), circles, n_cr, accept=_acceptor(prepared, verified))
+    res = run_d_ocp(ocp_problem(prepared), circles, n_cr, config.ocp_options(), accept=_acceptor(prepared, verified))
     times["ocp"] = time.perf_counter() - ts
     say(f"D-OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
     return _finish("d-ocp", prepared, res, t0, times, say, verified)
