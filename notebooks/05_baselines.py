@@ -26,6 +26,11 @@
 #   The segment-circle distance is written with one separating direction per segment and circle, which is
 #   exact and smooth. The initial guess is the straight line, as the paper's D-OCP has no planner. When
 #   IPOPT does not converge for any $N_{cr}$ the result is reported as DNC (did not converge).
+#
+# Every IPOPT solve, of either method, has the paper's limits (tolerance $10^{-4}$, 3000 iterations) and
+# a wall-time budget of 60 s (`PlanConfig.max_solve_wall_s`): a D-OCP solve with a hundred circles or more
+# runs at a few iterations per second and would need many minutes to reach 3000 iterations. A solve that
+# exceeds the budget has not converged; the results table lists IPOPT's statuses for every row.
 
 # %% tags=["parameters"]
 origin_lat = 40.8254

@@ -60,3 +60,26 @@ def test_malformed_buildings_file(tmp_path, capsys):
     assert main(["plan", *FIG3, "--buildings", str(bad), "--out", str(out)]) == EXIT_INPUT
     assert "bad.geojson: cannot read" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_plan_gcs_ocp_writes_every_file(env, tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["plan", "--origin", "40.72531,-73.93393", "--origin-elev", "30", "--altitude", "163",
+                 "--n-cr", "20", "--candidates", "1", "--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == EXIT_OK and summary["status"] == "ok" and summary["method"] == "gcs-ocp"
+    for name in ("trajectory.csv", "trajectory.geojson", "trajectory.czml", "trajectory.kml", "regions.geojson",
+                 "candidates.geojson", "obstacles.geojson"):
+        assert (out / name).stat().st_size > 0, name
+    v = summary["verification"]
+    assert v["passed"] and v["collision_free"] and summary["n_solves"] == 1
+    assert summary["flight_time_s"] >= summary["lower_bound_s"] > 0 and summary["gap_pct"] >= 0
+    import pandas as pd
+
+    traj = pd.read_csv(out / "trajectory.csv")
+    assert list(traj["phase"].unique()) == ["ascent", "cruise", "descent"]
+    assert traj["alt_m"].iloc[0] == pytest.approx(30) and traj["alt_m"].iloc[-1] == pytest.approx(4)
+    assert {"t_s", "lat", "lon", "east_m", "north_m", "heading_deg", "airspeed_h_ms", "airspeed_v_ms",
+            "ground_speed_ms", "pitch_deg", "roll_deg", "thrust_N", "power_kW", "energy_MJ"} <= set(traj.columns)
