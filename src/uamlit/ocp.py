@@ -1082,39 +1082,40 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
 
 def _best(results: Sequence[OcpResult], accept: Accept | None = None) -> OcpResult:
     """The least flight time among the converged solves of ``results`` that ``accept`` approves (all
-    converged solves if ``accept`` is None). Every record is kept, marked ``accepted`` when a test was
-    given; "rejected" with the least-time rejected trajectory if the test rejected every converged
-    solve, "dnc" if none converged. ``accept`` is called on every converged trajectory once (results
-    already "rejected" are not re-tested)."""
-    records: list[SolveRecord] = []
-    passed: list[OcpResult] = []
-    failed: list[OcpResult] = []
-    n_rejected = 0
-    for res in results:
-        if res.status == "dnc" or res.trajectory is None:
-            records.extend(res.records)
+    converged solves if ``accept`` is None); "rejected" with the least-time rejected trajectory if the test
+    rejected every converged solve, "dnc" if none converged. Every record is kept.
+
+    ``accept`` is called lazily, in order of increasing flight time, until one trajectory passes: the
+    selection is the same as testing every solve, at a fraction of the cost (verification re-simulates
+    the flight). Records of tested solves are marked ``accepted`` True/False; untested ones stay None.
+    Results already "rejected" by an earlier test are not re-tested."""
+    n_rejected = sum(res.n_rejected for res in results)
+    candidates = sorted((res for res in results if res.trajectory is not None and res.status != "dnc"),
+                        key=lambda r: r.flight_time_s)
+    verdict: dict[int, bool] = {}
+    chosen: OcpResult | None = None
+    for res in candidates:
+        if not res.ok:
             continue
         if accept is None:
-            records.extend(res.records)
-            (passed if res.ok else failed).append(res)
-            n_rejected += res.n_rejected
-            continue
-        if not res.ok:                    # already "rejected" by an earlier test: not re-tested
-            records.extend(res.records)
-            n_rejected += res.n_rejected
-            failed.append(res)
-            continue
+            chosen = res
+            break
         good = bool(accept(res.trajectory))
-        marked = tuple(replace(r, accepted=good) if r.converged and r.label == res.best_label else r
-                       for r in res.records)
-        records.extend(marked)
-        n_rejected += res.n_rejected + (0 if good else 1)
-        (passed if good else failed).append(res)
-    if passed:
-        b = min(passed, key=lambda r: r.flight_time_s)
-        return OcpResult("ok", b.flight_time_s, b.trajectory, tuple(records), b.best_label, n_rejected)
-    if failed:
-        b = min(failed, key=lambda r: r.flight_time_s)
+        verdict[id(res)] = good
+        if good:
+            chosen = res
+            break
+        n_rejected += 1
+    records: list[SolveRecord] = []
+    for res in results:
+        good = verdict.get(id(res))
+        records.extend(replace(r, accepted=good) if good is not None and r.converged and r.label == res.best_label
+                       else r for r in res.records)
+    if chosen is not None:
+        return OcpResult("ok", chosen.flight_time_s, chosen.trajectory, tuple(records), chosen.best_label,
+                         n_rejected)
+    if candidates:
+        b = candidates[0]
         return OcpResult("rejected", b.flight_time_s, b.trajectory, tuple(records), b.best_label, n_rejected)
     return OcpResult("dnc", float("nan"), None, tuple(records), "", n_rejected)
 
