@@ -17,7 +17,6 @@ the scenario origins 2-4 (75, 76 and 67 IRIS regions; 632-886 directed edges aft
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -76,9 +75,10 @@ def main() -> None:
         t_iris = time.perf_counter() - t0
         print(f"\n== {name} -> JFK at {args.altitude:g} m: {corridor.length_m / 1000:.2f} km, "
               f"{obs.count} obstacles, {len(dec.regions)} IRIS regions ({t_iris:.1f} s)")
-        exact_len = shortest_path(obs.polygons, s, g, bounds=corridor.polygon).length_m
-        if not math.isfinite(exact_len):
-            print("   the goal is not reachable from the start in the free space: no plan possible")
+        try:
+            exact_len = shortest_path(obs.polygons, s, g, bounds=corridor.polygon).length_m
+        except ValueError as exc:
+            print(f"   no plan possible: {exc}")
             continue
         print(f"   exact free shortest path {exact_len:.1f} m (straight {corridor.length_m:.1f} m)")
         for vname, opts in variants.items():
