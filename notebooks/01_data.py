@@ -1,6 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
+#     cell_metadata_filter: tags,-all
 #     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
@@ -13,7 +14,7 @@
 #     name: python3
 # ---
 
-# %% [markdown] papermill={"duration": 0.013217, "end_time": "2026-12-13T10:29:09.992280+00:00", "exception": false, "start_time": "2026-12-13T10:29:09.979063+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # # 1. Data: buildings, obstacles, wind and the BL1 baseline
 #
 # The first stage of GCS-OCP (Section III-A of the paper) turns building footprints into the obstacles of
@@ -22,7 +23,7 @@
 # corridor rectangle around the straight origin-destination line count. All planar work is in EPSG:32118
 # (NAD83 / New York Long Island, metres).
 
-# %% papermill={"duration": 0.021152, "end_time": "2026-12-13T10:29:10.026583+00:00", "exception": false, "start_time": "2026-12-13T10:29:10.005431+00:00", "status": "completed"} tags=["parameters"]
+# %% tags=["parameters"]
 origin_lat = 40.8254
 origin_lon = -73.92008
 origin_elev_m = 35.0
@@ -33,7 +34,7 @@ altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 
-# %% papermill={"duration": 0.01249, "end_time": "2026-12-13T10:29:10.052819+00:00", "exception": false, "start_time": "2026-12-13T10:29:10.040329+00:00", "status": "completed"} tags=["injected-parameters"]
+# %% tags=["injected-parameters"]
 # Parameters
 origin_lat = 40.8254
 origin_lon = -73.92008
@@ -46,7 +47,7 @@ buildings = None
 workdir = "../_out/book"
 
 
-# %% papermill={"duration": 1.860142, "end_time": "2026-12-13T10:29:11.920241+00:00", "exception": false, "start_time": "2026-12-13T10:29:10.060099+00:00", "status": "completed"}
+# %% tags=[]
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -60,7 +61,7 @@ from uamlit.scenarios import Scenario, load_paper_table3, table3_scenarios
 pd.set_option("display.precision", 2)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
 
-# %% [markdown] papermill={"duration": 0.003745, "end_time": "2026-12-13T10:29:11.927975+00:00", "exception": false, "start_time": "2026-12-13T10:29:11.924230+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The building data
 #
 # The development data set combines the NYC DoITT 3D building model (2014), two OpenStreetMap extracts
@@ -68,53 +69,53 @@ scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat,
 # `top_amsl_m`, the top of the structure above mean sea level. The loader also reads NYC Open Data
 # *Building Footprints* exports, and reports what it had to repair or could not know.
 
-# %% papermill={"duration": 1.095854, "end_time": "2026-12-13T10:29:13.029259+00:00", "exception": false, "start_time": "2026-12-13T10:29:11.933405+00:00", "status": "completed"}
+# %% tags=[]
 data = load_buildings(buildings)
 print(data.report())
 data.buildings.groupby("source")["top_amsl_m"].describe()[["count", "50%", "max"]].round(1)
 
-# %% [markdown] papermill={"duration": 0.01553, "end_time": "2026-12-13T10:29:13.055811+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.040281+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The vehicle, its limits and the wind
 #
 # The paper's Table II; every value below is a default of `uamlit.params`, written once there.
 
-# %% papermill={"duration": 0.050887, "end_time": "2026-12-13T10:29:13.123822+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.072935+00:00", "status": "completed"}
+# %% tags=[]
 pd.DataFrame(params.parameter_table(), columns=["group", "parameter", "value", "unit"]).set_index(["group", "parameter"])
 
-# %% [markdown] papermill={"duration": 0.017476, "end_time": "2026-12-13T10:29:13.161674+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.144198+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # The wind is constant (the paper's Open-Meteo estimate for NYC); `uamlit.wind` can derive another
 # constant wind from Open-Meteo's historical hourly data for a point and a date range.
 
-# %% papermill={"duration": 0.02098, "end_time": "2026-12-13T10:29:13.195442+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.174462+00:00", "status": "completed"}
+# %% tags=[]
 wind = params.Wind()
 print(f"W_E = {wind.east_ms} m/s, W_N = {wind.north_ms} m/s, speed {wind.speed_ms:.2f} m/s")
 
-# %% [markdown] papermill={"duration": 0.01142, "end_time": "2026-12-13T10:29:13.220242+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.208822+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The corridor and its obstacles
 
-# %% papermill={"duration": 0.100691, "end_time": "2026-12-13T10:29:13.326628+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.225937+00:00", "status": "completed"}
+# %% tags=[]
 prepared = prepare(scenario, data)
 obs = prepared.obstacles
 print(f"{scenario.distance_m / 1000:.2f} km to the destination; {obs.count} obstacles at {altitude_m:g} m "
       f"in a corridor of half-width {prepared.corridor.half_width_m:g} m")
 obs.gdf[["id", "top_amsl_m", "source"]].head(10)
 
-# %% papermill={"duration": 0.119318, "end_time": "2026-12-13T10:29:13.459425+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.340107+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 maps.corridor_map(obs)
 
-# %% [markdown] papermill={"duration": 0.013087, "end_time": "2026-12-13T10:29:13.493327+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.480240+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 1.1: the corridor (dashed), the origin (green), the destination (red) and the buffered obstacles
 # at the cruise altitude, coloured by the top of the building (interactive).*
 
-# %% papermill={"duration": 0.358123, "end_time": "2026-12-13T10:29:13.862283+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.504160+00:00", "status": "completed"}
+# %% tags=[]
 ax = plots.corridor_axes(obs)
 ax.set_title(f"Obstacles at {altitude_m:g} m AMSL")
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.012226, "end_time": "2026-12-13T10:29:13.880404+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.868178+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 1.2: the same corridor in the planar CRS. Obstacles are the real buffered planforms, not hulls.*
 
-# %% [markdown] papermill={"duration": 0.011538, "end_time": "2026-12-13T10:29:13.904773+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.893235+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## BL1 and the obstacle counts for every row of Table III
 #
 # The paper does not publish its origins. uamlit reconstructs them (`data/scenarios.csv`): each origin lies
@@ -122,21 +123,21 @@ plt.show()
 # elevation, and was placed on that circle where its corridor's obstacle counts came closest to the
 # paper's. BL1 climbs and descends at 1.5 m/s and cruises the geodesic distance at 50.4 m/s.
 
-# %% papermill={"duration": 0.638952, "end_time": "2026-12-13T10:29:14.557531+00:00", "exception": false, "start_time": "2026-12-13T10:29:13.918579+00:00", "status": "completed"}
+# %% tags=[]
 table = tables.data_stage_table(table3_scenarios(), data)
 table
 
-# %% papermill={"duration": 0.026207, "end_time": "2026-12-13T10:29:14.592422+00:00", "exception": false, "start_time": "2026-12-13T10:29:14.566215+00:00", "status": "completed"}
+# %% tags=[]
 print(f"largest BL1 difference from the paper: {table['bl1_diff_pct'].abs().max():.2f} %")
 print(f"obstacle counts: ours {table['n_obstacles'].sum()} in total, the paper's {table['paper_n_obstacles'].sum()}")
 
-# %% [markdown] papermill={"duration": 0.014328, "end_time": "2026-12-13T10:29:14.623249+00:00", "exception": false, "start_time": "2026-12-13T10:29:14.608921+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # The BL1 times agree with the paper's to a fraction of a percent, so the distances are right. The
 # obstacle counts differ because the data differ: the paper used NYC Open Data building footprints with
 # roof heights, while this data set measures heights to the tip of spires and antennas (DoITT) and adds
 # FAA obstacles as circles, and the exact origins are not known.
 
-# %% papermill={"duration": 0.029239, "end_time": "2026-12-13T10:29:14.669619+00:00", "exception": false, "start_time": "2026-12-13T10:29:14.640380+00:00", "status": "completed"}
+# %% tags=[]
 out = Path(workdir)
 out.mkdir(parents=True, exist_ok=True)
 obs.save(out / "obstacles.json")

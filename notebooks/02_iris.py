@@ -1,6 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
+#     cell_metadata_filter: tags,-all
 #     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
@@ -13,7 +14,7 @@
 #     name: python3
 # ---
 
-# %% [markdown] papermill={"duration": 0.009534, "end_time": "2026-12-13T10:29:17.108312+00:00", "exception": false, "start_time": "2026-12-13T10:29:17.098778+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # # 2. Convex decomposition of the free space (IRIS)
 #
 # GCS-OCP never asks the optimiser to *avoid* obstacles. Instead, it fills the obstacle-free part of the
@@ -35,7 +36,7 @@
 # ellipse, a problem with five unknowns in 2D, is solved by a dedicated Newton barrier method; a CVXPY +
 # Clarabel version is kept as the reference it is tested against.
 
-# %% papermill={"duration": 0.021106, "end_time": "2026-12-13T10:29:17.136632+00:00", "exception": false, "start_time": "2026-12-13T10:29:17.115526+00:00", "status": "completed"} tags=["parameters"]
+# %% tags=["parameters"]
 origin_lat = 40.8254
 origin_lon = -73.92008
 origin_elev_m = 35.0
@@ -46,7 +47,7 @@ altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 
-# %% papermill={"duration": 0.015266, "end_time": "2026-12-13T10:29:17.158058+00:00", "exception": false, "start_time": "2026-12-13T10:29:17.142792+00:00", "status": "completed"} tags=["injected-parameters"]
+# %% tags=["injected-parameters"]
 # Parameters
 origin_lat = 40.8254
 origin_lon = -73.92008
@@ -59,7 +60,7 @@ buildings = None
 workdir = "../_out/book"
 
 
-# %% papermill={"duration": 1.968436, "end_time": "2026-12-13T10:29:19.132414+00:00", "exception": false, "start_time": "2026-12-13T10:29:17.163978+00:00", "status": "completed"}
+# %% tags=[]
 from dataclasses import replace
 from pathlib import Path
 
@@ -78,43 +79,43 @@ out = Path(workdir)
 obstacles = ObstacleSet.load(out / "obstacles.json")  # saved by chapter 1
 print(f"{obstacles.count} obstacles at {obstacles.altitude_m:g} m")
 
-# %% [markdown] papermill={"duration": 0.003597, "end_time": "2026-12-13T10:29:19.141102+00:00", "exception": false, "start_time": "2026-12-13T10:29:19.137505+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The regions of the book's corridor
 
-# %% papermill={"duration": 0.527747, "end_time": "2026-12-13T10:29:19.672229+00:00", "exception": false, "start_time": "2026-12-13T10:29:19.144482+00:00", "status": "completed"}
+# %% tags=[]
 dec = iris.decompose(obstacles.polygons, obstacles.corridor)
 print(f"{len(dec.regions)} regions from {dec.seeds_used} of {dec.seeds_tried} seeds "
       f"({dec.seeds_in_obstacle} in obstacles, {dec.seeds_covered} already covered, "
       f"{dec.regions_discarded} regions discarded as contained or near-duplicate)")
 print(f"coverage of the free corridor area: {100 * dec.coverage:.2f} %")
 
-# %% papermill={"duration": 0.035647, "end_time": "2026-12-13T10:29:19.717387+00:00", "exception": false, "start_time": "2026-12-13T10:29:19.681740+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 print(f"time: {dec.total_s:.2f} s in all; median {1000 * np.median(dec.region_times_s):.1f} ms per region")
 pd.Series(dec.timings, name="seconds").round(3)
 
-# %% papermill={"duration": 0.265407, "end_time": "2026-12-13T10:29:19.992432+00:00", "exception": false, "start_time": "2026-12-13T10:29:19.727025+00:00", "status": "completed"}
+# %% tags=[]
 ax = plots.regions_axes(dec.regions, obstacles)
 ax.set_title(f"{len(dec.regions)} IRIS regions at {obstacles.altitude_m:g} m")
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.004621, "end_time": "2026-12-13T10:29:20.005038+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.000417+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 2.1: the obstacle-free corridor covered by intersecting convex regions (green) around the
 # buffered obstacles (red).*
 
-# %% papermill={"duration": 0.16724, "end_time": "2026-12-13T10:29:20.181148+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.013908+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 maps.regions_map(dec.regions, obstacles)
 
-# %% [markdown] papermill={"duration": 0.01333, "end_time": "2026-12-13T10:29:20.204486+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.191156+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 2.2: the same regions on the map (interactive; hover for a region's id and area).*
 
-# %% [markdown] papermill={"duration": 0.008443, "end_time": "2026-12-13T10:29:20.223381+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.214938+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## One region, iteration by iteration
 #
 # The region grown from the seed closest to the nearest obstacle, stopped after 1, 2, 3, ... iterations:
 # each polygon (solid) contains its inscribed ellipse (dashed); the ellipse grows until its area gains
 # less than 2 %.
 
-# %% papermill={"duration": 0.195724, "end_time": "2026-12-13T10:29:20.427815+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.232091+00:00", "status": "completed"}
+# %% tags=[]
 pieces = iris.ConvexPieces.from_polygons(obstacles.polygons)
 A, b = obstacles.corridor.halfspaces
 grid = obstacles.corridor.seed_grid(141.0)
@@ -127,18 +128,18 @@ pd.DataFrame({"iteration": [r.iterations for r in steps], "polygon sides": [len(
               "ellipse area, m²": [np.pi * abs(np.linalg.det(r.C)) for r in steps],
               "polygon area, m²": [r.area_m2 for r in steps]}).round(0)
 
-# %% papermill={"duration": 0.353025, "end_time": "2026-12-13T10:29:20.793273+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.440248+00:00", "status": "completed"}
+# %% tags=[]
 plots.region_growth_axes(steps, obstacles)
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.011314, "end_time": "2026-12-13T10:29:20.816381+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.805067+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 2.3: IRIS growth of one region near an obstacle: polygons (solid) and inscribed ellipses
 # (dashed), later iterations darker.*
 
-# %% [markdown] papermill={"duration": 0.008722, "end_time": "2026-12-13T10:29:20.833742+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.825020+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Coverage and timing for every row of Table III
 
-# %% papermill={"duration": 13.062604, "end_time": "2026-12-13T10:29:33.911017+00:00", "exception": false, "start_time": "2026-12-13T10:29:20.848413+00:00", "status": "completed"}
+# %% tags=[]
 data = load_buildings(buildings)
 rows = []
 for s in table3_scenarios():
@@ -150,13 +151,13 @@ for s in table3_scenarios():
 table = pd.DataFrame(rows)
 table[["origin", "altitude_m", "obstacles", "convex pieces", "regions", "coverage_pct"]].round(2)
 
-# %% papermill={"duration": 0.023941, "end_time": "2026-12-13T10:29:33.954553+00:00", "exception": false, "start_time": "2026-12-13T10:29:33.930612+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 table[["origin", "altitude_m", "regions", "time_s", "median_ms_per_region"]].round(3)
 
-# %% [markdown] papermill={"duration": 0.009344, "end_time": "2026-12-13T10:29:33.971155+00:00", "exception": false, "start_time": "2026-12-13T10:29:33.961811+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # Every corridor is decomposed in about a second on a 2-core machine with more than 98 % of its free
 # area covered (the benchmark `benchmarks/bench_iris.py` measures this for the hardest row). The paper's
 # IRIS, GCS and OCP together took 400-2400 s per row.
 
-# %% papermill={"duration": 0.01877, "end_time": "2026-12-13T10:29:33.997693+00:00", "exception": false, "start_time": "2026-12-13T10:29:33.978923+00:00", "status": "completed"}
+# %% tags=[]
 dec.save(out / "regions.json")

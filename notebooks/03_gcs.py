@@ -1,6 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
+#     cell_metadata_filter: tags,-all
 #     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
@@ -13,7 +14,7 @@
 #     name: python3
 # ---
 
-# %% [markdown] papermill={"duration": 0.008649, "end_time": "2026-12-13T10:29:36.340238+00:00", "exception": false, "start_time": "2026-12-13T10:29:36.331589+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # # 3. Candidate corridors: the Graph of Convex Sets
 #
 # The regions of chapter 2 become the vertices of a graph; two regions are joined by edges both ways when
@@ -36,7 +37,7 @@
 # second-order cone, positively homogeneous, so it survives the perspective; the relaxation's value is
 # then a true lower bound on every candidate's time.
 
-# %% papermill={"duration": 0.028074, "end_time": "2026-12-13T10:29:36.376281+00:00", "exception": false, "start_time": "2026-12-13T10:29:36.348207+00:00", "status": "completed"} tags=["parameters"]
+# %% tags=["parameters"]
 origin_lat = 40.8254
 origin_lon = -73.92008
 origin_elev_m = 35.0
@@ -47,7 +48,7 @@ altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 
-# %% papermill={"duration": 0.013328, "end_time": "2026-12-13T10:29:36.393729+00:00", "exception": false, "start_time": "2026-12-13T10:29:36.380401+00:00", "status": "completed"} tags=["injected-parameters"]
+# %% tags=["injected-parameters"]
 # Parameters
 origin_lat = 40.8254
 origin_lon = -73.92008
@@ -60,7 +61,7 @@ buildings = None
 workdir = "../_out/book"
 
 
-# %% papermill={"duration": 2.759586, "end_time": "2026-12-13T10:29:39.157738+00:00", "exception": false, "start_time": "2026-12-13T10:29:36.398152+00:00", "status": "completed"}
+# %% tags=[]
 from dataclasses import replace
 from pathlib import Path
 
@@ -81,25 +82,25 @@ dec = iris.Decomposition.load(out / "regions.json")     # chapter 2
 start, goal = np.asarray(obstacles.corridor.start), np.asarray(obstacles.corridor.goal)
 wind, limits = Wind(), Limits()
 
-# %% [markdown] papermill={"duration": 0.005868, "end_time": "2026-12-13T10:29:39.168068+00:00", "exception": false, "start_time": "2026-12-13T10:29:39.162200+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The graph and its relaxation
 
-# %% papermill={"duration": 0.152379, "end_time": "2026-12-13T10:29:39.328542+00:00", "exception": false, "start_time": "2026-12-13T10:29:39.176163+00:00", "status": "completed"}
+# %% tags=[]
 options = gcs.GcsOptions()
 graph = gcs.build_graph(dec.regions, start, goal, wind, limits, options)
 relax = gcs.solve_relaxation(graph, options)
 print(f"{graph.n_regions} regions, {graph.n_region_edges} region-to-region edges; relaxation {relax.status}, "
       f"value {relax.value_s:.2f} s")
 
-# %% papermill={"duration": 0.866118, "end_time": "2026-12-13T10:29:40.199114+00:00", "exception": false, "start_time": "2026-12-13T10:29:39.332996+00:00", "status": "completed"}
+# %% tags=[]
 plots.flow_graph_axes(graph, relax, obstacles)
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.006047, "end_time": "2026-12-13T10:29:40.215297+00:00", "exception": false, "start_time": "2026-12-13T10:29:40.209250+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 3.1: the graph of convex sets; edges between region centroids, shaded and thickened by their
 # relaxed flow $y_e$.*
 
-# %% [markdown] papermill={"duration": 0.006225, "end_time": "2026-12-13T10:29:40.228119+00:00", "exception": false, "start_time": "2026-12-13T10:29:40.221894+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Candidate sequences
 #
 # Random walks from the start follow outgoing edges with probability proportional to their flow (no
@@ -107,34 +108,34 @@ plt.show()
 # sequences are ranked by their exact minimum travel time (a small convex program with the sequence
 # fixed), and the best few are kept.
 
-# %% papermill={"duration": 0.38293, "end_time": "2026-12-13T10:29:40.618463+00:00", "exception": false, "start_time": "2026-12-13T10:29:40.235533+00:00", "status": "completed"}
+# %% tags=[]
 result = gcs.plan(dec.regions, start, goal, wind, limits, options)
 pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s, "length_m": c.length_m,
                "sum of edge weights_s": c.weight_sum_s, "min flow": c.min_flow} for c in result.candidates]).round(3)
 
-# %% papermill={"duration": 0.286351, "end_time": "2026-12-13T10:29:40.916127+00:00", "exception": false, "start_time": "2026-12-13T10:29:40.629776+00:00", "status": "completed"}
+# %% tags=[]
 plots.candidates_axes(result, dec.regions, obstacles)
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.006726, "end_time": "2026-12-13T10:29:40.933345+00:00", "exception": false, "start_time": "2026-12-13T10:29:40.926619+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 3.2: the candidate paths; the regions of the best one in blue.*
 
-# %% papermill={"duration": 0.154985, "end_time": "2026-12-13T10:29:41.101759+00:00", "exception": false, "start_time": "2026-12-13T10:29:40.946774+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 maps.regions_map(dec.regions, obstacles, highlight=result.best.region_ids)
 
-# %% [markdown] papermill={"duration": 0.017033, "end_time": "2026-12-13T10:29:41.137244+00:00", "exception": false, "start_time": "2026-12-13T10:29:41.120211+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Tightness
 #
 # The relaxation's value is a lower bound on the time of every sequence, so the ratio of the relaxation to
 # the best candidate measures how tight it is; the flow carried by the best candidate's edges says how
 # clearly the relaxation chose it.
 
-# %% papermill={"duration": 0.029155, "end_time": "2026-12-13T10:29:41.181583+00:00", "exception": false, "start_time": "2026-12-13T10:29:41.152428+00:00", "status": "completed"}
+# %% tags=[]
 print(f"relaxation {result.relaxation_value_s:.2f} s, best candidate {result.best_time_s:.2f} s, "
       f"ratio {result.tightness:.4f}; smallest flow along the best candidate {result.best_min_flow:.3f}, "
       f"{result.n_unique_sequences} distinct sequences from the walks")
 
-# %% [markdown] papermill={"duration": 0.016665, "end_time": "2026-12-13T10:29:41.215178+00:00", "exception": false, "start_time": "2026-12-13T10:29:41.198513+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ### The effect of overlap pruning
 #
 # Heavily overlapping regions give many nearly equivalent routes, which spreads the relaxed flow. uamlit
@@ -142,7 +143,7 @@ print(f"relaxation {result.relaxation_value_s:.2f} s, best candidate {result.bes
 # disconnecting start and goal). The table compares the planner with and without pruning, and with the
 # paper's constant-ground-speed edge cost.
 
-# %% papermill={"duration": 1.369571, "end_time": "2026-12-13T10:29:42.592917+00:00", "exception": false, "start_time": "2026-12-13T10:29:41.223346+00:00", "status": "completed"}
+# %% tags=[]
 variants = {"uamlit default": options,
             "no pruning": replace(options, prune_contained=False, min_overlap_fraction=0.0),
             "paper's edge cost (Eq. 18)": replace(options, cost_model="constant")}
@@ -153,10 +154,10 @@ for name, o in variants.items():
                  "best_s": r.best_time_s, "relaxation / best": r.tightness, "min flow on best": r.best_min_flow})
 pd.DataFrame(rows).round(3)
 
-# %% [markdown] papermill={"duration": 0.016361, "end_time": "2026-12-13T10:29:42.624324+00:00", "exception": false, "start_time": "2026-12-13T10:29:42.607963+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Every row of Table III
 
-# %% papermill={"duration": 19.843884, "end_time": "2026-12-13T10:30:02.478704+00:00", "exception": false, "start_time": "2026-12-13T10:29:42.634820+00:00", "status": "completed"}
+# %% tags=[]
 data = load_buildings(buildings)
 rows = []
 for s in table3_scenarios():
@@ -169,8 +170,8 @@ for s in table3_scenarios():
 table = pd.DataFrame(rows)
 table.drop(columns="gcs_time_s").round(3)
 
-# %% papermill={"duration": 0.039151, "end_time": "2026-12-13T10:30:02.538218+00:00", "exception": false, "start_time": "2026-12-13T10:30:02.499067+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 table[["origin", "altitude_m", "gcs_time_s"]].round(2)
 
-# %% papermill={"duration": 0.028898, "end_time": "2026-12-13T10:30:02.586762+00:00", "exception": false, "start_time": "2026-12-13T10:30:02.557864+00:00", "status": "completed"}
+# %% tags=[]
 gcs.save_result(result, out / "candidates.json")

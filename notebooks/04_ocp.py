@@ -1,6 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
+#     cell_metadata_filter: tags,-all
 #     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
@@ -13,7 +14,7 @@
 #     name: python3
 # ---
 
-# %% [markdown] papermill={"duration": 0.007423, "end_time": "2026-12-13T10:30:05.382116+00:00", "exception": false, "start_time": "2026-12-13T10:30:05.374693+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # # 4. The trajectory: a minimum-time optimal control problem through the regions
 #
 # For each candidate sequence of chapter 3, an optimal control problem (OCP) designs the whole flight:
@@ -50,7 +51,7 @@
 # every straight piece between nodes stays inside one region. Algorithm 1 solves the OCP for every
 # candidate and every $N_{cr}$ and keeps the least flight time among the solves that pass verification.
 
-# %% papermill={"duration": 0.021639, "end_time": "2026-12-13T10:30:05.411490+00:00", "exception": false, "start_time": "2026-12-13T10:30:05.389851+00:00", "status": "completed"} tags=["parameters"]
+# %% tags=["parameters"]
 origin_lat = 40.8254
 origin_lon = -73.92008
 origin_elev_m = 35.0
@@ -61,7 +62,7 @@ altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 
-# %% papermill={"duration": 0.020242, "end_time": "2026-12-13T10:30:05.440630+00:00", "exception": false, "start_time": "2026-12-13T10:30:05.420388+00:00", "status": "completed"} tags=["injected-parameters"]
+# %% tags=["injected-parameters"]
 # Parameters
 origin_lat = 40.8254
 origin_lon = -73.92008
@@ -74,7 +75,7 @@ buildings = None
 workdir = "../_out/book"
 
 
-# %% papermill={"duration": 3.318727, "end_time": "2026-12-13T10:30:08.774715+00:00", "exception": false, "start_time": "2026-12-13T10:30:05.455988+00:00", "status": "completed"}
+# %% tags=[]
 from dataclasses import replace
 from pathlib import Path
 
@@ -97,71 +98,71 @@ cands = gcs.load_result(out / "candidates.json")         # chapter 3
 p = Params()
 prepared = Prepared(scenario, p, obstacles.corridor, obstacles)
 
-# %% [markdown] papermill={"duration": 0.008662, "end_time": "2026-12-13T10:30:08.794090+00:00", "exception": false, "start_time": "2026-12-13T10:30:08.785428+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Algorithm 1 on the book's flight
 
-# %% papermill={"duration": 41.572592, "end_time": "2026-12-13T10:30:50.377383+00:00", "exception": false, "start_time": "2026-12-13T10:30:08.804791+00:00", "status": "completed"}
+# %% tags=[]
 result = trajectory_stage(prepared, dec, cands)
 traj = result.trajectory
 print(f"status {result.status}: flight time {result.flight_time_s:.1f} s, energy {traj.energy_MJ[-1]:.1f} MJ "
       f"({100 * traj.energy_MJ[-1] / Params().vehicle.max_energy_mj:.1f} % of the usable battery)")
 print(f"lower bound {result.lower_bound_s:.1f} s: gap {result.summary()['gap_pct']:.2f} %")
 
-# %% papermill={"duration": 0.052945, "end_time": "2026-12-13T10:30:50.441154+00:00", "exception": false, "start_time": "2026-12-13T10:30:50.388209+00:00", "status": "completed"}
+# %% tags=[]
 records = pd.DataFrame([r.__dict__ for r in result.ocp.records])
 records[["label", "n_cruise", "status", "iterations", "n_variables", "n_constraints", "flight_time_s", "accepted"]].round(2)
 
-# %% papermill={"duration": 0.037125, "end_time": "2026-12-13T10:30:50.494012+00:00", "exception": false, "start_time": "2026-12-13T10:30:50.456887+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 records[["label", "ipopt_time_s", "build_time_s"]].round(3)
 
-# %% [markdown] papermill={"duration": 0.014295, "end_time": "2026-12-13T10:30:50.524232+00:00", "exception": false, "start_time": "2026-12-13T10:30:50.509937+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The example flight (the paper's Fig. 3)
 
-# %% papermill={"duration": 1.763751, "end_time": "2026-12-13T10:30:52.297401+00:00", "exception": false, "start_time": "2026-12-13T10:30:50.533650+00:00", "status": "completed"}
+# %% tags=[]
 plots.trajectory_profiles(traj)
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.014034, "end_time": "2026-12-13T10:30:52.329153+00:00", "exception": false, "start_time": "2026-12-13T10:30:52.315119+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 4.1: (a) altitude, latitude and longitude, (c) airspeeds and ground speed, (d) heading, pitch and
 # roll, (e) energy, thrust and power against time; dotted lines mark the phase changes.*
 
-# %% papermill={"duration": 0.260454, "end_time": "2026-12-13T10:30:52.604636+00:00", "exception": false, "start_time": "2026-12-13T10:30:52.344182+00:00", "status": "completed"}
+# %% tags=[]
 best = result.chosen_candidate or cands.best
 plots.cruise_axes(traj, dec.regions, obstacles, highlight=best.region_ids)
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.016141, "end_time": "2026-12-13T10:30:52.636372+00:00", "exception": false, "start_time": "2026-12-13T10:30:52.620231+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 4.2: the cruise (orange) through the regions of the chosen candidate (blue), the other regions
 # (green) and the obstacles (red), seen from above.*
 
-# %% papermill={"duration": 0.424645, "end_time": "2026-12-13T10:30:53.077133+00:00", "exception": false, "start_time": "2026-12-13T10:30:52.652488+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 
-# %% [markdown] papermill={"duration": 0.014247, "end_time": "2026-12-13T10:30:53.114765+00:00", "exception": false, "start_time": "2026-12-13T10:30:53.100518+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 4.3: the flight on the map; the time slider plays it (10 s per step).*
 
-# %% [markdown] papermill={"duration": 0.01838, "end_time": "2026-12-13T10:30:53.153873+00:00", "exception": false, "start_time": "2026-12-13T10:30:53.135493+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Verification
 #
 # Every trajectory uamlit reports is checked against the real buffered planforms (every cruise segment,
 # not only the nodes), every bound of Table II, and a re-simulation of the solved controls with an
 # adaptive integrator on the paper's latitude/longitude equations.
 
-# %% papermill={"duration": 0.03764, "end_time": "2026-12-13T10:30:53.203327+00:00", "exception": false, "start_time": "2026-12-13T10:30:53.165687+00:00", "status": "completed"}
+# %% tags=[]
 v = result.verification
 print(f"passed: {v.passed}; collision-free: {not v.enters_obstacle}; minimum clearance {v.min_clearance_m:.1f} m; "
       f"re-simulation drift {v.max_drift_m:.1f} m horizontally, {v.max_alt_drift_m:.2f} m in altitude")
 pd.DataFrame([{"bound": b.name, "largest violation": b.max_violation, "tolerance": b.tolerance, "unit": b.unit,
                "ok": b.ok} for b in v.bounds])
 
-# %% [markdown] papermill={"duration": 0.021884, "end_time": "2026-12-13T10:30:53.248429+00:00", "exception": false, "start_time": "2026-12-13T10:30:53.226545+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Transcription: Forward Euler against Hermite-Simpson
 #
 # The paper transcribes the dynamics with Forward Euler. The same problem with the trapezoidal rule and
 # with Hermite-Simpson collocation, on the best candidate at $N_{cr} = 40$: the re-simulation drift is the
 # honest measure of accuracy.
 
-# %% papermill={"duration": 2.91691, "end_time": "2026-12-13T10:30:56.183405+00:00", "exception": false, "start_time": "2026-12-13T10:30:53.266495+00:00", "status": "completed"}
+# %% tags=[]
 problem = ocp_problem(prepared)
 regs = {r.id: r for r in dec.regions}
 seq = [regs[i] for i in best.region_ids]
@@ -176,17 +177,17 @@ for scheme in ("euler", "trapezoid", "hermite-simpson"):
 schemes = pd.DataFrame(rows)
 schemes.drop(columns="ipopt_s").round(2)
 
-# %% papermill={"duration": 0.033004, "end_time": "2026-12-13T10:30:56.226380+00:00", "exception": false, "start_time": "2026-12-13T10:30:56.193376+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 schemes[["scheme", "ipopt_s"]].round(3)
 
-# %% [markdown] papermill={"duration": 0.007348, "end_time": "2026-12-13T10:30:56.250249+00:00", "exception": false, "start_time": "2026-12-13T10:30:56.242901+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Node allocation: the paper's equal split against free segment durations
 #
 # The paper divides the cruise nodes equally among the regions with one common time step. uamlit's default
 # gives each segment its own duration (equal steps inside a segment) and splits the nodes in proportion to
 # the time the initial guess spends in each segment.
 
-# %% papermill={"duration": 2.025706, "end_time": "2026-12-13T10:30:58.289949+00:00", "exception": false, "start_time": "2026-12-13T10:30:56.264243+00:00", "status": "completed"}
+# %% tags=[]
 rows = []
 for name, o in {"paper: equal nodes, one step": replace(ocp.OcpOptions(), node_allocation="equal", segment_durations="shared"),
                 "uamlit default": ocp.OcpOptions()}.items():
@@ -195,5 +196,5 @@ for name, o in {"paper: equal nodes, one step": replace(ocp.OcpOptions(), node_a
                  "iterations": r.records[-1].iterations})
 pd.DataFrame(rows).round(2)
 
-# %% papermill={"duration": 0.388081, "end_time": "2026-12-13T10:30:58.694061+00:00", "exception": false, "start_time": "2026-12-13T10:30:58.305980+00:00", "status": "completed"}
+# %% tags=[]
 _ = write_plan(result, out / "gcs-ocp")

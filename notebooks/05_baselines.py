@@ -1,6 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
+#     cell_metadata_filter: tags,-all
 #     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
@@ -13,7 +14,7 @@
 #     name: python3
 # ---
 
-# %% [markdown] papermill={"duration": 0.003153, "end_time": "2026-12-13T10:40:01.606070+00:00", "exception": false, "start_time": "2026-12-13T10:40:01.602917+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # # 5. Baselines: BL1, D-OCP and GCS-OCP
 #
 # Two baselines frame GCS-OCP (Section V-B of the paper):
@@ -32,7 +33,7 @@
 # runs at a few iterations per second and would need many minutes to reach 3000 iterations. A solve that
 # exceeds the budget has not converged; the results table lists IPOPT's statuses for every row.
 
-# %% papermill={"duration": 0.013959, "end_time": "2026-12-13T10:40:01.624019+00:00", "exception": false, "start_time": "2026-12-13T10:40:01.610060+00:00", "status": "completed"} tags=["parameters"]
+# %% tags=["parameters"]
 origin_lat = 40.8254
 origin_lon = -73.92008
 origin_elev_m = 35.0
@@ -44,7 +45,7 @@ buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 results_csv = "../data/results/table3.csv"
 
-# %% papermill={"duration": 0.008832, "end_time": "2026-12-13T10:40:01.635206+00:00", "exception": false, "start_time": "2026-12-13T10:40:01.626374+00:00", "status": "completed"} tags=["injected-parameters"]
+# %% tags=["injected-parameters"]
 # Parameters
 origin_lat = 40.8254
 origin_lon = -73.92008
@@ -57,7 +58,7 @@ buildings = None
 workdir = "../_out/book"
 
 
-# %% papermill={"duration": 1.561725, "end_time": "2026-12-13T10:40:03.198735+00:00", "exception": false, "start_time": "2026-12-13T10:40:01.637010+00:00", "status": "completed"}
+# %% tags=[]
 import json
 from pathlib import Path
 
@@ -73,10 +74,10 @@ scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat,
 data = load_buildings(buildings)
 gcs_ocp = json.loads((out / "gcs-ocp" / "summary.json").read_text())   # chapter 4
 
-# %% [markdown] papermill={"duration": 0.001805, "end_time": "2026-12-13T10:40:03.202847+00:00", "exception": false, "start_time": "2026-12-13T10:40:03.201042+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The three methods on the book's flight
 
-# %% papermill={"duration": 13.622666, "end_time": "2026-12-13T10:40:16.827172+00:00", "exception": false, "start_time": "2026-12-13T10:40:03.204506+00:00", "status": "completed"}
+# %% tags=[]
 results = {m: plan(scenario, data, m).summary() for m in ("bl1", "d-ocp")}
 results["gcs-ocp"] = gcs_ocp
 keys = ["status", "flight_time_s", "n_obstacles", "lower_bound_s", "gap_pct", "energy_MJ", "n_solves"]
@@ -84,10 +85,10 @@ side = pd.DataFrame({m: {k: r.get(k) for k in keys} for m, r in results.items()}
 side.loc["verified"] = [r.get("verification", {}).get("passed") if m != "bl1" else None for m, r in results.items()]
 side
 
-# %% papermill={"duration": 0.014579, "end_time": "2026-12-13T10:40:16.844735+00:00", "exception": false, "start_time": "2026-12-13T10:40:16.830156+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_time_s")} for m, r in results.items()})
 
-# %% [markdown] papermill={"duration": 0.00184, "end_time": "2026-12-13T10:40:16.849491+00:00", "exception": false, "start_time": "2026-12-13T10:40:16.847651+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Scaling with the number of obstacles (the paper's Fig. 4)
 #
 # For every row of Table III (the results table of chapter 6, `data/results/table3.csv`): the size of one
@@ -95,12 +96,12 @@ pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_
 # obstacles. GCS-OCP's size depends on the regions of its candidate and their sides; D-OCP's grows with
 # every obstacle (one separating direction per cruise segment and circle).
 
-# %% papermill={"duration": 0.021272, "end_time": "2026-12-13T10:40:16.872431+00:00", "exception": false, "start_time": "2026-12-13T10:40:16.851159+00:00", "status": "completed"}
+# %% tags=[]
 table = pd.read_csv(results_csv, dtype={"origin": str})
 scaling = table[table["method"].isin(["gcs-ocp", "d-ocp"])]
 scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "nlp_variables", "nlp_constraints", "nlp_iterations"]]
 
-# %% papermill={"duration": 0.594624, "end_time": "2026-12-13T10:40:17.470707+00:00", "exception": false, "start_time": "2026-12-13T10:40:16.876083+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 fig, axs = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
 for method, g in scaling.groupby("method"):
     g = g.sort_values("n_obstacles")
@@ -112,6 +113,6 @@ axs[0].set_yscale("log")
 axs[0].legend()
 plt.show()
 
-# %% [markdown] papermill={"duration": 0.003676, "end_time": "2026-12-13T10:40:17.477436+00:00", "exception": false, "start_time": "2026-12-13T10:40:17.473760+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 5.1: one IPOPT solve of D-OCP and GCS-OCP: median solver time, NLP variables and constraints
 # against the number of obstacles (every row of Table III).*

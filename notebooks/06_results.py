@@ -1,6 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
+#     cell_metadata_filter: tags,-all
 #     formats: ipynb,py:percent
 #     text_representation:
 #       extension: .py
@@ -13,7 +14,7 @@
 #     name: python3
 # ---
 
-# %% [markdown] papermill={"duration": 0.004697, "end_time": "2026-12-13T10:43:10.908815+00:00", "exception": false, "start_time": "2026-12-13T10:43:10.904118+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # # 6. Results: Table III, reproduced
 #
 # `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask and
@@ -25,16 +26,16 @@
 # transcription and node allocation differ from the paper's where measurements favoured other choices
 # (chapter 4). Nothing below was adjusted to match the paper.
 
-# %% papermill={"duration": 0.016116, "end_time": "2026-12-13T10:43:10.929335+00:00", "exception": false, "start_time": "2026-12-13T10:43:10.913219+00:00", "status": "completed"} tags=["parameters"]
+# %% tags=["parameters"]
 results_csv = "../data/results/table3.csv"
 workdir = "../_out/book"
 
-# %% papermill={"duration": 0.010317, "end_time": "2026-12-13T10:43:10.944024+00:00", "exception": false, "start_time": "2026-12-13T10:43:10.933707+00:00", "status": "completed"} tags=["injected-parameters"]
+# %% tags=["injected-parameters"]
 # Parameters
 results_csv = "../data/results/table3.csv"
 
 
-# %% papermill={"duration": 1.054857, "end_time": "2026-12-13T10:43:12.002663+00:00", "exception": false, "start_time": "2026-12-13T10:43:10.947806+00:00", "status": "completed"}
+# %% tags=[]
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -47,36 +48,36 @@ paper = load_paper_table3()
 side = tables.table3_side_by_side(results, paper)
 print(f"{len(results)} results: " + ", ".join(f"{n} {s}" for s, n in results["status"].value_counts().items()))
 
-# %% [markdown] papermill={"duration": 0.003712, "end_time": "2026-12-13T10:43:12.010816+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.007104+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Flight times, ours and the paper's
 
-# %% papermill={"duration": 0.130307, "end_time": "2026-12-13T10:43:12.145180+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.014873+00:00", "status": "completed"}
+# %% tags=[]
 cols = ["origin", "altitude_m", "obs", "paper obs", "BL1", "paper BL1", "D-OCP", "paper D-OCP", "GCS-OCP",
         "paper GCS-OCP", "GCS-OCP vs paper %"]
 num = lambda x: f"{x:.0f}" if isinstance(x, (int, float, np.floating)) and pd.notna(x) else ("–" if x is None or (isinstance(x, float) and np.isnan(x)) else str(x))  # noqa: E731
 side[cols].style.set_uuid("table3").format(num, subset=cols[2:]).format("{:g}", subset=["altitude_m"]).hide(axis="index")
 
-# %% [markdown] papermill={"duration": 0.004411, "end_time": "2026-12-13T10:43:12.154315+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.149904+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Table 6.1: total flight times (s). "dnc": IPOPT did not converge for any $N_{cr}$;
 # "failed_verification": converged, but no solve passed the verification of chapter 4.*
 
-# %% [markdown] papermill={"duration": 0.004274, "end_time": "2026-12-13T10:43:12.161597+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.157323+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The paper's four findings, on our numbers
 #
 # **(1) BL1 underestimates the flight time.**
 
-# %% papermill={"duration": 0.030274, "end_time": "2026-12-13T10:43:12.196096+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.165822+00:00", "status": "completed"}
+# %% tags=[]
 ok = side[side["BL1 vs GCS-OCP %"].notna()]
 print(f"BL1 is below GCS-OCP on {int((ok['BL1 vs GCS-OCP %'] < 0).sum())} of {len(ok)} rows, by "
       f"{-ok['BL1 vs GCS-OCP %'].max():.1f} to {-ok['BL1 vs GCS-OCP %'].min():.1f} % "
       f"(the paper: {-paper['diff_bl1_pct'].max():.0f} to {-paper['diff_bl1_pct'].min():.0f} %)")
 side[["origin", "altitude_m", "BL1 vs GCS-OCP %", "paper BL1 vs GCS-OCP %"]]
 
-# %% [markdown] papermill={"duration": 0.003134, "end_time": "2026-12-13T10:43:12.204256+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.201122+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # **(2) GCS-OCP gives shorter flights than D-OCP**, and **(3) D-OCP fails or degrades with many
 # obstacles while GCS-OCP does not.**
 
-# %% papermill={"duration": 0.037347, "end_time": "2026-12-13T10:43:12.245887+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.208540+00:00", "status": "completed"}
+# %% tags=[]
 both = side[side["D-OCP vs GCS-OCP %"].notna()]
 print(f"where both converged and verified ({len(both)} rows), D-OCP is longer than GCS-OCP on "
       f"{int((both['D-OCP vs GCS-OCP %'] > 0).sum())}, by up to {both['D-OCP vs GCS-OCP %'].max():.1f} %")
@@ -89,10 +90,10 @@ for name, r in (("D-OCP", d), ("GCS-OCP", g)):
           f"; ok up to {r[r['status'] == 'ok']['n_obstacles'].max()} obstacles")
 side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %", "paper D-OCP vs GCS-OCP %"]]
 
-# %% [markdown] papermill={"duration": 0.004957, "end_time": "2026-12-13T10:43:12.254873+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.249916+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # **(4) The flight time grows with the cruise altitude** (for the same origin).
 
-# %% papermill={"duration": 0.200607, "end_time": "2026-12-13T10:43:12.459786+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.259179+00:00", "status": "completed"}
+# %% tags=[]
 fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
 for origin, r in g[g["status"] == "ok"].groupby("origin"):
     r = r.sort_values("altitude_m")
@@ -108,35 +109,35 @@ mono = {o: bool(np.all(np.diff(r.sort_values("altitude_m")["flight_time_s"]) > 0
         for o, r in g[g["status"] == "ok"].groupby("origin")}
 print("flight time increasing with altitude:", mono)
 
-# %% [markdown] papermill={"duration": 0.003786, "end_time": "2026-12-13T10:43:12.467432+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.463646+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 6.1: GCS-OCP flight time against the cruise altitude for each origin; the paper's values in grey.*
 
-# %% [markdown] papermill={"duration": 0.004184, "end_time": "2026-12-13T10:43:12.475100+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.470916+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The lower bound and the gap
 
-# %% papermill={"duration": 0.017944, "end_time": "2026-12-13T10:43:12.496476+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.478532+00:00", "status": "completed"}
+# %% tags=[]
 lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct", "energy_MJ",
         "collision_free", "min_clearance_m", "max_drift_m"]]
 lb.style.set_uuid("bound").format(precision=1).hide(axis="index")
 
-# %% [markdown] papermill={"duration": 0.003752, "end_time": "2026-12-13T10:43:12.504311+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.500559+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Table 6.2: GCS-OCP flight time against the lower bound of chapter 4 (no feasible trajectory can be
 # faster), with the verification findings.*
 
-# %% [markdown] papermill={"duration": 0.003798, "end_time": "2026-12-13T10:43:12.511921+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.508123+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## Run times
 
-# %% papermill={"duration": 0.015677, "end_time": "2026-12-13T10:43:12.531454+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.515777+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP IPOPT s", "paper GCS-OCP IPOPT s",
       "D-OCP run s", "paper D-OCP run s"]].round(1)
 
-# %% papermill={"duration": 0.009438, "end_time": "2026-12-13T10:43:12.544905+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.535467+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, the paper's {paper['gcsocp_runtime_s'].sum():.0f} s")
 
-# %% [markdown] papermill={"duration": 0.004325, "end_time": "2026-12-13T10:43:12.553412+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.549087+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # ## The five routes
 
-# %% papermill={"duration": 0.262867, "end_time": "2026-12-13T10:43:12.822905+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.560038+00:00", "status": "completed"} tags=["nbval-ignore-output"]
+# %% tags=["nbval-ignore-output"]
 import folium
 
 m = folium.Map(location=[40.72, -73.87], zoom_start=11)
@@ -146,5 +147,5 @@ for s in {s.origin_id: s for s in table3_scenarios()}.values():
     folium.Marker((s.origin_lat, s.origin_lon), tooltip=f"origin {s.origin_id}: {s.name}").add_to(m)
 m
 
-# %% [markdown] papermill={"duration": 0.00475, "end_time": "2026-12-13T10:43:12.832811+00:00", "exception": false, "start_time": "2026-12-13T10:43:12.828061+00:00", "status": "completed"}
+# %% [markdown] tags=[]
 # *Figure 6.2: the five origins of Table III and their straight lines to JFK.*
