@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import socket
 import time
-import urllib.parse
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterator

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-import urllib.parse
 from dataclasses import replace
-from typing import Callable
 
 import pytest
 from hypothesis import given, settings

@@ -794,7 +794,6 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     A = vertical("as", ga, na, h0, hc, +1.0)
 
     # ---- cruise (nc intervals, m nc + 1 points) ---------------------------------------------------
-    n_seg = len(seg_nodes)
     npc = m * nc + 1
     xy0 = spec.guess_xy
     e_lb = np.full(npc, -np.inf)
@@ -992,7 +991,7 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes:
     m = points_per_interval(options.scheme)
     na, nd = m * tr.n_ascent, m * tr.n_descent          # point-to-point steps
     val = lambda k: nlp.value(x, k)  # noqa: E731
-    vw, psi_w = dyn.hover_airspeed(wind), dyn.hover_heading(wind)
+    vw = dyn.hover_airspeed(wind)
     hc = problem.cruise_altitude_m
     dur_c = val("cr_dur")
     if options.segment_durations == "free":

@@ -248,7 +248,6 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
     vl_n = traj.airspeed_h_ms
     out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl", "psi_pl",
                                            "vl_pl")}
-    m = vehicle.mass_kg
     phases = traj.phase
     k = 0
     while k < n - 1:
