@@ -48,19 +48,6 @@ altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 
-# %% tags=["injected-parameters"]
-# Parameters
-origin_lat = 40.8254
-origin_lon = -73.92008
-origin_elev_m = 35.0
-dest_lat = 40.63972
-dest_lon = -73.77889
-dest_elev_m = 4.0
-altitude_m = 136.0
-buildings = None
-workdir = "../_out/book"
-
-
 # %% tags=[]
 from dataclasses import replace
 from pathlib import Path

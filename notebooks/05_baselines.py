@@ -25,13 +25,21 @@
 #   approximated by a circle (centre: the centroid of the buffered planform; radius: its largest distance
 #   to a vertex), by requiring every cruise segment to keep at least the radius from every centre (Eq. 27).
 #   The segment-circle distance is written with one separating direction per segment and circle, which is
-#   exact and smooth. The initial guess is the straight line, as the paper's D-OCP has no planner. When
-#   IPOPT does not converge for any $N_{cr}$ the result is reported as DNC (did not converge).
+#   exact and smooth. The initial guess is the straight line, as the paper's D-OCP has no planner.
+#   As in the paper (Section V-B: D-OCP is run "over multiple cruise intervals $N_{cr}$ till
+#   convergence"), D-OCP tries $N_{cr}$ = 20, 40, ... in turn and stops at the first solve that converges
+#   and passes the verification of chapter 4; when none does, the result is DNC (did not converge).
+#   GCS-OCP, by Algorithm 1, solves every candidate at every $N_{cr}$ and keeps the fastest verified one.
 #
 # Every IPOPT solve, of either method, has the paper's limits (tolerance $10^{-4}$, 3000 iterations) and
-# a wall-time budget of 60 s (`PlanConfig.max_solve_wall_s`): a D-OCP solve with a hundred circles or more
-# runs at a few iterations per second and would need many minutes to reach 3000 iterations. A solve that
-# exceeds the budget has not converged; the results table lists IPOPT's statuses for every row.
+# a wall-time budget of 30 s (`PlanConfig.max_solve_wall_s`). A D-OCP solve with a hundred circles or
+# more takes 0.1-0.6 s per iteration here and would need 5-30 minutes to reach 3000 iterations. Most
+# D-OCP solves that converge take a few seconds, but on the densest corridors a converging solve can need
+# most of the budget, and GCS-OCP solves take under 2 s. A solve that exceeds the budget has not
+# converged, so a DNC here means "not within the budget at any $N_{cr}$, on this machine": on a slower
+# machine a borderline row can turn into a DNC. The results table lists IPOPT's statuses and times for
+# every row, and `uamlit plan --max-solve-wall-s` (or `PlanConfig(max_solve_wall_s=...)`) gives D-OCP
+# more time.
 
 # %% tags=["parameters"]
 origin_lat = 40.8254
@@ -44,19 +52,6 @@ altitude_m = 136.0
 buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
 workdir = "../_out/book"
 results_csv = "../data/results/table3.csv"
-
-# %% tags=["injected-parameters"]
-# Parameters
-origin_lat = 40.8254
-origin_lon = -73.92008
-origin_elev_m = 35.0
-dest_lat = 40.63972
-dest_lon = -73.77889
-dest_elev_m = 4.0
-altitude_m = 136.0
-buildings = None
-workdir = "../_out/book"
-
 
 # %% tags=[]
 import json

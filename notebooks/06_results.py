@@ -30,11 +30,6 @@
 results_csv = "../data/results/table3.csv"
 workdir = "../_out/book"
 
-# %% tags=["injected-parameters"]
-# Parameters
-results_csv = "../data/results/table3.csv"
-
-
 # %% tags=[]
 import matplotlib.pyplot as plt
 import numpy as np
@@ -58,7 +53,7 @@ num = lambda x: f"{x:.0f}" if isinstance(x, (int, float, np.floating)) and pd.no
 side[cols].style.set_uuid("table3").format(num, subset=cols[2:]).format("{:g}", subset=["altitude_m"]).hide(axis="index")
 
 # %% [markdown] tags=[]
-# *Table 6.1: total flight times (s). "dnc": IPOPT did not converge for any $N_{cr}$;
+# *Table 6.1: total flight times (s). "dnc": no $N_{cr}$ gave a converged solve within the per-solve budget of chapter 5;
 # "failed_verification": converged, but no solve passed the verification of chapter 4.*
 
 # %% [markdown] tags=[]
@@ -91,6 +86,13 @@ for name, r in (("D-OCP", d), ("GCS-OCP", g)):
 side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %", "paper D-OCP vs GCS-OCP %"]]
 
 # %% [markdown] tags=[]
+# On our corridors (2) holds only weakly: where both methods converge and verify, their flight times are
+# within 1 % of each other, and on the rows with almost no obstacles D-OCP is even a fraction of a second
+# faster (its straight-line guess is already the route). Finding (3) holds: D-OCP does not converge within
+# its budget on the densest corridor (origin 3 below 170 m) and needs most of the budget on origin 2 at
+# 136 and 165 m, while GCS-OCP solves and verifies every row in seconds.
+
+# %% [markdown] tags=[]
 # **(4) The flight time grows with the cruise altitude** (for the same origin).
 
 # %% tags=[]
@@ -113,6 +115,51 @@ print("flight time increasing with altitude:", mono)
 # *Figure 6.1: GCS-OCP flight time against the cruise altitude for each origin; the paper's values in grey.*
 
 # %% [markdown] tags=[]
+# ## Where we differ from the paper, and why
+#
+# The findings agree; the numbers row by row do not, and nothing here was tuned to make them agree.
+# Five causes, from the data to the solver:
+#
+# * **Data vintage** (chapter 1). The shared building file's heights run to the tips of spires and
+#   antennas, FAA obstacles are 76 m circles, and Manhattan outside two OpenStreetMap boxes is the 2014
+#   state; the paper used NYC Open Data roof heights of its own date. Our obstacle counts therefore differ
+#   row by row (the `obs` columns above).
+# * **Origins.** The paper does not publish its origins. Ours lie at the distance its BL1 column implies
+#   and at its elevations, so BL1 agrees to 0.3 %, but on bearings of our choosing. The wind (4.9 m/s
+#   north, 1.6 m/s east) is a head- or crosswind by an amount that depends on the bearing, so the same
+#   distance can take a few per cent more or less time.
+# * **Transcription** (chapter 4). The paper integrates with forward Euler over 20-100 cruise intervals
+#   of 16-24 km; re-simulating such a solution with the same controls misses the destination by
+#   kilometres (chapter 4), so the paper's flight times carry a discretisation error of either sign. Ours
+#   use Hermite-Simpson, and every reported trajectory is re-simulated and verified.
+# * **Node allocation** (chapter 4). The paper splits $N_{cr}$ equally between the polygons of a candidate,
+#   with one time step; on the book's flight that costs 50 % of flight time against our allocation by
+#   guessed time with a free duration per segment.
+# * **D-OCP.** Ours shares the transcription, the end refinement and the verification of GCS-OCP, and
+#   keeps every cruise *segment*, not only its nodes, outside every circle.
+#
+# The rows with at most one obstacle separate the solver from the obstacles: there D-OCP and GCS-OCP
+# solve almost the same problem, in the paper as here.
+
+# %% tags=[]
+few = side[side["paper obs"] <= 1].copy()
+few["ours vs lower bound %"] = [float(g.set_index(["origin", "altitude_m"]).loc[(o, a), "gap_pct"])
+                                for o, a in zip(few["origin"], few["altitude_m"])]
+few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP", "paper D-OCP", "GCS-OCP vs paper %",
+     "ours vs lower bound %"]]
+
+# %% [markdown] tags=[]
+# *Table 6.2: the rows with at most one obstacle in the paper's data (flight times in s).*
+#
+# On these rows the paper's GCS-OCP and D-OCP agree with each other to within 2 %, yet lie 6-13 % above
+# ours, while ours are within about 3 % of the lower bound that no feasible trajectory can beat (last
+# column). The difference therefore comes from the transcription and the solutions, not from obstacles or
+# the planner. With obstacles, the paper's D-OCP is up to 22 % slower than its GCS-OCP; ours, where it
+# converges, is within 1 % (finding 2). A D-OCP started on the straight line through the circles can end
+# in a poorer local optimum, which our exact, smooth segment-circle constraint and the shared refinement
+# seem to avoid on these corridors; D-OCP's weakness shows here as DNC instead (finding 3).
+
+# %% [markdown] tags=[]
 # ## The lower bound and the gap
 
 # %% tags=[]
@@ -121,7 +168,7 @@ lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap
 lb.style.set_uuid("bound").format(precision=1).hide(axis="index")
 
 # %% [markdown] tags=[]
-# *Table 6.2: GCS-OCP flight time against the lower bound of chapter 4 (no feasible trajectory can be
+# *Table 6.3: GCS-OCP flight time against the lower bound of chapter 4 (no feasible trajectory can be
 # faster), with the verification findings.*
 
 # %% [markdown] tags=[]
@@ -132,7 +179,9 @@ side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP I
       "D-OCP run s", "paper D-OCP run s"]].round(1)
 
 # %% tags=["nbval-ignore-output"]
-print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, the paper's {paper['gcsocp_runtime_s'].sum():.0f} s")
+print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, the paper's {paper['gcsocp_runtime_s'].sum():.0f} s; "
+      f"all three methods: {results['runtime_s'].sum():.0f} s of worker time "
+      f"(the whole table on 2 Dask workers: benchmarks/bench_table3.py)")
 
 # %% [markdown] tags=[]
 # ## The five routes

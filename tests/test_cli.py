@@ -40,6 +40,7 @@ def test_plan_bl1_writes_summary_and_obstacles(env, tmp_path, capsys):
     (["--origin", "40.46,-74.25", "--altitude", "136"], "outside the building data's coverage"),
     (["--origin", "40.74844,-73.98566", "--altitude", "136"], "inside obstacle"),
     (["--origin", "40.8254,-73.92", "--altitude", "136", "--buildings", "/nonexistent.geojson"], "does not exist"),
+    (["--origin", "40.8254,-73.92", "--altitude", "136", "--max-solve-wall-s", "0"], "--max-solve-wall-s must be positive"),
 ])
 def test_plan_errors_exit_nonzero_and_write_nothing(env, tmp_path, capsys, args, message):
     out = tmp_path / "run"
@@ -83,3 +84,11 @@ def test_plan_gcs_ocp_writes_every_file(env, tmp_path, capsys):
     assert traj["alt_m"].iloc[0] == pytest.approx(30) and traj["alt_m"].iloc[-1] == pytest.approx(4)
     assert {"t_s", "lat", "lon", "east_m", "north_m", "heading_deg", "airspeed_h_ms", "airspeed_v_ms",
             "ground_speed_ms", "pitch_deg", "roll_deg", "thrust_N", "power_kW", "energy_MJ"} <= set(traj.columns)
+
+
+def test_book_checks_the_building_file_before_running_anything(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
+    assert main(["book", "--buildings", str(tmp_path / "missing.geojson"), "--no-html"]) == EXIT_INPUT
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["book", "--no-html"]) == EXIT_INPUT
+    assert "no building file given" in capsys.readouterr().err

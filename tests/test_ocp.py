@@ -148,14 +148,31 @@ def test_d_ocp_avoids_circles() -> None:
 def test_run_d_ocp_reports_every_solve() -> None:
     prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
     circles = np.array([[_E + 1500, _N + 50, 120.0]])
-    r = run_d_ocp(prob, circles, n_cruise_set=(20, 24))
+    r = run_d_ocp(prob, circles, n_cruise_set=(24, 20), until_accepted=False)
     assert len(r.records) == 2 and r.ok
+    assert [x.n_cruise for x in r.records] == [20, 24]   # increasing N_cr
     assert r.flight_time_s == pytest.approx(min(x.flight_time_s for x in r.records if x.converged))
     assert r.ipopt_time_s == pytest.approx(sum(x.ipopt_time_s for x in r.records))
     # with an acceptance test that rejects the fastest, the other N_cr is chosen
-    ra = run_d_ocp(prob, circles, n_cruise_set=(20, 24), accept=lambda tr: tr.flight_time_s > r.flight_time_s + 1e-6)
+    ra = run_d_ocp(prob, circles, n_cruise_set=(20, 24), accept=lambda tr: tr.flight_time_s > r.flight_time_s + 1e-6,
+                   until_accepted=False)
     assert ra.ok and ra.n_rejected == 1 and ra.best_label != r.best_label
     assert sorted(x.accepted for x in ra.records) == [False, True]
+
+
+def test_run_d_ocp_stops_at_the_first_accepted_n_cr() -> None:
+    prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
+    circles = np.array([[_E + 1500, _N + 50, 120.0]])
+    tested = []
+
+    def accept(tr):
+        tested.append(tr.flight_time_s)
+        return len(tested) > 1   # reject the first converged solve, approve the next
+
+    r = run_d_ocp(prob, circles, n_cruise_set=(20, 24, 28), accept=accept)
+    assert [x.n_cruise for x in r.records] == [20, 24]   # N_cr = 28 never solved
+    assert r.ok and r.n_rejected == 1 and len(tested) == 2   # each trajectory verified once
+    assert r.best_label == "d-ocp/N24"
 
 
 def test_circles_from_polygons() -> None:

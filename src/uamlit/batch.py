@@ -114,6 +114,10 @@ def run_task(scenario: Scenario, method: str, config: PlanConfig, buildings_path
     return row
 
 
+#: Dask priorities by method: the expected run time's order (higher runs first).
+_PRIORITY = {"d-ocp": 2, "gcs-ocp": 1, "bl1": 0}
+
+
 def run_batch(scenarios: Sequence[Scenario], buildings_path: str | Path, options: BatchOptions | None = None,
               config: PlanConfig | None = None, progress: Callable[[str], None] | None = None) -> pd.DataFrame:
     """Run every method on every scenario on Dask and return one tidy table (one row per pair)."""
@@ -137,8 +141,10 @@ def run_batch(scenarios: Sequence[Scenario], buildings_path: str | Path, options
         futures = {}
         for i, s in enumerate(scenarios):
             for m in options.methods:
+                # longest tasks first (D-OCP, then GCS-OCP, then BL1), so no long task starts last
                 f = client.submit(run_task, s, m, config, path, str(cache_dir), options.force,
-                                  key=f"{m}-{i}-{cache_key(s, m, config, path)}", pure=False)
+                                  key=f"{m}-{i}-{cache_key(s, m, config, path)}", pure=False,
+                                  priority=_PRIORITY.get(m, 0))
                 futures[f] = (i, m)
         rows: dict[tuple[int, str], dict] = {}
         for n, fut in enumerate(as_completed(futures), 1):

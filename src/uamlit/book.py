@@ -6,6 +6,7 @@ saves its stage's result under ``_out/book/`` for the next one to read.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from dataclasses import asdict, dataclass
@@ -51,6 +52,37 @@ class BookOptions:
         }
 
 
+def _changed_parameters(notebook: Path, wanted: dict) -> dict:
+    """The entries of ``wanted`` that differ from the notebook's own parameters cell (papermill then
+    injects only those, so a default run leaves the chapter's source unchanged)."""
+    import ast
+
+    import papermill as pm
+
+    defaults = pm.inspect_notebook(str(notebook))
+    changed = {}
+    for name, value in wanted.items():
+        if name not in defaults:
+            continue
+        try:
+            default = ast.literal_eval(defaults[name]["default"])
+        except (ValueError, SyntaxError):
+            default = object()
+        if default != value:
+            changed[name] = value
+    return changed
+
+
+def _drop_injected_cells(notebook: Path) -> None:
+    import nbformat
+
+    nb = nbformat.read(notebook, as_version=4)
+    keep = [c for c in nb.cells if "injected-parameters" not in c.get("metadata", {}).get("tags", [])]
+    if len(keep) != len(nb.cells):
+        nb.cells = keep
+        nbformat.write(nb, notebook)
+
+
 def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
                      progress: Callable[[str], None] = print) -> None:
     import papermill as pm
@@ -58,10 +90,25 @@ def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
     for name in chapters:
         nb = NOTEBOOKS / f"{name}.ipynb"
         progress(f"executing {nb.name}")
-        params = {"results_csv": "../data/results/table3.csv"} if name == "06_results" else options.parameters()
-        pm.execute_notebook(str(nb), str(nb), parameters=params, cwd=str(NOTEBOOKS),
-                            kernel_name="python3", progress_bar=False)
-        subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(nb)], check=True)
+        wanted = {**options.parameters(), "results_csv": "../data/results/table3.csv"}
+        # the paired .py may be newer (edited as text): bring its edits into the .ipynb first, or
+        # writing the executed .ipynb would overwrite them at the sync below
+        _sync(nb)
+        _drop_injected_cells(nb)
+        # executed into a temporary file, moved into place only when every cell ran
+        tmp = nb.with_name(f".{nb.stem}.executing.ipynb")
+        try:
+            pm.execute_notebook(str(nb), str(tmp), parameters=_changed_parameters(nb, wanted), cwd=str(NOTEBOOKS),
+                                kernel_name="python3", progress_bar=False)
+            os.replace(tmp, nb)
+        finally:
+            tmp.unlink(missing_ok=True)
+        _sync(nb)
+
+
+def _sync(notebook: Path) -> None:
+    """``jupytext --sync``: the .ipynb and its paired .py take the content of the newer one."""
+    subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(notebook)], check=True)
 
 
 def run_table3(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:

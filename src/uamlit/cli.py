@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -71,6 +72,8 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--candidates", type=int, default=d.n_candidates, metavar="K",
                    help="candidate polygon sequences kept (default %(default)s)")
     p.add_argument("--seed", type=int, default=d.seed, metavar="N", help="seed of the randomized rounding")
+    p.add_argument("--max-solve-wall-s", type=float, default=d.max_solve_wall_s, metavar="S",
+                   help="wall-time budget of one IPOPT solve, s (default %(default)s)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -176,8 +179,11 @@ def _config_from_args(args: argparse.Namespace):
 
     if getattr(args, "candidates", 1) < 1:
         raise CliError("--candidates must be at least 1")
+    if not args.max_solve_wall_s > 0:
+        raise CliError(f"--max-solve-wall-s must be positive, got {args.max_solve_wall_s:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
-    return PlanConfig(params=params, n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed)
+    return PlanConfig(params=params, n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
+                      max_solve_wall_s=args.max_solve_wall_s)
 
 
 EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "failed_verification": EXIT_VERIFY}
@@ -290,13 +296,18 @@ def cmd_download(args: argparse.Namespace) -> int:
 
 def cmd_book(args: argparse.Namespace) -> int:
     from uamlit.book import BookOptions, build_book
+    from uamlit.buildings import BUILDINGS_ENV, resolve_buildings_path
 
+    # The chapters run in notebooks/: hand them the building file as an absolute path.
+    buildings = resolve_buildings_path(args.buildings).resolve()
+    if args.buildings is None:
+        os.environ[BUILDINGS_ENV] = str(buildings)
     opts = BookOptions()
     if args.origin is not None or args.altitude is not None or args.buildings is not None:
         from dataclasses import replace
 
         opts = replace(opts, origin=args.origin or opts.origin, altitude_m=args.altitude or opts.altitude_m,
-                       buildings=str(args.buildings) if args.buildings else opts.buildings)
+                       buildings=str(buildings) if args.buildings else opts.buildings)
     build_book(opts, html=not args.no_html, table3=not args.no_table3, progress=_progress)
     return EXIT_OK
 

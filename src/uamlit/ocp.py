@@ -226,6 +226,7 @@ class SolveRecord:
     converged: bool
     iterations: int
     ipopt_time_s: float
+    #: Building the NLP: the transcription plus CasADi's solver with its derivatives, s.
     build_time_s: float
     n_variables: int
     n_constraints: int
@@ -458,24 +459,30 @@ def _allocate(n_total: int, weights: NDArray[np.float64]) -> list[int]:
 # The NLP builder
 # --------------------------------------------------------------------------------------------------
 class _Nlp:
-    """A small helper over ``casadi.nlpsol``: scaled variables with bounds, scaled constraints."""
+    """A small helper over ``casadi.nlpsol``: scaled variables with bounds, scaled constraints.
+
+    The variables are ``MX`` symbols, one per vector (not ``SX`` scalars): the transcription is written
+    with whole-vector operations, so the expression graph has a few hundred vector nodes instead of
+    ~50 000 scalar ones, and building the solver (the symbolic Jacobian and Hessian of the Lagrangian)
+    takes 0.1 s instead of 0.3-1 s (GCS-OCP) and 0.3 s instead of 4-5 s (D-OCP, 177 circles). IPOPT's
+    iterates are the same; each function evaluation is slightly slower (``benchmarks/bench_ocp.py``)."""
 
     def __init__(self) -> None:
-        self.syms: list[ca.SX] = []
+        self.syms: list[ca.MX] = []
         self.lbx: list[NDArray] = []
         self.ubx: list[NDArray] = []
         self.x0: list[NDArray] = []
-        self.g: list[ca.SX] = []
+        self.g: list[ca.MX] = []
         self.lbg: list[NDArray] = []
         self.ubg: list[NDArray] = []
         self.layout: dict[str, tuple[int, tuple[int, int], float]] = {}
         self.nx = 0
 
     def var(self, name: str, shape: int | tuple[int, int], scale: float, guess: ArrayLike,
-            lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf) -> ca.SX:
+            lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf) -> ca.MX:
         shape = (shape, 1) if isinstance(shape, int) else shape
         n = shape[0] * shape[1]
-        sym = ca.SX.sym(name, *shape)
+        sym = ca.MX.sym(name, *shape)
         self.syms.append(ca.vec(sym))
         def f(a: ArrayLike) -> NDArray[np.float64]:
             arr = np.asarray(a, float)
@@ -489,7 +496,7 @@ class _Nlp:
         self.nx += n
         return scale * sym
 
-    def constrain(self, expr: ca.SX, lb: ArrayLike, ub: ArrayLike, scale: float = 1.0) -> None:
+    def constrain(self, expr: ca.MX, lb: ArrayLike, ub: ArrayLike, scale: float = 1.0) -> None:
         e = ca.vec(expr)
         n = e.shape[0]
         if n == 0:
@@ -500,7 +507,7 @@ class _Nlp:
         self.ubg.append(np.broadcast_to(np.asarray(ub, float) / scale, (n,)).copy() if np.ndim(ub) == 0
                         else np.asarray(ub, float).reshape(-1, order="F") / scale)
 
-    def eq(self, expr: ca.SX, scale: float = 1.0) -> None:
+    def eq(self, expr: ca.MX, scale: float = 1.0) -> None:
         self.constrain(expr, 0.0, 0.0, scale)
 
     @property
@@ -513,13 +520,15 @@ class _Nlp:
         v = x[off:off + n] * scale
         return v.reshape(shape, order="F") if shape[1] > 1 else v
 
-    def solve(self, objective: ca.SX, opts: dict[str, Any]) -> tuple[NDArray[np.float64], dict[str, Any]]:
+    def solve(self, objective: ca.MX, opts: dict[str, Any]) -> tuple[NDArray[np.float64], dict[str, Any]]:
         x = ca.vertcat(*self.syms)
         g = ca.vertcat(*self.g)
+        t0 = time.perf_counter()
         solver = ca.nlpsol("ocp", "ipopt", {"x": x, "f": objective, "g": g}, opts)
+        create_s = time.perf_counter() - t0
         sol = solver(x0=np.concatenate(self.x0), lbx=np.concatenate(self.lbx), ubx=np.concatenate(self.ubx),
                      lbg=np.concatenate(self.lbg), ubg=np.concatenate(self.ubg))
-        return np.asarray(sol["x"], float).ravel(), dict(solver.stats())
+        return np.asarray(sol["x"], float).ravel(), {**solver.stats(), "create_s": create_s}
 
 
 def points_per_interval(scheme: str) -> int:
@@ -532,7 +541,7 @@ def points_per_interval(scheme: str) -> int:
     raise ValueError(f"unknown scheme {scheme!r}")
 
 
-def _quadrature(scheme: str, x: ca.SX, f: ca.SX, dt: ca.SX) -> ca.SX:
+def _quadrature(scheme: str, x: ca.MX, f: ca.MX, dt: ca.MX) -> ca.MX:
     """Dynamics defects over intervals of lengths ``dt`` (one per interval).
 
     * Euler: ``x_{k+1} - x_k - dt_k f_k``;
@@ -720,7 +729,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
 
     nlp = _Nlp()
 
-    def rate_limits(u: ca.SX, rate: float, dt_pt: ca.SX, scale: float) -> None:
+    def rate_limits(u: ca.MX, rate: float, dt_pt: ca.MX, scale: float) -> None:
         """``|du/dt| <= rate``: by differences of consecutive points; for Hermite-Simpson (optionally)
         on the quadratic control interpolant through node, midpoint, node, whose derivative is linear
         in time and so bounded on the interval iff it is at both ends:
@@ -740,10 +749,10 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     # Energy as a state, E' = P (with the epigraph power), chained across the phases from E(0) = 0 and
     # bounded by E_max at every point. (A single "sum of P dt <= E_max" row would be dense in all
     # variables and make CasADi's Jacobian construction ~20x slower.)
-    e_prev: list[ca.SX] = []
+    e_prev: list[ca.MX] = []
     g_e = [0.0]
 
-    def energy_state(prefix: str, P: ca.SX, dt: ca.SX, npt: int, duration_guess: float) -> None:
+    def energy_state(prefix: str, P: ca.MX, dt: ca.MX, npt: int, duration_guess: float) -> None:
         lb = np.zeros(npt)
         ub = np.full(npt, e_max)
         if not e_prev:
@@ -926,6 +935,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         objective = objective + options.energy_weight * e_prev[-1] / max(g_e[0], 1.0)
     build_s = time.perf_counter() - t_build
     x, stats = nlp.solve(objective, ipopt)
+    build_s += float(stats["create_s"])   # the transcription plus CasADi's derivatives
     status = str(stats.get("return_status", "unknown"))
     converged = status in CONVERGED_STATUSES
     ipopt_s = float(stats.get("t_wall_total", float("nan")))
@@ -1138,9 +1148,26 @@ def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequ
 
 
 def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[int] | None = None,
-              options: OcpOptions | None = None, accept: Accept | None = None) -> OcpResult:
-    """D-OCP over the N_cr set, keeping the least flight time among the converged solves that
-    ``accept`` approves (all if None); "rejected" if it rejected every converged solve, "dnc" if no
-    solve converged (see :class:`OcpResult`)."""
-    n_set = tuple(n_cruise_set) if n_cruise_set is not None else problem.transcription.n_cruise
-    return _best([solve_d_ocp(problem, circles, n, options, label=f"d-ocp/N{n}") for n in n_set], accept)
+              options: OcpOptions | None = None, accept: Accept | None = None,
+              until_accepted: bool = True) -> OcpResult:
+    """D-OCP over the N_cr set in increasing order. With ``until_accepted`` (the paper's Section V-B:
+    D-OCP is run "over multiple cruise intervals N_cr till convergence") the sweep stops at the first
+    converged solve that ``accept`` approves; otherwise every N_cr is solved and the least flight time
+    among the approved solves is kept. "rejected" if ``accept`` rejected every converged solve, "dnc" if
+    no solve converged (see :class:`OcpResult`)."""
+    n_set = sorted(n_cruise_set if n_cruise_set is not None else problem.transcription.n_cruise)
+    verdicts: dict[int, bool] = {}
+
+    def approved(trajectory: Trajectory) -> bool:
+        # each trajectory is tested once, here or in _best
+        if id(trajectory) not in verdicts:
+            verdicts[id(trajectory)] = True if accept is None else bool(accept(trajectory))
+        return verdicts[id(trajectory)]
+
+    results = []
+    for n in n_set:
+        res = solve_d_ocp(problem, circles, n, options, label=f"d-ocp/N{n}")
+        results.append(res)
+        if until_accepted and res.ok and approved(res.trajectory):
+            break
+    return _best(results, approved if accept is not None else None)

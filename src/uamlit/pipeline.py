@@ -98,8 +98,11 @@ class PlanConfig:
     seed: int = 0
     #: Wall-time budget of one IPOPT solve, s (IPOPT's ``max_wall_time``); a solve that exceeds it has
     #: not converged. The paper gives no budget, only the 3000-iteration limit, which a D-OCP solve with
-    #: a hundred or more circles can take many minutes to reach; GCS-OCP solves take seconds.
-    max_solve_wall_s: float = 60.0
+    #: a hundred or more circles (0.1-0.6 s per iteration here) would take 5-30 minutes to reach;
+    #: GCS-OCP solves take under 2 s. 30 s lets the whole Table III run in under 10 minutes on 2 cores.
+    #: The budget makes D-OCP's DNC depend on the machine's speed: most converging D-OCP solves take a
+    #: few seconds, but on the densest corridors one can need most of the budget.
+    max_solve_wall_s: float = 30.0
 
     def ocp_options(self):
         from uamlit.ocp import OcpOptions
@@ -162,6 +165,7 @@ class PlanResult:
             out["best_candidate_s"] = _r(self.gcs.best_time_s)
         if self.ocp is not None:
             out["ipopt_time_s"] = _r(self.ocp.ipopt_time_s)
+            out["build_time_s"] = _r(sum(r.build_time_s for r in self.ocp.records))
             out["n_solves"] = len(self.ocp.records)
             out["best_solve"] = self.ocp.best_label
             out["n_rejected"] = self.ocp.n_rejected
@@ -188,7 +192,7 @@ class PlanResult:
         v = s.get("verification", {})
         return {
             "status": s["status"], "flight_time_s": s["flight_time_s"], "runtime_s": s["runtime_s"],
-            "ipopt_time_s": s.get("ipopt_time_s"), "n_solves": s.get("n_solves"),
+            "ipopt_time_s": s.get("ipopt_time_s"), "build_time_s": s.get("build_time_s"), "n_solves": s.get("n_solves"),
             "n_obstacles": s["n_obstacles"], "n_regions": s.get("n_regions"),
             "lower_bound_s": s.get("lower_bound_s"), "gap_pct": s.get("gap_pct"), "energy_MJ": s.get("energy_MJ"),
             "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
