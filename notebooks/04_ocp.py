@@ -133,7 +133,9 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 #
 # Every trajectory uamlit reports is checked against the real buffered planforms (every cruise segment,
 # not only the nodes), every bound of Table II, and a re-simulation of the solved controls with an
-# adaptive integrator on the paper's latitude/longitude equations.
+# adaptive integrator on the paper's latitude/longitude equations. The speed, angle and rate bounds are
+# checked at the points and *between* them (`*_between_points`: on the re-simulated flight and the
+# control interpolant it flies).
 
 # %% tags=[]
 v = result.verification
@@ -143,6 +145,35 @@ pd.DataFrame([{"bound": b.name, "largest violation": b.max_violation, "tolerance
                "ok": b.ok} for b in v.bounds])
 
 # %% [markdown] tags=[]
+# *Table 4.1: the verification of the book's flight, bound by bound.*
+#
+# ### Bounds between the points
+#
+# A collocation transcription imposes the bounds at its points only. Between them the Hermite-Simpson
+# states are cubics and the controls quadratics, and an optimiser that wants time will use the room: with
+# the bounds at the points only, the re-simulated flight climbs at 2.1 m/s where 1.5 m/s is the limit and
+# cruises above $V_{l,max}$ between points, while every point is within bounds. uamlit's default
+# (`OcpOptions.continuous_bounds`) also bounds the cubics (by their Bernstein coefficients) and the
+# quadratics, so the limits hold at every instant; it costs about 1 % of flight time.
+
+# %% tags=[]
+problem = ocp_problem(prepared)
+regs = {r.id: r for r in dec.regions}
+seq = [regs[i] for i in best.region_ids]
+rows = []
+for name, o in {"bounds at the points only": replace(ocp.OcpOptions(), continuous_bounds=False),
+                "uamlit default": ocp.OcpOptions()}.items():
+    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
+    vr = verify(r.trajectory, obstacles.polygons, p.vehicle, p.limits, p.wind)
+    rows.append({"transcription": name, "flight_time_s": r.flight_time_s, "verified": vr.passed,
+                 **{b.name.removesuffix("_between_points"): b.max_violation for b in vr.bounds if "between" in b.name}})
+pd.DataFrame(rows).round(3)
+
+# %% [markdown] tags=[]
+# *Table 4.2: the same candidate at $N_{cr} = 40$ with the bounds at the points only and at every instant:
+# the largest violations between the points (m/s, degrees, degrees/s).*
+
+# %% [markdown] tags=[]
 # ## Transcription: Forward Euler against Hermite-Simpson
 #
 # The paper transcribes the dynamics with Forward Euler. The same problem with the trapezoidal rule and
@@ -150,9 +181,6 @@ pd.DataFrame([{"bound": b.name, "largest violation": b.max_violation, "tolerance
 # honest measure of accuracy.
 
 # %% tags=[]
-problem = ocp_problem(prepared)
-regs = {r.id: r for r in dec.regions}
-seq = [regs[i] for i in best.region_ids]
 rows = []
 for scheme in ("euler", "trapezoid", "hermite-simpson"):
     r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, replace(ocp.OcpOptions(), scheme=scheme))

@@ -86,11 +86,12 @@ for name, r in (("D-OCP", d), ("GCS-OCP", g)):
 side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %", "paper D-OCP vs GCS-OCP %"]]
 
 # %% [markdown] tags=[]
-# On our corridors (2) holds only weakly: where both methods converge and verify, their flight times are
-# within 1 % of each other, and on the rows with almost no obstacles D-OCP is even a fraction of a second
-# faster (its straight-line guess is already the route). Finding (3) holds: D-OCP does not converge within
-# its budget on the densest corridor (origin 3 below 170 m) and needs most of the budget on origin 2 at
-# 136 and 165 m, while GCS-OCP solves and verifies every row in seconds.
+# Both hold on our numbers. (2) holds by small margins: where both methods converge and verify, D-OCP is
+# the longer on all rows but one, by at most about 1 %. D-OCP stops at its first converged $N_{cr}$, as in
+# the paper, while GCS-OCP keeps the fastest verified of its 25 solves, and with few obstacles the two
+# solve nearly the same problem. (3) holds: D-OCP does not converge within its budget on the densest
+# corridors (origin 3 below 170 m, origin 2 at 136 and 165 m), while GCS-OCP solves and verifies every
+# row.
 
 # %% [markdown] tags=[]
 # **(4) The flight time grows with the cruise altitude** (for the same origin).
@@ -151,11 +152,11 @@ few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP", "pa
 # %% [markdown] tags=[]
 # *Table 6.2: the rows with at most one obstacle in the paper's data (flight times in s).*
 #
-# On these rows the paper's GCS-OCP and D-OCP agree with each other to within 2 %, yet lie 6-13 % above
-# ours, while ours are within about 3 % of the lower bound that no feasible trajectory can beat (last
+# On these rows the paper's GCS-OCP and D-OCP agree with each other to within 2 %, yet lie 5-11 % above
+# ours, while ours are within 4-5 % of the lower bound that no feasible trajectory can beat (last
 # column). The difference therefore comes from the transcription and the solutions, not from obstacles or
 # the planner. With obstacles, the paper's D-OCP is up to 22 % slower than its GCS-OCP; ours, where it
-# converges, is within 1 % (finding 2). A D-OCP started on the straight line through the circles can end
+# converges, is within about 1 % (finding 2). A D-OCP started on the straight line through the circles can end
 # in a poorer local optimum, which our exact, smooth segment-circle constraint and the shared refinement
 # seem to avoid on these corridors; D-OCP's weakness shows here as DNC instead (finding 3).
 

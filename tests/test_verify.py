@@ -118,3 +118,22 @@ def test_to_dict_is_json_safe(solved) -> None:
     assert d["bounds"][0]["name"] == v.bounds[0].name and "ok" in d["bounds"][0]
     json.dumps(d, allow_nan=False)
     assert 0.0 <= v.max_bound_violation_ratio <= 1.0
+
+
+def test_bounds_between_points_hold_and_are_checked(solved) -> None:
+    """The default transcription keeps the speeds, angles and rates within their limits between the
+    collocation points; with the bounds imposed only at the points the flight exceeds them there, and
+    verification says so."""
+    v = _verify(solved)
+    for name in ("vertical_speed", "horizontal_airspeed", "pitch", "roll", "pitch_rate", "roll_rate"):
+        b = v.bound(f"{name}_between_points")
+        assert b.max_violation <= b.tolerance, (name, b)
+    from uamlit.ocp import OcpOptions
+
+    loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(continuous_bounds=False))
+    assert loose.ok and loose.flight_time_s < solved.flight_time_s   # the overshoot buys time
+    vl = _verify(loose.trajectory)
+    assert not vl.passed
+    assert any("between_points" in f for f in vl.failures)
+    sim = resimulate(loose.trajectory, PROBLEM.vehicle, PROBLEM.wind)
+    assert np.nanmax(sim["vv_max"]) > PROBLEM.limits.max_vertical_speed_ms * 1.05

@@ -68,13 +68,15 @@ direction from ``c`` to the segment's closest point is such an ``n``. It is smoo
 projection. Distances are planar (EPSG:32118) instead of great-circle.
 
 **Objective.** ``min t_F = t_as + sum(cruise durations) + t_de`` (scaled by a reference time), plus a
-small quadratic penalty on consecutive control differences (``OcpOptions.control_smoothing = 1e-3``;
-0 disables it). Without it the NLP is free to let the roll alternate in sign between nodes and
-midpoints of the long mid-route intervals (tens of seconds) with a zero Simpson sum of the turn rate,
-so that the transcribed heading stays put while the continuous-time controls turn the vehicle
-(nonlinearly in ``phi``): on the real rows this "ringing" accumulated 1-2 degrees of heading error, i.e.
-several hundred metres of drift. The penalty picks the smooth representative at a cost of ~0.1 % of
-flight time (measured on Table III rows; see the report in ``benchmarks/bench_ocp.py --real``).
+tiny energy term (``OcpOptions.energy_weight``). With the bounds imposed at the collocation points
+only, the NLP is free to let the controls alternate between nodes and midpoints: the roll alternating
+in sign over the long mid-route intervals with a zero Simpson sum of the turn rate (the transcribed
+heading stays put while the continuous-time controls turn the vehicle; on the real rows 1-2 degrees of
+heading error, i.e. several hundred metres of drift), and the pitch and thrust alternating so that the
+cubic speed profile overshoots V_l,max and V_v,max between the points. ``OcpOptions.continuous_bounds``
+(default) bounds the Hermite cubics and control quadratics on every interval, which removes both; an
+optional quadratic penalty on consecutive control differences (``control_smoothing``, default 0, which
+was 1e-3 before) is kept for experiments.
 
 **Initial guess.** The candidate's waypoint polyline, time-parametrised from hover to hover with
 ``guess_speed_fraction * V_l,max`` airspeed in the wind and ``guess_accel_ms2`` at both ends
@@ -182,7 +184,7 @@ class OcpOptions:
     #: Offset in that ratio, m/s (> 0, so that a cruise from V_l = 0 in calm air can accelerate).
     airspeed_ratio_offset_ms: float = 1.0
     #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
-    #: in continuous time) instead of by point differences.
+    #: in continuous time) instead of by point differences (implied by ``continuous_bounds``).
     quadratic_rate_limits: bool = False
     #: Cruise airspeed of the initial guess as a fraction of V_l,max.
     guess_speed_fraction: float = 0.9
@@ -194,13 +196,23 @@ class OcpOptions:
     max_turn_rate_rads: float = 1.0
     #: Weight of the quadratic penalty on consecutive control differences (mean of squares, controls
     #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
-    #: It suppresses node/midpoint roll ringing (see the module docstring).
-    control_smoothing: float = 1e-3
+    #: It suppressed node/midpoint roll ringing before ``continuous_bounds``, which now does that job
+    #: (see the module docstring); with both, IPOPT needed 20-60 % more time for the same solutions.
+    control_smoothing: float = 0.0
     #: Weight of the battery energy E(t_F) / E_guess added to the objective t_F / t_ref. The minimum
     #: time is nearly degenerate in cruise (pitch and thrust can alternate between node and midpoint at
     #: the same mean acceleration while V_l sits on its bound); a tiny energy term picks the
     #: least-energy trajectory among the (almost) fastest ones. 0 disables it.
     energy_weight: float = 1e-2
+    #: Hermite-Simpson only: the speed, pitch, roll and rate bounds hold *between* the collocation
+    #: points too, not only at them. The speeds V_v and V_l are cubic on each interval (the Hermite
+    #: interpolant of the transcription) and stay within their bounds when the cubic's Bernstein
+    #: coefficients ``x_k + h f_k / 3`` and ``x_{k+1} - h f_{k+1} / 3`` do (convex hull); the pitch and roll
+    #: are quadratic (node, midpoint, node) and stay within ``+-max`` when ``2 u_m - (u_k + u_{k+1}) / 2``
+    #: does; the rates are bounded on the quadratic (``quadratic_rate_limits``). Without this, the
+    #: re-simulated flight exceeded V_v,max by 40 % and V_l,max by 9 % between the points of otherwise
+    #: feasible solutions (``benchmarks/bench_ocp.py``).
+    continuous_bounds: bool = True
     #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
     #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
     #: shorter flight times (0.1-0.5 %).
@@ -734,7 +746,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         on the quadratic control interpolant through node, midpoint, node, whose derivative is linear
         in time and so bounded on the interval iff it is at both ends:
         ``|-3 u_0 + 4 u_m - u_1| <= rate h`` and ``|u_0 - 4 u_m + 3 u_1| <= rate h``."""
-        if m == 2 and options.quadratic_rate_limits:
+        if m == 2 and (options.quadratic_rate_limits or options.continuous_bounds):
             n_int = (u.shape[0] - 1) // 2
             i0, im, i1 = list(range(0, 2 * n_int, 2)), list(range(1, 2 * n_int, 2)), list(range(2, 2 * n_int + 1, 2))
             h = dt_pt[i0] + dt_pt[im]
@@ -745,6 +757,27 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         d = u[1:] - u[:-1]
         nlp.constrain(d - rate * dt_pt, -np.inf, 0.0, scale)
         nlp.constrain(d + rate * dt_pt, 0.0, np.inf, scale)
+
+    hs_continuous = m == 2 and options.continuous_bounds
+
+    def _i3(npt: int) -> tuple[list[int], list[int], list[int]]:
+        n_int = (npt - 1) // 2
+        return list(range(0, 2 * n_int, 2)), list(range(1, 2 * n_int, 2)), list(range(2, 2 * n_int + 1, 2))
+
+    def state_hull(x: ca.MX, f: ca.MX, dt: ca.MX, lb: float, ub: float, scale: float) -> None:
+        """``lb <= x(t) <= ub`` on the Hermite cubic of every interval (``options.continuous_bounds``)."""
+        if not hs_continuous:
+            return
+        i0, _, i1 = _i3(x.shape[0])
+        for b in (x[i0] + dt * f[i0] / 3, x[i1] - dt * f[i1] / 3):
+            nlp.constrain(b, lb, ub, scale)
+
+    def control_hull(u: ca.MX, u_max: float) -> None:
+        """``|u(t)| <= u_max`` on the quadratic through node, midpoint, node (``options.continuous_bounds``)."""
+        if not hs_continuous:
+            return
+        i0, im, i1 = _i3(u.shape[0])
+        nlp.constrain(2 * u[im] - 0.5 * (u[i0] + u[i1]), -u_max, u_max, u_max)
 
     # Energy as a state, E' = P (with the epigraph power), chained across the phases from E(0) = 0 and
     # bounded by E_max at every point. (A single "sum of P dt <= E_max" row would be dense in all
@@ -797,6 +830,8 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
         nlp.constrain(P, -np.inf, p_max, p_max)
         rate_limits(th, thd_max, ca.repmat(dur / (m * n), m * n, 1), th_max)
+        state_hull(vv, av, dt, vv_lb, vv_ub, lim.max_vertical_speed_ms)
+        control_hull(th, th_max)
         energy_state(prefix, P, dt, npt, g["duration"])
         return dict(T=T, th=th, vi=vi, dur=dur, dt=dt, P=P)
 
@@ -869,6 +904,9 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     nlp.constrain(Pc, -np.inf, p_max, p_max)
     rate_limits(th, thd_max, dt_pt, th_max)
     rate_limits(ph, phd_max, dt_pt, ph_max)
+    state_hull(vl, al, dt, 0.0, lim.max_horizontal_speed_ms, lim.max_horizontal_speed_ms)
+    control_hull(th, th_max)
+    control_hull(ph, ph_max)
     energy_state("cr", Pc, dt, npc, float(np.sum(spec.guess_dt)))
     D = vertical("de", gd, nd, hc, hf, -1.0)
     # Phase changes: the shared nodes carry the same controls. (v_i is then equal on both sides by its
@@ -1089,7 +1127,8 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     return _result(record, traj, label)
 
 
-def _best(results: Sequence[OcpResult], accept: Accept | None = None) -> OcpResult:
+def _best(results: Sequence[OcpResult], accept: Accept | None = None,
+          known: dict[int, bool] | None = None) -> OcpResult:
     """The least flight time among the converged solves of ``results`` that ``accept`` approves (all
     converged solves if ``accept`` is None); "rejected" with the least-time rejected trajectory if the test
     rejected every converged solve, "dnc" if none converged. Every record is kept.
@@ -1097,7 +1136,8 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None) -> OcpResu
     ``accept`` is called lazily, in order of increasing flight time, until one trajectory passes: the
     selection is the same as testing every solve, at a fraction of the cost (verification re-simulates
     the flight). Records of tested solves are marked ``accepted`` True/False; untested ones stay None.
-    Results already "rejected" by an earlier test are not re-tested."""
+    Results already "rejected" by an earlier test are not re-tested; ``known`` maps ``id(trajectory)`` to
+    verdicts of ``accept`` reached before (counted and recorded even if the loop stops earlier)."""
     n_rejected = sum(res.n_rejected for res in results)
     candidates = sorted((res for res in results if res.trajectory is not None and res.status != "dnc"),
                         key=lambda r: r.flight_time_s)
@@ -1115,6 +1155,10 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None) -> OcpResu
             chosen = res
             break
         n_rejected += 1
+    for res in candidates:   # earlier rejections of solves the loop did not reach
+        if id(res) not in verdict and known is not None and known.get(id(res.trajectory)) is False:
+            verdict[id(res)] = False
+            n_rejected += 1
     records: list[SolveRecord] = []
     for res in results:
         good = verdict.get(id(res))
@@ -1170,4 +1214,4 @@ def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[in
         results.append(res)
         if until_accepted and res.ok and approved(res.trajectory):
             break
-    return _best(results, approved if accept is not None else None)
+    return _best(results, approved if accept is not None else None, verdicts)

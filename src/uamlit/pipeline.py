@@ -99,7 +99,8 @@ class PlanConfig:
     #: Wall-time budget of one IPOPT solve, s (IPOPT's ``max_wall_time``); a solve that exceeds it has
     #: not converged. The paper gives no budget, only the 3000-iteration limit, which a D-OCP solve with
     #: a hundred or more circles (0.1-0.6 s per iteration here) would take 5-30 minutes to reach;
-    #: GCS-OCP solves take under 2 s. 30 s lets the whole Table III run in under 10 minutes on 2 cores.
+    #: GCS-OCP solves mostly take under 2 s. With 30 s the whole Table III takes about 12 minutes on 2
+    #: cores, five D-OCP DNC rows (5 x 30 s each) being half of the worker time.
     #: The budget makes D-OCP's DNC depend on the machine's speed: most converging D-OCP solves take a
     #: few seconds, but on the densest corridors one can need most of the budget.
     max_solve_wall_s: float = 30.0

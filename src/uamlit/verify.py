@@ -8,7 +8,9 @@ Three checks, none of which trusts the NLP:
    ``VerifyOptions.obstacle_tol_m``).
 2. **Bounds.** Every bound of Eq. 9 / Table II and the path constraints of Section II-C on the output
    columns, with the model quantities (accelerations, induced velocity, power, energy) recomputed from
-   the states and controls by :mod:`uamlit.dynamics`; each reported with its largest violation.
+   the states and controls by :mod:`uamlit.dynamics`; each reported with its largest violation. The
+   speed, pitch, roll and rate bounds are also checked *between* the points, on the re-simulated flight
+   and its control interpolant (``*_between_points``, within ``between_rel_tol``).
 3. **Re-simulation.** The solved controls (held between nodes for ``scheme="euler"``, linear for
    ``"trapezoid"``, quadratic for ``"hermite-simpson"``, i.e. as the transcription assumed) are integrated with ``scipy.integrate.solve_ivp``
    (adaptive DOP853, ``rtol`` ~1e-8), interval by interval, from the initial state of each phase: the
@@ -61,6 +63,12 @@ class VerifyOptions:
     #: Airspeed floor in the heading equation psi' = T sin(phi) / (m V_l) of the re-simulation, m/s
     #: (only reached without wind, where the cruise starts at V_l = 0).
     min_airspeed_ms: float = 0.5
+    #: Re-simulated states sampled at this many instants per interval (ends included) for the bounds
+    #: between the points (the transcription imposes them only at its collocation points).
+    samples_per_interval: int = 9
+    #: Allowed violation of those bounds between the points, as a fraction of the bound: the
+    #: re-simulation differs from the transcription's interpolant by the latter's truncation error.
+    between_rel_tol: float = 0.01
     #: solve_ivp relative and absolute tolerances.
     rtol: float = 1e-8
     atol: float = 1e-9
@@ -233,6 +241,50 @@ def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str
     return u
 
 
+def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], limits: Limits,
+                         options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
+    """The speed, pitch, roll and rate bounds *between* the points: the speeds on the re-simulated
+    flight (``sim`` from :func:`resimulate`), the angles and their rates on the control interpolant the
+    re-simulation flies, each sampled ``samples_per_interval`` times per interval."""
+    o = options or VerifyOptions()
+    rt = o.between_rel_tol
+    phase = np.asarray(traj.phase)[:-1]          # interval j: phase of its first point; sim at j + 1
+    asc, des, cru = phase == "ascent", phase == "descent", phase == "cruise"
+    vvm, vlm = limits.max_vertical_speed_ms, limits.max_horizontal_speed_ms
+    lo, hi, vl = sim["vv_min"][1:], sim["vv_max"][1:], sim["vl_max"][1:]
+
+    def worst(*parts: NDArray[np.float64]) -> float:
+        vals = np.concatenate([np.ravel(p) for p in parts])
+        vals = vals[np.isfinite(vals)]
+        return float(max(np.max(vals, initial=0.0), 0.0))
+
+    vv_viol = worst(hi[asc] - vvm, -lo[asc], hi[des], -lo[des] - vvm)
+    t = traj.t_s
+    th, phi = np.radians(traj.pitch_deg), np.radians(traj.roll_deg)
+    ang = np.zeros(2)
+    rate = np.zeros(2)
+    for j in range(t.size - 1):
+        if not t[j + 1] > t[j]:
+            continue
+        u = _control_fn(t, [th, phi], j, traj.scheme)
+        ts = np.linspace(t[j], t[j + 1], o.samples_per_interval)
+        vals = np.array([u(x) for x in ts])           # (samples, 2)
+        ang = np.maximum(ang, np.abs(vals).max(axis=0))
+        rate = np.maximum(rate, np.abs(np.diff(vals, axis=0) / np.diff(ts)[:, None]).max(axis=0))
+    th_max, ph_max = math.radians(limits.max_pitch_deg), math.radians(limits.max_roll_deg)
+    thd, phd = math.radians(limits.max_pitch_rate_degs), math.radians(limits.max_roll_rate_degs)
+    return (
+        BoundCheck("vertical_speed_between_points", vv_viol, rt * vvm, "m/s"),
+        BoundCheck("horizontal_airspeed_between_points", worst(vl[cru] - vlm), rt * vlm, "m/s"),
+        BoundCheck("pitch_between_points", math.degrees(max(ang[0] - th_max, 0.0)), rt * limits.max_pitch_deg, "deg"),
+        BoundCheck("roll_between_points", math.degrees(max(ang[1] - ph_max, 0.0)), rt * limits.max_roll_deg, "deg"),
+        BoundCheck("pitch_rate_between_points", math.degrees(max(rate[0] - thd, 0.0)),
+                   rt * limits.max_pitch_rate_degs, "deg/s"),
+        BoundCheck("roll_rate_between_points", math.degrees(max(rate[1] - phd, 0.0)),
+                   rt * limits.max_roll_rate_degs, "deg/s"),
+    )
+
+
 def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOptions | None = None
                ) -> dict[str, NDArray[np.float64]]:
     """Re-simulate the solved controls. Returns per-node arrays ``alt`` (vertical phases re-simulated,
@@ -247,7 +299,8 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
     T = traj.thrust_N
     vl_n = traj.airspeed_h_ms
     out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl", "psi_pl",
-                                           "vl_pl")}
+                                           "vl_pl", "vv_min", "vv_max", "vl_max")}
+    samples = o.samples_per_interval
     phases = traj.phase
     k = 0
     while k < n - 1:
@@ -268,7 +321,10 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
                     return [yy[1], dyn.vertical_acceleration(Tj, thj, vlj, yy[1], vehicle)]
 
                 if t[j + 1] > t[j]:
-                    y = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol).y[:, -1]
+                    ys = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol,
+                                   t_eval=np.linspace(t[j], t[j + 1], samples)).y
+                    y = ys[:, -1]
+                    out["vv_min"][j + 1], out["vv_max"][j + 1] = ys[1].min(), ys[1].max()
                 out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
         else:
             h = float(traj.alt_m[k])
@@ -299,7 +355,10 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
                 if t[j + 1] > t[j]:
                     span = (t[j], t[j + 1])
                     y_ll = solve_ivp(rhs_ll, span, y_ll, method="DOP853", rtol=o.rtol, atol=1e-12).y[:, -1]
-                    y_pl = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol).y[:, -1]
+                    ys = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol,
+                                   t_eval=np.linspace(*span, samples)).y
+                    y_pl = ys[:, -1]
+                    out["vl_max"][j + 1] = ys[3].max()
                 e, nn = to_planar(math.degrees(y_ll[0]), math.degrees(y_ll[1]))
                 out["east_ll"][j + 1], out["north_ll"][j + 1] = float(e), float(nn)
                 out["east_pl"][j + 1], out["north_pl"][j + 1] = y_pl[0], y_pl[1]
@@ -316,6 +375,7 @@ def verify(trajectory: Trajectory, obstacle_polygons: Sequence[shapely.Geometry]
     bounds = check_bounds(trajectory, vehicle, limits, wind, o)
     clearance, n_in = check_obstacles(trajectory, obstacle_polygons, o.obstacle_tol_m)
     sim = resimulate(trajectory, vehicle, wind, o)
+    bounds = bounds + check_between_points(trajectory, sim, limits, o)
     d_ll = np.hypot(sim["east_ll"] - trajectory.east_m, sim["north_ll"] - trajectory.north_m)
     d_pl = np.hypot(sim["east_pl"] - trajectory.east_m, sim["north_pl"] - trajectory.north_m)
     d_alt = np.abs(sim["alt"] - trajectory.alt_m)
