@@ -141,8 +141,9 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 v = result.verification
 print(f"passed: {v.passed}; collision-free: {not v.enters_obstacle}; minimum clearance {v.min_clearance_m:.1f} m; "
       f"re-simulation drift {v.max_drift_m:.1f} m horizontally, {v.max_alt_drift_m:.2f} m in altitude")
-pd.DataFrame([{"bound": b.name, "largest violation": b.max_violation, "tolerance": b.tolerance, "unit": b.unit,
-               "ok": b.ok} for b in v.bounds])
+pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
+               "largest violation, % of tolerance": round(100 * b.max_violation / b.tolerance) if b.tolerance else
+               (0 if b.max_violation == 0 else float("inf")), "ok": b.ok} for b in v.bounds])
 
 # %% [markdown] tags=[]
 # *Table 4.1: the verification of the book's flight, bound by bound.*
