@@ -8,7 +8,7 @@ import pytest
 import shapely
 
 from uamlit.geo import to_planar
-from uamlit.ocp import OcpProblem, solve_gcs_ocp
+from uamlit.ocp import OcpOptions, OcpProblem, solve_gcs_ocp
 from uamlit.regions import Region
 from uamlit.verify import VerifyOptions, check_obstacles, resimulate, verify
 
@@ -128,8 +128,6 @@ def test_bounds_between_points_hold_and_are_checked(solved) -> None:
     for name in ("vertical_speed", "horizontal_airspeed", "pitch", "roll", "pitch_rate", "roll_rate"):
         b = v.bound(f"{name}_between_points")
         assert b.max_violation <= b.tolerance, (name, b)
-    from uamlit.ocp import OcpOptions
-
     loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(continuous_bounds=False))
     assert loose.ok and loose.flight_time_s < solved.flight_time_s   # the overshoot buys time
     vl = _verify(loose.trajectory)

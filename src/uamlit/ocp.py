@@ -553,6 +553,13 @@ def points_per_interval(scheme: str) -> int:
     raise ValueError(f"unknown scheme {scheme!r}")
 
 
+def _hs_indices(npt: int) -> tuple[list[int], list[int], list[int]]:
+    """Hermite-Simpson points ``node, midpoint, node, ...`` (``npt = 2 n + 1``): the indices of every
+    interval's left node, midpoint and right node."""
+    n = (npt - 1) // 2
+    return list(range(0, 2 * n, 2)), list(range(1, 2 * n, 2)), list(range(2, 2 * n + 1, 2))
+
+
 def _quadrature(scheme: str, x: ca.MX, f: ca.MX, dt: ca.MX) -> ca.MX:
     """Dynamics defects over intervals of lengths ``dt`` (one per interval).
 
@@ -567,8 +574,7 @@ def _quadrature(scheme: str, x: ca.MX, f: ca.MX, dt: ca.MX) -> ca.MX:
     if scheme == "trapezoid":
         return x[1:] - x[:-1] - dt * 0.5 * (f[:-1] + f[1:])
     if scheme == "hermite-simpson":
-        n = (x.shape[0] - 1) // 2
-        i0, im, i1 = list(range(0, 2 * n, 2)), list(range(1, 2 * n, 2)), list(range(2, 2 * n + 1, 2))
+        i0, im, i1 = _hs_indices(x.shape[0])
         simpson = x[i1] - x[i0] - dt * (f[i0] + 4 * f[im] + f[i1]) / 6
         hermite = x[im] - 0.5 * (x[i0] + x[i1]) - dt * (f[i0] - f[i1]) / 8
         return ca.vertcat(simpson, hermite)
@@ -747,8 +753,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         in time and so bounded on the interval iff it is at both ends:
         ``|-3 u_0 + 4 u_m - u_1| <= rate h`` and ``|u_0 - 4 u_m + 3 u_1| <= rate h``."""
         if m == 2 and (options.quadratic_rate_limits or options.continuous_bounds):
-            n_int = (u.shape[0] - 1) // 2
-            i0, im, i1 = list(range(0, 2 * n_int, 2)), list(range(1, 2 * n_int, 2)), list(range(2, 2 * n_int + 1, 2))
+            i0, im, i1 = _hs_indices(u.shape[0])
             h = dt_pt[i0] + dt_pt[im]
             for d in (-3 * u[i0] + 4 * u[im] - u[i1], u[i0] - 4 * u[im] + 3 * u[i1]):
                 nlp.constrain(d - rate * h, -np.inf, 0.0, scale)
@@ -760,15 +765,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
 
     hs_continuous = m == 2 and options.continuous_bounds
 
-    def _i3(npt: int) -> tuple[list[int], list[int], list[int]]:
-        n_int = (npt - 1) // 2
-        return list(range(0, 2 * n_int, 2)), list(range(1, 2 * n_int, 2)), list(range(2, 2 * n_int + 1, 2))
-
     def state_hull(x: ca.MX, f: ca.MX, dt: ca.MX, lb: float, ub: float, scale: float) -> None:
         """``lb <= x(t) <= ub`` on the Hermite cubic of every interval (``options.continuous_bounds``)."""
         if not hs_continuous:
             return
-        i0, _, i1 = _i3(x.shape[0])
+        i0, _, i1 = _hs_indices(x.shape[0])
         for b in (x[i0] + dt * f[i0] / 3, x[i1] - dt * f[i1] / 3):
             nlp.constrain(b, lb, ub, scale)
 
@@ -776,7 +777,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         """``|u(t)| <= u_max`` on the quadratic through node, midpoint, node (``options.continuous_bounds``)."""
         if not hs_continuous:
             return
-        i0, im, i1 = _i3(u.shape[0])
+        i0, im, i1 = _hs_indices(u.shape[0])
         nlp.constrain(2 * u[im] - 0.5 * (u[i0] + u[i1]), -u_max, u_max, u_max)
 
     # Energy as a state, E' = P (with the epigraph power), chained across the phases from E(0) = 0 and
