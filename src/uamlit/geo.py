@@ -162,3 +162,71 @@ class CorridorGeometry:
         t = t[np.argsort(np.abs(t), kind="stable")]
         ss, tt = np.meshgrid(s, t, indexing="xy")
         return self.from_local(np.stack([ss.ravel(), tt.ravel()], axis=-1))
+
+
+# --------------------------------------------------------------------------------------------------
+# Grid and true directions (meridian convergence)
+# --------------------------------------------------------------------------------------------------
+# EPSG:32118 is a conformal (Lambert) projection: its grid north differs from true north by the meridian
+# convergence gamma (``pyproj.Proj.get_factors(...).meridian_convergence``, degrees, positive east of
+# the central meridian -74 deg), and distances are scaled by the point scale factor k (1 +- 2e-5 in
+# NYC). An azimuth measured from true north is the grid azimuth plus gamma:
+# ``azimuth_true = azimuth_grid + gamma``. The OCP and the GCS work in grid axes; headings and winds
+# are converted wherever they cross frames.
+
+
+@lru_cache(maxsize=None)
+def _proj():
+    from pyproj import Proj
+
+    return Proj(PLANAR_CRS)
+
+
+def meridian_convergence_deg(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
+    """Meridian convergence gamma of EPSG:32118 at (lat, lon) degrees: the angle from true north to grid
+    north, degrees (``azimuth_true = azimuth_grid + gamma``)."""
+    f = _proj().get_factors(np.asarray(lon, float), np.asarray(lat, float))
+    return np.asarray(f.meridian_convergence, float)
+
+
+def scale_factor(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
+    """Point scale factor k of EPSG:32118 (grid metres per ground metre; conformal, so the same in
+    every direction)."""
+    f = _proj().get_factors(np.asarray(lon, float), np.asarray(lat, float))
+    return np.asarray(f.meridional_scale, float)
+
+
+def grid_to_true_heading_deg(heading_grid_deg: ArrayLike, east: ArrayLike, north: ArrayLike
+                             ) -> NDArray[np.float64]:
+    """Heading from true north (degrees, in [0, 360)) of a grid heading at planar points."""
+    lat, lon = to_latlon(east, north)
+    return np.mod(np.asarray(heading_grid_deg, float) + meridian_convergence_deg(lat, lon), 360.0)
+
+
+def true_to_grid_components(east_ms: ArrayLike, north_ms: ArrayLike, gamma_deg: ArrayLike
+                            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A horizontal vector's (east, north) components in true axes turned into grid axes
+    (rotation by -gamma in azimuth)."""
+    g = np.radians(np.asarray(gamma_deg, float))
+    e, n = np.asarray(east_ms, float), np.asarray(north_ms, float)
+    return e * np.cos(g) - n * np.sin(g), e * np.sin(g) + n * np.cos(g)
+
+
+def reference_point(start_xy: ArrayLike, goal_xy: ArrayLike) -> tuple[float, float]:
+    """The point where a flight's constant grid frame is evaluated: the midpoint of its cruise, as
+    (lat, lon) degrees. The convergence changes by about 0.1 deg across a 20 km route, so a constant
+    rotation at the midpoint errs by at most ~0.05 deg on the wind (under 1 m of drift over a flight)."""
+    mid = 0.5 * (np.asarray(start_xy, float) + np.asarray(goal_xy, float))
+    lat, lon = to_latlon(mid[0], mid[1])
+    return float(lat), float(lon)
+
+
+def grid_wind(wind: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike) -> "Wind":
+    """The wind (given in true east/north components, as the paper and Open-Meteo give it) in the grid
+    axes of EPSG:32118, rotated by the convergence at :func:`reference_point`. The OCP, the GCS edge
+    costs and the planar re-simulation use this; the latitude/longitude re-simulation uses ``wind``."""
+    from uamlit.params import Wind
+
+    lat, lon = reference_point(start_xy, goal_xy)
+    e, n = true_to_grid_components(wind.east_ms, wind.north_ms, meridian_convergence_deg(lat, lon))
+    return Wind(float(e), float(n))

@@ -33,6 +33,17 @@ class Prepared:
     params: Params
     corridor: CorridorGeometry
     obstacles: ObstacleSet
+    #: The whole building frame the scenario was prepared from (EPSG:4326): verification checks every
+    #: building within reach of a trajectory, and diagnostics look at other altitudes.
+    buildings: gpd.GeoDataFrame | None = None
+
+    @property
+    def wind_grid(self):
+        """The wind in EPSG:32118 grid axes (:func:`uamlit.geo.grid_wind`): what the OCP, the GCS edge
+        costs and the planar re-simulation use; ``params.wind`` stays in true east/north axes."""
+        from uamlit.geo import grid_wind
+
+        return grid_wind(self.params.wind, self.corridor.start, self.corridor.goal)
 
     @property
     def start_xy(self) -> np.ndarray:
@@ -74,7 +85,7 @@ def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, para
                 f"the {what} lies inside obstacle {hits[0]} (buffered planform) at cruise altitude "
                 f"{scenario.altitude_m:g} m: choose another point or a higher altitude"
             )
-    return Prepared(scenario, params, corridor, obstacles)
+    return Prepared(scenario, params, corridor, obstacles, gdf)
 
 
 def run_bl1(prepared: Prepared) -> BL1Result:
