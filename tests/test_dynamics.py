@@ -125,3 +125,21 @@ def test_level_turn_and_latlon_rates() -> None:
     dlat, dlon = dyn.latlon_rates(0.0, 10.0, 0.0, 0.0, Wind(0.0, 0.0))
     assert float(dlat) == pytest.approx(10.0 / 6_371_000.0)
     assert float(dlon) == pytest.approx(0.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("lat", [40.5, 40.7, 40.9])
+def test_ellipsoid_rates_match_pyproj_geodesics(lat: float) -> None:
+    from pyproj import Geod
+
+    geod = Geod(ellps="GRS80")
+    phi = math.radians(lat)
+    # 1 m/s north and east at 150 m: the rates times 1 s match 1 m steps on the GRS80 ellipsoid scaled
+    # to the height (M + h, (N + h) cos(lat))
+    m_r, n_r = dyn.radii_of_curvature(phi)
+    dlat, dlon = dyn.latlon_rates_ellipsoid(phi, 0.0, 1.0, 150.0)
+    lon2, lat2, _ = geod.fwd(-73.9, lat, 0.0, 1.0)
+    assert dlat * (m_r + 150.0) == pytest.approx(1.0, rel=1e-12)
+    assert math.radians(lat2 - lat) * m_r == pytest.approx(1.0, rel=1e-6)
+    dlat, dlon = dyn.latlon_rates_ellipsoid(phi, 1.0, 0.0, 0.0)
+    lon2, lat2, _ = geod.fwd(-73.9, lat, 90.0, 1.0)
+    assert dlon == pytest.approx(math.radians(lon2 + 73.9), rel=1e-6) and dlat == 0.0

@@ -51,3 +51,49 @@ def test_exports_reject_bad_tables():
         trajectory_kml(DF.drop(columns="alt_m"))
     with pytest.raises(ValueError, match="at least two"):
         trajectory_czml(DF.iloc[:1])
+
+
+def _with_headings():
+    from uamlit.geo import to_planar
+
+    df = DF.copy()
+    e, n = to_planar(df["lat"], df["lon"])
+    df["east_m"], df["north_m"] = e, n
+    df["heading_deg"] = [359.99, 150.0, 150.0, 0.0]      # grid headings
+    return df
+
+
+def _pyproj_true(df):
+    from pyproj import Proj
+
+    gamma = Proj("EPSG:32118").get_factors(df["lon"].to_numpy(), df["lat"].to_numpy()).meridian_convergence
+    return (df["heading_deg"].to_numpy() + gamma) % 360.0
+
+
+def test_true_heading_column_matches_pyproj():
+    from uamlit.exports import with_true_heading
+
+    df = _with_headings()
+    out = with_true_heading(df)
+    cols = list(out.columns)
+    assert cols[cols.index("heading_deg") + 1] == "heading_true_deg"
+    assert out["heading_true_deg"].to_numpy() == pytest.approx(_pyproj_true(df), abs=1e-9)
+    # east of the central meridian (-74 deg) the convergence is positive (0.05-0.15 deg here)
+    assert 0.04 < out["heading_true_deg"].iloc[1] - 150.0 < 0.2
+    assert out["heading_true_deg"].iloc[0] == pytest.approx((359.99 + _pyproj_true(df)[0] - 359.99) % 360.0)
+    # without east/north: from lat/lon; an existing column is kept
+    assert with_true_heading(df.drop(columns=["east_m", "north_m"]))["heading_true_deg"].to_numpy() == \
+        pytest.approx(_pyproj_true(df), abs=1e-9)
+    kept = df.assign(heading_true_deg=1.0)
+    assert with_true_heading(kept) is kept
+
+
+def test_kml_and_czml_write_true_headings():
+    df = _with_headings()
+    root = ET.fromstring(trajectory_kml(df, DEP).encode())
+    ns = {"k": "http://www.opengis.net/kml/2.2", "gx": "http://www.google.com/kml/ext/2.2"}
+    angles = [float(a.text.split()[0]) for a in root.findall(".//gx:Track/gx:angles", ns)]
+    assert angles == pytest.approx(_pyproj_true(df), abs=1e-4)
+    doc = json.loads(trajectory_czml(df, DEP))
+    num = doc[1]["properties"]["heading_true_deg"]["number"]
+    assert num[1::2] == pytest.approx(_pyproj_true(df), abs=1e-5) and num[0::2] == list(df["t_s"])

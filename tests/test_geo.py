@@ -83,3 +83,14 @@ def test_corridor_rejects_degenerate_input():
         CorridorGeometry.from_points((0, 0), (0.5, 0))
     with pytest.raises(ValueError):
         CorridorGeometry.from_points((0, 0), (100, 0), CorridorOptions(half_width_m=0))
+
+
+def test_true_wind_inverts_grid_wind():
+    from uamlit.geo import grid_wind, true_wind
+    from uamlit.params import Wind
+
+    a, b = to_planar(40.72, -73.93), to_planar(40.64, -73.78)
+    w = Wind(1.6, 4.9)
+    back = true_wind(grid_wind(w, a, b), a, b)
+    assert (back.east_ms, back.north_ms) == pytest.approx((1.6, 4.9), abs=1e-12)
+    assert grid_wind(w, a, b).speed_ms == pytest.approx(w.speed_ms)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uamlit.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry, to_planar
-from uamlit.obstacles import ObstacleOptions, ObstacleSet, obstacles_at_altitude
+from uamlit.obstacles import ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.params import CorridorOptions, Limits
 from uamlit.pipeline import PlanningError, prepare
 from uamlit.scenarios import Scenario, table3_scenarios
@@ -53,11 +53,43 @@ def test_buffer_contains_the_exact_lateral_buffer(w, h, q):
     assert d.max() <= Limits().lateral_buffer_m / math.cos(math.pi / (4 * q)) + 1e-3
 
 
-def test_unknown_heights_are_reported_and_optionally_obstacles():
-    b = _buildings([((301_000, 59_900, 301_050, 59_950), float("nan"))])
-    assert obstacles_at_altitude(b, CORRIDOR, 136).n_unknown_height == 1
-    assert obstacles_at_altitude(b, CORRIDOR, 136).count == 0
-    assert obstacles_at_altitude(b, CORRIDOR, 136, options=ObstacleOptions(unknown_height="obstacle")).count == 1
+def test_unknown_heights_default_to_the_tallest_known_neighbour():
+    unknown = ((301_000, 59_900, 301_050, 59_950), float("nan"))
+    lone = _buildings([unknown])
+    # no known building within 100 m: an obstacle at every altitude (the conservative default)
+    for alt in (136, 1200):
+        obs = obstacles_at_altitude(lone, CORRIDOR, alt)
+        assert (obs.n_unknown_height, obs.n_unknown_obstacles, obs.count) == (1, 1, 1)
+    # 80 m away from a known 100 m top: as tall as it, so an obstacle at 136 m but not at 150 m
+    paired = _buildings([unknown, ((301_130, 59_900, 301_180, 59_950), 100.0)])
+    assert set(obstacles_at_altitude(paired, CORRIDOR, 136).gdf["id"]) == {"b0", "b1"}
+    obs = obstacles_at_altitude(paired, CORRIDOR, 150)
+    assert obs.count == 0 and obs.n_unknown_height == 1 and obs.n_unknown_obstacles == 0
+    # a known building 120 m away does not count: back to every altitude
+    far = _buildings([unknown, ((301_170, 59_900, 301_220, 59_950), 100.0)])
+    assert list(obstacles_at_altitude(far, CORRIDOR, 150).gdf["id"]) == ["b0"]
+    # the other rules stay selectable
+    assert obstacles_at_altitude(lone, CORRIDOR, 136, options=ObstacleOptions(unknown_height="exclude")).count == 0
+    assert obstacles_at_altitude(paired, CORRIDOR, 150, options=ObstacleOptions(unknown_height="obstacle")).count == 1
+    with pytest.raises(ValueError, match="unknown_height rule"):
+        obstacles_at_altitude(lone, CORRIDOR, 136, options=ObstacleOptions(unknown_height="guess"))
+
+
+def test_footprints_at_altitude_agree_with_obstacles():
+    paired = _buildings([((301_000, 59_900, 301_050, 59_950), float("nan")), ((301_130, 59_900, 301_180, 59_950), 100.0),
+                         ((309_000, 70_000, 309_050, 70_050), 400.0), ((302_000, 60_000, 302_050, 60_050), 50.0)])
+    fp = footprints_at_altitude(paired, 136)
+    # the whole data set, not only the corridor: b2 is far from it; b3 (50 + 50 < 136) is no obstacle
+    assert fp.ids == ("b0", "b1", "b2") and len(fp) == 3
+    assert (fp.n_unknown_height, fp.n_unknown_obstacles, fp.lateral_buffer_m) == (1, 1, 25.0)
+    assert fp.top_amsl_m[0] == 100.0                       # the unknown one, as tall as its neighbour
+    raw = paired.to_crs(PLANAR_CRS).geometry.iloc[2]
+    assert fp.geometries[2].equals_exact(raw, 1e-6)        # raw footprints, not buffered
+    assert set(obstacles_at_altitude(paired, CORRIDOR, 136).gdf["id"]) <= set(fp.ids)
+    assert footprints_at_altitude(paired, 150).ids == ("b2",)
+    # near(): buffered footprint within reach of a geometry
+    assert list(fp.near(shapely.Point(309_025, 70_075), 1.0)) == [2]
+    assert list(fp.near(shapely.Point(309_025, 70_080), 1.0)) == []
 
 
 def test_altitude_is_checked():
@@ -103,3 +135,11 @@ def test_origin_inside_an_obstacle_is_rejected(buildings):
 def test_point_outside_coverage_is_rejected(buildings):
     with pytest.raises(PlanningError, match="outside the building data's coverage"):
         prepare(Scenario(40.50, -74.20, 136.0, 15.0), buildings)
+
+
+@pytest.mark.realdata
+def test_real_file_heights_are_all_known(buildings):
+    # the development file has no building of unknown height: the default rule changes nothing there
+    fp = footprints_at_altitude(buildings, 136)
+    assert fp.n_unknown_height == 0 and fp.n_unknown_obstacles == 0
+    assert len(fp) == int((buildings["top_amsl_m"] + 50 > 136).sum())

@@ -14,7 +14,17 @@ from uamlit.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygon
                         solve_d_ocp, solve_gcs_ocp, time_parametrise)
 from uamlit.params import Transcription, Wind
 from uamlit.regions import Region
-from uamlit.verify import verify
+from uamlit.geo import true_wind
+from uamlit.obstacles import FootprintSet
+from uamlit.verify import verify as _verify_true
+
+
+def verify(traj, obstacles, vehicle, limits, wind_grid):
+    """Verification of a test trajectory: the problems here are posed in grid axes (their wind is a grid
+    wind) and their obstacles are already the buffered planforms (so a zero lateral buffer)."""
+    c = traj.cruise_xy()
+    return _verify_true(traj, FootprintSet.from_polygons(obstacles, lateral_buffer_m=0.0), vehicle, limits,
+                        true_wind(wind_grid, c[0], c[-1]))
 
 _E, _N = (float(v) for v in to_planar(40.70, -73.95))   # somewhere in Brooklyn, EPSG:32118
 
@@ -116,7 +126,7 @@ def test_real_scale_straight_run() -> None:
     euler = solve_gcs_ocp(prob, [reg], path, 20, OcpOptions(scheme="euler"))
     assert euler.ok
     ve = verify(euler.trajectory, [], prob.vehicle, prob.limits, prob.wind)
-    assert not ve.passed and ve.max_drift_planar_m > 1000
+    assert not ve.passed and ve.integration_drift_m > 1000
     # N_cr = 40 resolves the low-speed turn out of the into-wind hover well enough to verify.
     r = solve_gcs_ocp(prob, [reg], path, 40)
     assert r.ok
@@ -200,8 +210,8 @@ def test_run_gcs_ocp_keeps_best_candidate(two_candidates) -> None:
     assert r.flight_time_s == pytest.approx(min(times.values()))
     assert r.best_label == min(times, key=times.get)
     df = r.trajectory.to_dataframe()
-    assert list(df.columns[:16]) == ["t_s", "phase", "east_m", "north_m", "alt_m", "lat", "lon", "heading_deg",
-                                     "airspeed_h_ms", "airspeed_v_ms", "ground_speed_ms", "pitch_deg", "roll_deg",
+    assert list(df.columns[:17]) == ["t_s", "phase", "east_m", "north_m", "alt_m", "lat", "lon", "heading_deg",
+                                     "heading_true_deg", "airspeed_h_ms", "airspeed_v_ms", "ground_speed_ms", "pitch_deg", "roll_deg",
                                      "thrust_N", "power_kW", "energy_MJ"]
     assert set(df["phase"]) == {"ascent", "cruise", "descent"}
 

@@ -124,6 +124,16 @@ class _ProblemLike(Protocol):
     wind: Wind
 
 
+def vertical_phase_bounds_s(origin_elevation_m: float, destination_elevation_m: float, cruise_altitude_m: float,
+                            limits: Limits | None = None) -> tuple[float, float]:
+    """Least ascent and descent times, s: rest to rest over the height difference with ``V_v,max`` and
+    ``a_max`` (see the module docstring)."""
+    limits = limits or Limits()
+    vv, a = limits.max_vertical_speed_ms, limits.max_accel_ms2
+    return (rest_to_rest_time_s(abs(cruise_altitude_m - origin_elevation_m), vv, a),
+            rest_to_rest_time_s(abs(cruise_altitude_m - destination_elevation_m), vv, a))
+
+
 def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destination_elevation_m: float,
                       cruise_altitude_m: float, vehicle: Vehicle | None = None, limits: Limits | None = None,
                       wind: Wind | None = None, displacement_m: tuple[float, float] | None = None) -> LowerBound:
@@ -133,9 +143,7 @@ def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destinati
     vehicle = vehicle or Vehicle()
     limits = limits or Limits()
     wind = wind or Wind()
-    vv, a = limits.max_vertical_speed_ms, limits.max_accel_ms2
-    up = rest_to_rest_time_s(abs(cruise_altitude_m - origin_elevation_m), vv, a)
-    down = rest_to_rest_time_s(abs(cruise_altitude_m - destination_elevation_m), vv, a)
+    up, down = vertical_phase_bounds_s(origin_elevation_m, destination_elevation_m, cruise_altitude_m, limits)
     a_h = max_horizontal_accel_ms2(vehicle, limits)
     v_g = limits.max_horizontal_speed_ms + wind.speed_ms
     by_path = rest_to_rest_time_s(path_length_m, v_g, a_h)

@@ -2,7 +2,7 @@
 
 Exit codes: 0 success; 2 bad input (unparsable or out-of-range arguments, unusable data, a point inside
 an obstacle); 3 the solver did not converge (``dnc``); 4 a trajectory failed verification; 5 a download
-or other external failure. On any error nothing is written to ``--out``.
+or other external failure; 6 a solve was stopped by the wall-time safety net (``timeout``). On any error nothing is written to ``--out``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-EXIT_OK, EXIT_INPUT, EXIT_DNC, EXIT_VERIFY, EXIT_EXTERNAL = 0, 2, 3, 4, 5
+EXIT_OK, EXIT_INPUT, EXIT_DNC, EXIT_VERIFY, EXIT_EXTERNAL, EXIT_TIMEOUT = 0, 2, 3, 4, 5, 6
 
 
 class CliError(Exception):
@@ -72,8 +72,11 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--candidates", type=int, default=d.n_candidates, metavar="K",
                    help="candidate polygon sequences kept (default %(default)s)")
     p.add_argument("--seed", type=int, default=d.seed, metavar="N", help="seed of the randomized rounding")
+    p.add_argument("--max-iter", type=int, default=d.max_iterations, metavar="N",
+                   help="IPOPT iteration limit of one solve: the deterministic budget (default %(default)s)")
     p.add_argument("--max-solve-wall-s", type=float, default=d.max_solve_wall_s, metavar="S",
-                   help="wall-time budget of one IPOPT solve, s (default %(default)s)")
+                   help="wall-time safety net of one IPOPT solve, s; a solve stopped by it is 'timeout' "
+                        "(default %(default)s)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -179,14 +182,16 @@ def _config_from_args(args: argparse.Namespace):
 
     if getattr(args, "candidates", 1) < 1:
         raise CliError("--candidates must be at least 1")
+    if not args.max_iter >= 1:
+        raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
     if not args.max_solve_wall_s > 0:
         raise CliError(f"--max-solve-wall-s must be positive, got {args.max_solve_wall_s:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
     return PlanConfig(params=params, n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
-                      max_solve_wall_s=args.max_solve_wall_s)
+                      max_iterations=args.max_iter, max_solve_wall_s=args.max_solve_wall_s)
 
 
-EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "failed_verification": EXIT_VERIFY}
+EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "timeout": EXIT_TIMEOUT, "failed_verification": EXIT_VERIFY}
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

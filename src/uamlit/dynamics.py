@@ -286,3 +286,30 @@ def hover_thrust_n(vehicle: Vehicle, wind: Wind, vv: float = 0.0) -> tuple[float
     fz = vehicle.weight_n + float(drag_vertical(vl, vv, vehicle))
     fx = float(drag_horizontal(vl, vv, vehicle))
     return math.hypot(fx, fz), math.atan2(fx, fz)
+
+
+# --------------------------------------------------------------------------------------------------
+# Latitude/longitude on the ellipsoid (verification)
+# --------------------------------------------------------------------------------------------------
+#: GRS80 (NAD83, the datum of EPSG:32118; WGS84 differs in the 10th digit of f): semi-major axis (m) and
+#: first eccentricity squared.
+GRS80_A_M = 6378137.0
+GRS80_E2 = (lambda f: f * (2.0 - f))(1.0 / 298.257222101)
+
+
+def radii_of_curvature(lat_rad: Any, a_m: float = GRS80_A_M, e2: float = GRS80_E2) -> tuple[Any, Any]:
+    """Meridional ``M = a (1 - e^2) / (1 - e^2 sin^2 lat)^(3/2)`` and prime-vertical
+    ``N = a / (1 - e^2 sin^2 lat)^(1/2)`` radii of curvature of the ellipsoid, m."""
+    m = _ns(lat_rad)
+    w2 = 1.0 - e2 * m.sin(lat_rad) ** 2
+    n = a_m / m.sqrt(w2)
+    return n * (1.0 - e2) / w2, n
+
+
+def latlon_rates_ellipsoid(lat_rad: Any, east_ms: Any, north_ms: Any, alt_m: Any,
+                           a_m: float = GRS80_A_M, e2: float = GRS80_E2) -> tuple[Any, Any]:
+    """``(dlat/dt, dlon/dt)`` in rad/s of a ground velocity given in *true* east/north components (m/s)
+    at ellipsoidal height ``alt_m``: ``north / (M + h)`` and ``east / ((N + h) cos(lat))``. This is the
+    paper's Eq. 8 with the ellipsoid's radii of curvature in place of the sphere's ``R_e``."""
+    m_r, n_r = radii_of_curvature(lat_rad, a_m, e2)
+    return north_ms / (m_r + alt_m), east_ms / ((n_r + alt_m) * _ns(lat_rad).cos(lat_rad))

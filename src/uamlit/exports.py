@@ -2,7 +2,9 @@
 
 All take the trajectory table of :meth:`uamlit.ocp.Trajectory.to_dataframe` (one row per node with at
 least ``t_s``, ``phase``, ``lat``, ``lon``, ``alt_m``) and a departure time (UTC) that becomes the epoch.
-Altitudes are metres above mean sea level.
+Altitudes are metres above mean sea level. Headings are written from *true* north (``heading_true_deg``,
+the grid heading of the OCP plus the meridian convergence of EPSG:32118, see
+:func:`with_true_heading`): the CSV column, and the KML track's ``gx:angles``.
 """
 
 from __future__ import annotations
@@ -21,6 +23,24 @@ _GX_NS = "http://www.google.com/kml/ext/2.2"
 
 def _iso(t: dt.datetime) -> str:
     return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+
+
+def with_true_heading(df: pd.DataFrame) -> pd.DataFrame:
+    """The table with a ``heading_true_deg`` column (degrees from true north, in [0, 360)) right after
+    ``heading_deg`` (the grid heading): kept if present, else computed from ``heading_deg`` and
+    ``east_m``/``north_m`` (or ``lat``/``lon``) with :func:`uamlit.geo.grid_to_true_heading_deg`. A table
+    without ``heading_deg`` is returned unchanged."""
+    if "heading_true_deg" in df.columns or "heading_deg" not in df.columns:
+        return df
+    from uamlit.geo import grid_to_true_heading_deg, meridian_convergence_deg
+
+    if {"east_m", "north_m"} <= set(df.columns):
+        true = grid_to_true_heading_deg(df["heading_deg"], df["east_m"], df["north_m"])
+    else:
+        true = (df["heading_deg"].to_numpy(float) + meridian_convergence_deg(df["lat"], df["lon"])) % 360.0
+    out = df.copy()
+    out.insert(list(df.columns).index("heading_deg") + 1, "heading_true_deg", true)
+    return out
 
 
 def _check(df: pd.DataFrame) -> None:
@@ -58,6 +78,13 @@ def trajectory_czml(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPARTURE
     for r in df.itertuples():
         samples += [float(r.t_s), float(r.lon), float(r.lat), float(r.alt_m)]
     interval = TimeInterval(start=departure, end=t_end)
+    df = with_true_heading(df)
+    extra = {}
+    if "heading_true_deg" in df.columns:
+        # a sampled custom property (Cesium reads it as a SampledProperty): the heading from true north
+        extra["properties"] = {"heading_true_deg": {
+            "epoch": _iso(departure),
+            "number": [v for r in df.itertuples() for v in (float(r.t_s), round(float(r.heading_true_deg), 6))]}}
     doc = Document(packets=[
         Packet(id="document", name=name, version="1.0",
                clock=Clock(interval=interval, currentTime=departure, multiplier=10)),
@@ -67,6 +94,7 @@ def trajectory_czml(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPARTURE
             point=Point(pixelSize=10, color=Color(rgba=[255, 140, 0, 255])),
             path=Path(width=3, leadTime=0, trailTime=float(df["t_s"].iloc[-1]) + 1.0,
                       material=PolylineMaterial(solidColor=SolidColorMaterial(color=Color(rgba=[255, 140, 0, 255])))),
+            **extra,
         ),
     ])
     return doc.dumps()
@@ -100,4 +128,8 @@ def trajectory_kml(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPARTURE,
         ET.SubElement(track, k("when")).text = _iso(departure + dt.timedelta(seconds=float(r.t_s)))
     for r in df.itertuples():
         ET.SubElement(track, f"{{{_GX_NS}}}coord").text = f"{r.lon:.8f} {r.lat:.8f} {r.alt_m:.3f}"
+    df = with_true_heading(df)
+    if "heading_true_deg" in df.columns:          # heading from true north, as Google Earth expects
+        for h in df["heading_true_deg"]:
+            ET.SubElement(track, f"{{{_GX_NS}}}angles").text = f"{float(h):.4f} 0 0"
     return ET.tostring(root, encoding="unicode", xml_declaration=True)

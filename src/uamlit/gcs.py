@@ -139,6 +139,7 @@ import scipy.sparse as sp
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from uamlit.freespace import format_xy
 from uamlit.params import Limits, Wind
 from uamlit.regions import Region
 
@@ -486,9 +487,9 @@ def build_graph(
     in_start = np.array([bool(r.contains(start, options.contain_tol_m)) for r in regions])
     in_goal = np.array([bool(r.contains(goal, options.contain_tol_m)) for r in regions])
     if not in_start.any():
-        raise ValueError(f"no region contains the start {tuple(start)}")
+        raise ValueError(f"no region contains the start {format_xy(start)} (EPSG:32118 m)")
     if not in_goal.any():
-        raise ValueError(f"no region contains the goal {tuple(goal)}")
+        raise ValueError(f"no region contains the goal {format_xy(goal)} (EPSG:32118 m)")
 
     tree = shapely.STRtree(polys)
     a, b = tree.query(polys, predicate="intersects")
@@ -525,7 +526,7 @@ def build_graph(
     direction = np.where(dist[:, None] >= 1.0, vec / np.maximum(dist, 1e-12)[:, None], fallback)
     vg = ground_speed(direction, w, vmax)
     weight = np.where(edges[:, 0] == n, 0.0, dist / vg)
-    _check_connected(edges, n)
+    _check_connected(edges, n, start, goal, options.overlap_tol_m2)
     return GcsGraph(tuple(regions), start, goal, edges, overlap, direction, vg, weight, centroids,
                     tuple(int(i) for i in s_idx), tuple(int(i) for i in g_idx), (float(w[0]), float(w[1])),
                     float(vmax), pruned)
@@ -540,12 +541,14 @@ def _connected(edges: NDArray[np.int64], n: int) -> bool:
     return bool(np.any(reach == n + 1))
 
 
-def _check_connected(edges: NDArray[np.int64], n: int) -> None:
+def _check_connected(edges: NDArray[np.int64], n: int, start: NDArray[np.float64], goal: NDArray[np.float64],
+                     overlap_m2: float) -> None:
     """Raise ``ValueError`` when no chain of overlapping regions joins the start to the goal (then the
-    relaxation is infeasible; typically the start or the goal is enclosed by obstacles)."""
+    relaxation is infeasible). Says nothing about the free space itself: the regions may miss a passage
+    (:func:`uamlit.pipeline.decompose_regions` seeds along the free space and diagnoses it)."""
     if not _connected(edges, n):
-        raise ValueError("no chain of overlapping regions joins the start to the goal "
-                         "(the free space is disconnected between them at this altitude)")
+        raise ValueError(f"no chain of overlapping regions (overlaps above {overlap_m2:g} m²) joins the start "
+                         f"{format_xy(start)} to the goal {format_xy(goal)} (EPSG:32118 m)")
 
 
 # ----------------------------------------------------------------------------------------------------

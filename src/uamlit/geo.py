@@ -230,3 +230,13 @@ def grid_wind(wind: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike) -> "Wind":
     lat, lon = reference_point(start_xy, goal_xy)
     e, n = true_to_grid_components(wind.east_ms, wind.north_ms, meridian_convergence_deg(lat, lon))
     return Wind(float(e), float(n))
+
+
+def true_wind(wind_grid: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike) -> "Wind":
+    """The inverse of :func:`grid_wind`: a wind given in grid axes turned back into true east/north
+    components (rotation by +gamma at :func:`reference_point`)."""
+    from uamlit.params import Wind
+
+    lat, lon = reference_point(start_xy, goal_xy)
+    e, n = true_to_grid_components(wind_grid.east_ms, wind_grid.north_ms, -meridian_convergence_deg(lat, lon))
+    return Wind(float(e), float(n))

@@ -59,15 +59,34 @@ optimum wherever the seed is (even on an edge). Intermediate IRIS iterations use
 (:func:`mvie_refine`). :func:`mvie_cvxpy` (CVXPY + Clarabel) is the reference the tests compare against
 (areas agree to 1e-4 relative).
 
-**Decomposing a corridor** (:func:`decompose`). Seeds are visited in the order of
-:meth:`uamlit.geo.CorridorGeometry.seed_grid` (centre line first). A seed inside or on an obstacle, or
-inside a region already grown, is skipped. Afterwards a region is discarded if all its vertices lie in
+**Decomposing a corridor** (:func:`decompose`). *Priority seeds* (the pipeline passes the start and
+the goal of cruise) are grown first, then the seeds of :meth:`uamlit.geo.CorridorGeometry.seed_grid`
+(centre line first). A seed inside or on an obstacle, or inside a region already grown, is skipped.
+Because IRIS keeps its seed, every free priority seed lies in a region, however close it is to an
+obstacle (the first separating lines are tangent to level sets of the initial disc centred at the seed,
+so the seed is on their near side). Afterwards a region is discarded if all its vertices lie in
 another region (within ``containment_tol_m``) or if it is a near-duplicate of a region kept earlier:
-``area(P xor Q) <= duplicate_tol * max(area P, area Q)``. When the coverage ``area(union of regions) /
-area(corridor minus obstacles)`` is below ``target_coverage``, a gap-filling pass adds seeds at the
-centres of the maximum inscribed circles of the largest uncovered free components and grows regions
-from them (rounds of ``gap_seeds_per_round`` seeds, at most ``max_gap_rounds`` rounds). Everything is
-deterministic.
+``area(P xor Q) <= duplicate_tol * max(area P, area Q)``; a priority seed's region is kept whenever no
+other kept region holds the seed. When the coverage ``area(union of regions) / area(corridor minus
+obstacles)`` is below ``target_coverage``, a gap-filling pass adds seeds at the centres of the maximum
+inscribed circles of the largest uncovered free components and grows regions from them (rounds of
+``gap_seeds_per_round`` seeds, at most ``max_gap_rounds`` rounds).
+
+*Joining the start to the goal.* Grid seeds every 141 m can miss a passage between towers narrower
+than the grid, and a pocket around an endpoint may touch the rest only through thin overlaps. So when
+the kept regions' overlap graph (regions joined when they overlap by more than ``connect_overlap_m2``,
+1 m² as in :mod:`uamlit.gcs`) does not join the first and the last priority seed, a path between them
+through the free space is sampled every ``connect_step_m`` (20 m) and regions are grown from every
+sample no region holds and from the midpoint of every pair of consecutive samples whose regions lie in
+different components. The path is :func:`uamlit.freespace.channel_path`: the shortest route through
+the constrained Delaunay triangles of the free part holding both endpoints, via the triangles'
+centroids and the midpoints of their shared edges. It lies in the free space and keeps to the middle of
+narrow passages (good IRIS seeds); the exact shortest path (:func:`uamlit.visibility.shortest_path`)
+hugs obstacle corners, so its points cannot be seeds, and took 8-90 s on Manhattan corridors (a lazy
+visibility graph over thousands of buffer vertices) against ~50 ms for the triangulation. This repeats with half the spacing (at most ``max_connect_rounds`` rounds) until
+the graph joins them or the path's samples give nothing new. If no path exists the polygonal free space
+itself is disconnected; :mod:`uamlit.freespace` says why. Nothing of this runs when the grid regions
+already join the endpoints, so the common case costs one overlap test. Everything is deterministic.
 """
 
 from __future__ import annotations
@@ -83,6 +102,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dposv
 
+from uamlit.freespace import channel_path, format_xy
 from uamlit.geo import CorridorGeometry
 from uamlit.params import CorridorOptions
 from uamlit.regions import Region, load_regions, save_regions
@@ -100,6 +120,7 @@ __all__ = [
     "halfspace_polygon",
     "grow_region",
     "decompose",
+    "endpoints_joined",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -149,6 +170,16 @@ class IrisOptions:
     gap_seeds_per_round: int = 12
     #: Uncovered components smaller than this are not seeded, m^2.
     min_gap_area_m2: float = 50.0
+    #: When ``decompose`` gets two or more ``priority_seeds``, make the regions' overlap graph join the
+    #: first and the last of them (the start and the goal) by seeding along the exact shortest path.
+    connect_priority_seeds: bool = True
+    #: Two regions overlap (are joined) when their intersection exceeds this, m^2 (as
+    #: :attr:`uamlit.gcs.GcsOptions.overlap_tol_m2`).
+    connect_overlap_m2: float = 1.0
+    #: Rounds of seeding along the shortest path at most (the sample spacing halves every round).
+    max_connect_rounds: int = 5
+    #: Sample spacing along the shortest path in the first connecting round, m.
+    connect_step_m: float = 20.0
 
     def __post_init__(self) -> None:
         if not (0 < self.termination_threshold < 1):
@@ -851,7 +882,7 @@ def grow_region(
     CA = CA / norms[:, None]
     Cb = np.asarray(corridor_b, float) / norms - CA @ origin
     if np.any(CA @ s_loc > Cb + 1e-9):
-        raise ValueError(f"seed {seed.tolist()} is outside the corridor")
+        raise ValueError(f"seed {format_xy(seed)} is outside the corridor")
     C = options.initial_radius_m * np.eye(2)
     d = s_loc.copy()
     area = math.pi * float(np.linalg.det(C))
@@ -861,13 +892,13 @@ def grow_region(
         PA, PB, inside = _separating_planes(pcs, C, d, CA, Cb)
         if inside:
             if it == 0:
-                raise ValueError(f"seed {seed.tolist()} is inside or on an obstacle")
+                raise ValueError(f"seed {format_xy(seed)} is inside or on an obstacle")
             break
         A = np.vstack([CA, PA])
         b = np.concatenate([Cb, PB])
         if np.any(A @ s_loc > b + 1e-9):
             if it == 0:
-                raise ValueError(f"seed {seed.tolist()} is on an obstacle boundary")
+                raise ValueError(f"seed {format_xy(seed)} is on an obstacle boundary")
             break  # the new polygon lost the seed: keep the previous one
         res = mvie(A, b, C0=C if it else None, d0=d, tol=max(options.mvie_iteration_tol, options.mvie_tol),
                    max_newton=options.mvie_max_newton)
@@ -922,6 +953,14 @@ class Decomposition:
     filtering_s: float
     #: Growth time of each kept region, seconds (aligned with ``regions``).
     region_times_s: tuple[float, ...] = field(repr=False)
+    #: Priority seeds (start, goal, ...) grown into a region before the grid.
+    priority_seeds: int = 0
+    #: Seeds added along the exact shortest path to join the start to the goal.
+    path_seeds: int = 0
+    #: Whether the kept regions' overlap graph joins the first and last priority seed (``None``: not
+    #: asked, fewer than two priority seeds or ``connect_priority_seeds`` off).
+    endpoints_connected: bool | None = None
+    connect_s: float = 0.0
 
     @property
     def coverage(self) -> float:
@@ -934,17 +973,18 @@ class Decomposition:
 
     @property
     def total_s(self) -> float:
-        return self.prep_s + self.growth_s + self.gap_fill_s + self.filtering_s
+        return self.prep_s + self.growth_s + self.gap_fill_s + self.filtering_s + self.connect_s
 
     @property
     def timings(self) -> dict[str, float]:
         return {"prep": self.prep_s, "growth": self.growth_s, "gap_fill": self.gap_fill_s,
-                "filtering": self.filtering_s, "total": self.total_s}
+                "filtering": self.filtering_s, "connect": self.connect_s, "total": self.total_s}
 
     def summary(self) -> str:
         return (f"{len(self.regions)} regions from {self.seeds_used} seeds "
                 f"({self.seeds_tried} grid seeds, {self.seeds_in_obstacle} in obstacles, "
                 f"{self.seeds_covered} already covered, {self.gap_seeds} gap seeds, "
+                f"{self.priority_seeds} priority and {self.path_seeds} path seeds, "
                 f"{self.regions_discarded} discarded); coverage {100 * self.coverage:.2f} % "
                 f"in {self.total_s:.2f} s")
 
@@ -971,9 +1011,11 @@ class Decomposition:
         c = meta["corridor"]
         corridor = CorridorGeometry(tuple(c["start"]), tuple(c["goal"]), float(c["half_width_m"]),
                                     float(c["end_margin_m"]))
-        kw = {f.name: meta[f.name] for f in fields(cls)
-              if f.name not in ("regions", "corridor", "options", "region_times_s")}
-        return cls(tuple(regions), corridor, IrisOptions(**meta["options"]), region_times_s=tuple(
+        kw = {f.name: meta[f.name] for f in fields(cls)  # files of older versions lack the newer fields
+              if f.name not in ("regions", "corridor", "options", "region_times_s") and f.name in meta}
+        known = {f.name for f in fields(IrisOptions)}
+        options = IrisOptions(**{k: v for k, v in meta["options"].items() if k in known})
+        return cls(tuple(regions), corridor, options, region_times_s=tuple(
             meta["region_times_s"]), **kw)
 
 
@@ -1028,16 +1070,77 @@ def _filter_regions(regions: list[Region], options: IrisOptions) -> list[int]:
     return kept
 
 
+def _overlap_labels(regions: Sequence[Region], overlap_m2: float) -> NDArray[np.int64]:
+    """Connected-component label of every region in the graph joining regions that overlap by more
+    than ``overlap_m2``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(regions)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    polys = np.array([r.polygon for r in regions], dtype=object)
+    a, b = shapely.STRtree(polys).query(polys, predicate="intersects")
+    a, b = a[a < b], b[a < b]
+    if len(a):
+        ok = shapely.area(shapely.intersection(polys[a], polys[b])) > overlap_m2
+        a, b = a[ok], b[ok]
+    adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    return connected_components(adj, directed=False)[1].astype(np.int64)
+
+
+def _containing(regions: Sequence[Region], pts: FloatArray, tol: float = 1e-6) -> NDArray[np.bool_]:
+    """``(n_points, n_regions)``: whether each point lies in each region (``A x <= b + tol``)."""
+    if not regions:
+        return np.zeros((len(pts), 0), bool)
+    return np.stack([_covers(r, pts, tol) for r in regions], axis=1)
+
+
+def endpoints_joined(regions: Sequence[Region], a: ArrayLike, b: ArrayLike, overlap_m2: float = 1.0,
+                     contain_tol_m: float = 1e-6) -> bool:
+    """Whether a chain of regions, consecutive ones overlapping by more than ``overlap_m2``, leads from a
+    region holding ``a`` to one holding ``b`` (the connectivity :func:`uamlit.gcs.build_graph` needs)."""
+    ends = np.asarray([a, b], float).reshape(2, 2)
+    inside = _containing(regions, ends, contain_tol_m)
+    labels = _overlap_labels(regions, overlap_m2)
+    return bool(set(labels[inside[0]]) & set(labels[inside[1]]))
+
+
+def _polyline_samples(path: FloatArray, step: float) -> FloatArray:
+    """Points along a polyline, its vertices included, consecutive ones at most ``step`` apart."""
+    out = [path[:1]]
+    for p, q in zip(path[:-1], path[1:]):
+        k = max(1, math.ceil(float(np.hypot(*(q - p))) / step))
+        out.append(p + np.linspace(0.0, 1.0, k + 1)[1:, None] * (q - p))
+    return np.concatenate(out)
+
+
+def _connect_seeds(regions: Sequence[Region], samples: FloatArray, overlap_m2: float) -> FloatArray:
+    """Seeds that may join the regions along a path sampled by ``samples``: every sample no region holds,
+    and the midpoint of every pair of consecutive samples whose regions lie in different components."""
+    inside = _containing(regions, samples)
+    labels = _overlap_labels(regions, overlap_m2)
+    comps = [set(labels[row]) for row in inside]
+    seeds = [samples[i] for i in range(len(samples)) if not comps[i]]
+    seeds += [0.5 * (samples[i] + samples[i + 1]) for i in range(len(samples) - 1)
+              if comps[i] and comps[i + 1] and not comps[i] & comps[i + 1]]
+    return np.asarray(seeds, float).reshape(-1, 2)
+
+
 def decompose(
     obstacles: Sequence[shapely.Polygon],
     corridor: CorridorGeometry,
     options: IrisOptions = IrisOptions(),
     seeds: ArrayLike | None = None,
+    priority_seeds: ArrayLike | None = None,
 ) -> Decomposition:
     """Cover the obstacle-free part of ``corridor`` with IRIS regions (paper Section III-A).
 
     ``obstacles`` are buffered planforms in EPSG:32118 metres (any shape; MultiPolygons are exploded).
-    ``seeds`` default to ``corridor.seed_grid(options.spacing_m)``. See the module docstring.
+    ``seeds`` default to ``corridor.seed_grid(options.spacing_m)``. ``priority_seeds`` (e.g. the start and
+    the goal) are grown first, and each free one is guaranteed to lie in a kept region; with two or more
+    of them and ``options.connect_priority_seeds`` the first and the last are joined through the exact
+    shortest path when the free space allows. See the module docstring.
     """
     t0 = time.perf_counter()
     polys = [p for g in obstacles for p in shapely.get_parts(g) if not p.is_empty]
@@ -1054,34 +1157,51 @@ def decompose(
     obst_union = shapely.union_all(polys) if polys else shapely.Polygon()
     free = rect.difference(obst_union)
     free_area = float(free.area)
-    seed_xy = (corridor.seed_grid(options.spacing_m) if seeds is None
+    prio_xy = (np.zeros((0, 2)) if priority_seeds is None else np.asarray(priority_seeds, float).reshape(-1, 2))
+    grid_xy = (corridor.seed_grid(options.spacing_m) if seeds is None
                else np.asarray(seeds, float).reshape(-1, 2))
-    pts = shapely.points(seed_xy)
-    in_obst = np.zeros(len(seed_xy), bool)
-    if polys:
-        hit = obst_tree.query(pts, predicate="intersects")
-        in_obst[np.unique(hit[0])] = True
-    in_obst |= ~shapely.covers(rect, pts)
+    seed_xy = np.concatenate([prio_xy, grid_xy])
+    n_prio = len(prio_xy)
+
+    def usable(xy: FloatArray) -> NDArray[np.bool_]:
+        """Whether seeds are in the corridor and touch no obstacle (shapely's test)."""
+        pts = shapely.points(xy)
+        ok = shapely.covers(rect, pts)
+        if polys:
+            ok[np.unique(obst_tree.query(pts, predicate="intersects")[0])] = False
+        return ok
+
+    in_obst = ~usable(seed_xy)
     t1 = time.perf_counter()
 
     regions: list[Region] = []
     times: list[float] = []
+
+    def grow(xy: FloatArray) -> Region | None:
+        ts = time.perf_counter()
+        try:
+            reg = grow_region(xy, pieces, CA, Cb, options, region_id=len(regions))
+        except ValueError:  # touches an obstacle within rounding (shapely saw it just outside)
+            return None
+        times.append(time.perf_counter() - ts)
+        regions.append(reg)
+        return reg
+
     covered = np.zeros(len(seed_xy), bool)
     n_covered = 0
+    prio_region: dict[int, int] = {}  # priority seed -> index of the region grown from it
     for k in range(len(seed_xy)):
         if in_obst[k]:
             continue
         if covered[k]:
-            n_covered += 1
+            n_covered += k >= n_prio
             continue
-        ts = time.perf_counter()
-        try:
-            reg = grow_region(seed_xy[k], pieces, CA, Cb, options, region_id=len(regions))
-        except ValueError:  # touches an obstacle within rounding (shapely saw it just outside)
+        reg = grow(seed_xy[k])
+        if reg is None:
             in_obst[k] = True
             continue
-        times.append(time.perf_counter() - ts)
-        regions.append(reg)
+        if k < n_prio:
+            prio_region[k] = len(regions) - 1
         rest = slice(k + 1, None)
         covered[rest] |= _covers(reg, seed_xy[rest])
     t2 = time.perf_counter()
@@ -1105,18 +1225,11 @@ def decompose(
                 xy = np.asarray(circle.coords[0], float)
                 if not g.contains(shapely.Point(xy)):
                     xy = np.asarray(g.representative_point().coords[0], float)
-                p = shapely.Point(xy)
-                if len(obst_tree.query(p, predicate="intersects")) or not rect.covers(p):
+                if not usable(xy[None])[0] or any(_covers(r, xy[None])[0] for r in regions):
                     continue
-                if any(_covers(r, xy[None])[0] for r in regions):
+                reg = grow(xy)
+                if reg is None:
                     continue
-                ts = time.perf_counter()
-                try:
-                    reg = grow_region(xy, pieces, CA, Cb, options, region_id=len(regions))
-                except ValueError:
-                    continue
-                times.append(time.perf_counter() - ts)
-                regions.append(reg)
                 new_regions.append(reg.polygon)
                 n_gap += 1
             if not new_regions:
@@ -1124,18 +1237,58 @@ def decompose(
             union = shapely.union_all([union, *new_regions])
     t3 = time.perf_counter()
 
-    kept = _filter_regions(regions, options)
+    def kept_regions() -> list[int]:
+        """The filtered regions, plus any priority seed's own region when no kept region holds the
+        seed (a near-duplicate may be dropped in favour of one that misses it)."""
+        kept = _filter_regions(regions, options)
+        for k, j in prio_region.items():
+            if not any(_covers(regions[i], seed_xy[k:k + 1])[0] for i in kept):
+                kept.append(j)
+        return sorted(kept)
+
+    kept = kept_regions()
+    t4 = time.perf_counter()
+
+    # joining the start to the goal: seed along the exact shortest path through the free space
+    joined: bool | None = None
+    n_path = 0
+    if options.connect_priority_seeds and n_prio >= 2:
+        a, b = prio_xy[0], prio_xy[-1]
+        joined = endpoints_joined([regions[i] for i in kept], a, b, options.connect_overlap_m2)
+        path = None
+        if not joined and not in_obst[0] and not in_obst[n_prio - 1]:
+            path = channel_path(free, a, b)  # None: the polygonal free space does not join them
+        step = options.connect_step_m
+        for _ in range(options.max_connect_rounds if path is not None else 0):
+            if joined:
+                break
+            cand = _connect_seeds([regions[i] for i in kept], _polyline_samples(path, step),
+                                  options.connect_overlap_m2)
+            cand = cand[usable(cand)] if len(cand) else cand
+            grown_now = 0
+            for xy in cand:
+                if any(_covers(regions[i], xy[None])[0] for i in range(len(regions) - grown_now, len(regions))):
+                    continue  # held by a region grown in this round
+                grown_now += grow(xy) is not None
+            n_path += grown_now
+            step /= 2
+            if grown_now == 0:
+                continue
+            kept = kept_regions()
+            joined = endpoints_joined([regions[i] for i in kept], a, b, options.connect_overlap_m2)
+    t5 = time.perf_counter() if joined is not None else t4
+
     final = [Region(i, r.A, r.b, r.seed, r.C, r.d, r.iterations, r.vertices)
              for i, r in enumerate(regions[k] for k in kept)]
-    if len(kept) != len(regions):
-        union = shapely.union_all([r.polygon for r in final]) if final else shapely.Polygon()
+    union = shapely.union_all([r.polygon for r in final]) if final else shapely.Polygon()
     covered_area = float(union.intersection(rect).area)
-    t4 = time.perf_counter()
+    t6 = time.perf_counter()
     return Decomposition(
         regions=tuple(final), corridor=corridor, options=options, n_obstacles=len(polys),
-        n_pieces=pieces.n, seeds_tried=len(seed_xy), seeds_used=len(regions),
-        seeds_in_obstacle=int(in_obst.sum()), seeds_covered=n_covered, gap_seeds=n_gap,
+        n_pieces=pieces.n, seeds_tried=len(grid_xy), seeds_used=len(regions),
+        seeds_in_obstacle=int(in_obst[n_prio:].sum()), seeds_covered=n_covered, gap_seeds=n_gap,
         regions_discarded=len(regions) - len(kept), free_area_m2=free_area, covered_area_m2=covered_area,
-        prep_s=t1 - t0, growth_s=t2 - t1, gap_fill_s=t3 - t2, filtering_s=t4 - t3,
-        region_times_s=tuple(times[k] for k in kept),
+        prep_s=t1 - t0, growth_s=t2 - t1, gap_fill_s=t3 - t2, filtering_s=(t4 - t3) + (t6 - t5),
+        region_times_s=tuple(times[k] for k in kept), priority_seeds=len(prio_region), path_seeds=n_path,
+        endpoints_connected=joined, connect_s=t5 - t4,
     )

@@ -34,9 +34,14 @@ class ObstacleOptions:
 
     #: Segments per quarter circle of the lateral buffer's rounded corners.
     buffer_quad_segs: int = 4
-    #: Buildings of unknown height: ``"exclude"`` (counted and reported) or ``"obstacle"`` (treated as
-    #: taller than any cruise altitude, the conservative choice).
-    unknown_height: Literal["exclude", "obstacle"] = "exclude"
+    #: Buildings of unknown height (non-finite ``top_amsl_m``), always counted and reported:
+    #:
+    #: * ``"tallest_within_100m"`` (default, conservative): as tall as the tallest building of known
+    #:   height whose footprint lies within ``UNKNOWN_HEIGHT_RADIUS_M`` (100 m) of its own; an obstacle at
+    #:   every altitude if there is none;
+    #: * ``"obstacle"``: an obstacle at every altitude;
+    #: * ``"exclude"``: never an obstacle.
+    unknown_height: Literal["tallest_within_100m", "obstacle", "exclude"] = "tallest_within_100m"
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +54,8 @@ class ObstacleSet:
     gdf: gpd.GeoDataFrame
     #: Buildings of unknown height touching the corridor (excluded or included per the options).
     n_unknown_height: int = 0
+    #: How many of those are obstacles at this altitude under ``ObstacleOptions.unknown_height``.
+    n_unknown_obstacles: int = 0
 
     @property
     def count(self) -> int:
@@ -80,6 +87,7 @@ class ObstacleSet:
             "corridor": {"start": self.corridor.start, "goal": self.corridor.goal,
                          "half_width_m": self.corridor.half_width_m, "end_margin_m": self.corridor.end_margin_m},
             "n_unknown_height": self.n_unknown_height,
+            "n_unknown_obstacles": self.n_unknown_obstacles,
             "id": [str(i) for i in self.gdf["id"]],
             "top_amsl_m": [float(t) for t in self.gdf["top_amsl_m"]],
             "source": [str(s) for s in self.gdf["source"]],
@@ -97,7 +105,43 @@ class ObstacleSet:
             geometry=shapely.from_wkb(data["wkb"]) if data["wkb"] else [],
             crs=PLANAR_CRS,
         )
-        return cls(float(data["altitude_m"]), corridor, gdf, int(data["n_unknown_height"]))
+        return cls(float(data["altitude_m"]), corridor, gdf, int(data["n_unknown_height"]),
+                   int(data.get("n_unknown_obstacles", 0)))
+
+
+UNKNOWN_HEIGHT_RADIUS_M = 100.0
+
+
+def effective_tops(buildings: gpd.GeoDataFrame, rule: str = "tallest_within_100m",
+                   planar: np.ndarray | None = None) -> np.ndarray:
+    """The top AMSL (m) each building is treated as having: ``top_amsl_m`` where known; for the unknown
+    ones per ``rule`` (see :class:`ObstacleOptions`): the tallest known top within
+    ``UNKNOWN_HEIGHT_RADIUS_M`` (``+inf`` if none), ``+inf`` (``"obstacle"``) or ``-inf`` (``"exclude"``).
+    ``planar``: the footprints in EPSG:32118 if already at hand."""
+    top = buildings["top_amsl_m"].to_numpy(float).copy()
+    unknown = ~np.isfinite(top)
+    if not unknown.any():
+        return top
+    if rule == "exclude":
+        top[unknown] = -np.inf
+    elif rule == "obstacle":
+        top[unknown] = np.inf
+    elif rule == "tallest_within_100m":
+        geoms = planar if planar is not None else buildings.geometry.to_crs(PLANAR_CRS).values
+        geoms = np.asarray(geoms, dtype=object)
+        known = np.flatnonzero(~unknown)
+        eff = np.full(int(unknown.sum()), np.inf)
+        if known.size:
+            tree = shapely.STRtree(geoms[known])
+            q, k = tree.query(geoms[unknown], predicate="dwithin", distance=UNKNOWN_HEIGHT_RADIUS_M)
+            if q.size:
+                best = np.full(eff.size, -np.inf)
+                np.maximum.at(best, q, top[known][k])
+                eff = np.where(np.isfinite(best), best, np.inf)
+        top[unknown] = eff
+    else:
+        raise ValueError(f"unknown unknown_height rule {rule!r}: choose tallest_within_100m, obstacle or exclude")
+    return top
 
 
 def obstacles_at_altitude(
@@ -109,25 +153,25 @@ def obstacles_at_altitude(
 ) -> ObstacleSet:
     """The buffered building planforms that are obstacles for a cruise at ``altitude_m`` in ``corridor``.
 
-    ``buildings`` is the GeoDataFrame of :func:`uamlit.buildings.load_buildings` (EPSG:4326).
+    ``buildings`` is the GeoDataFrame of :func:`uamlit.buildings.load_buildings` (EPSG:4326). Buildings of
+    unknown height are treated per ``options.unknown_height`` (as :func:`footprints_at_altitude` does).
     """
     limits = limits or Limits()
     options = options or ObstacleOptions()
     limits.check_altitude(altitude_m)
-    top = buildings["top_amsl_m"].to_numpy(float)
-    unknown = ~np.isfinite(top)
-    tall = np.isfinite(top) & (top + limits.vertical_buffer_m > altitude_m)
-    if options.unknown_height == "obstacle":
-        tall |= unknown
+    unknown = ~np.isfinite(buildings["top_amsl_m"].to_numpy(float))
+    top = effective_tops(buildings, options.unknown_height)
+    tall = top + limits.vertical_buffer_m > altitude_m
     keep = tall | unknown
     sub = buildings.loc[keep, ["id", "top_amsl_m", "source", "geometry"]].to_crs(PLANAR_CRS)
+    sub_tall = tall[keep]
     rect = corridor.polygon
     near = shapely.dwithin(sub.geometry.values, rect, limits.lateral_buffer_m)
-    sub = sub[near]
+    sub, sub_tall = sub[near], sub_tall[near]
     is_unknown = ~np.isfinite(sub["top_amsl_m"].to_numpy(float))
     n_unknown = int(is_unknown.sum())
-    if options.unknown_height == "exclude":
-        sub = sub[~is_unknown]
+    n_unknown_obstacles = int((is_unknown & sub_tall).sum())
+    sub = sub[sub_tall]
     q = options.buffer_quad_segs
     distance = limits.lateral_buffer_m / math.cos(math.pi / (4 * q))
     buffered = shapely.buffer(sub.geometry.values, distance, quad_segs=q)
@@ -138,4 +182,71 @@ def obstacles_at_altitude(
         geometry=buffered[touches],
         crs=PLANAR_CRS,
     ).sort_values("top_amsl_m", ascending=False, kind="stable").reset_index(drop=True)
-    return ObstacleSet(float(altitude_m), corridor, gdf, n_unknown)
+    return ObstacleSet(float(altitude_m), corridor, gdf, n_unknown, n_unknown_obstacles)
+
+
+@dataclass(frozen=True, eq=False)
+class FootprintSet:
+    """The *raw* (unbuffered) planar footprints, EPSG:32118, of every building that is an obstacle at a
+    cruise altitude, over the whole data set (not only a corridor): what verification measures exact
+    clearances against (``shapely.distance(path, footprint) - lateral_buffer_m``)."""
+
+    altitude_m: float
+    ids: tuple[str, ...]
+    #: Raw footprints (shapely polygons), EPSG:32118.
+    geometries: np.ndarray
+    #: Top AMSL used for the obstacle test (unknown heights per ``unknown_height``; ``inf`` = every altitude).
+    top_amsl_m: np.ndarray
+    lateral_buffer_m: float
+    #: Buildings of unknown height in the data, and how many of them are obstacles at this altitude.
+    n_unknown_height: int = 0
+    n_unknown_obstacles: int = 0
+    unknown_height: str = "tallest_within_100m"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "geometries", np.asarray(self.geometries, dtype=object))
+        object.__setattr__(self, "_tree", shapely.STRtree(self.geometries))
+
+    @property
+    def tree(self) -> shapely.STRtree:
+        return self._tree  # type: ignore[attr-defined]
+
+    def __len__(self) -> int:
+        return int(self.geometries.size)
+
+    @classmethod
+    def from_polygons(cls, polygons, lateral_buffer_m: float = Limits().lateral_buffer_m,
+                      altitude_m: float = math.nan, ids=None) -> "FootprintSet":
+        """A set from raw planar footprints given directly (tests, other data)."""
+        geoms = np.asarray(list(polygons), dtype=object)
+        ids = tuple(str(i) for i in (ids if ids is not None else range(geoms.size)))
+        return cls(float(altitude_m), ids, geoms, np.full(geoms.size, np.inf), float(lateral_buffer_m))
+
+    def exact_clearance(self, geom: shapely.Geometry) -> np.ndarray:
+        """``distance(geom, footprint) - lateral_buffer_m`` for every footprint (m; < 0 inside a buffer)."""
+        return shapely.distance(geom, self.geometries) - self.lateral_buffer_m
+
+    def near(self, geom: shapely.Geometry, margin_m: float) -> np.ndarray:
+        """Indices of the footprints whose buffered planform lies within ``margin_m`` of ``geom``."""
+        return np.sort(self.tree.query(geom, predicate="dwithin", distance=self.lateral_buffer_m + margin_m))
+
+
+def footprints_at_altitude(buildings: gpd.GeoDataFrame, altitude_m: float, limits: Limits | None = None,
+                           options: ObstacleOptions | None = None) -> FootprintSet:
+    """Every building of ``buildings`` (EPSG:4326, ``top_amsl_m``) that is an obstacle at ``altitude_m``
+    (``top + L_v > h``, unknown heights per ``options.unknown_height``), as raw planar footprints."""
+    limits = limits or Limits()
+    options = options or ObstacleOptions()
+    unknown = ~np.isfinite(buildings["top_amsl_m"].to_numpy(float))
+    planar = None
+    if unknown.any() and options.unknown_height == "tallest_within_100m":
+        planar = np.asarray(buildings.geometry.to_crs(PLANAR_CRS).values, dtype=object)
+    top = effective_tops(buildings, options.unknown_height, planar)
+    tall = top + limits.vertical_buffer_m > altitude_m
+    if planar is not None:
+        geoms = planar[tall]
+    else:
+        geoms = np.asarray(buildings.geometry[tall].to_crs(PLANAR_CRS).values, dtype=object)
+    ids = tuple(str(i) for i in buildings["id"].to_numpy()[tall])
+    return FootprintSet(float(altitude_m), ids, geoms, top[tall], float(limits.lateral_buffer_m),
+                        int(unknown.sum()), int((unknown & tall).sum()), options.unknown_height)

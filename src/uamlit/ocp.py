@@ -1,8 +1,11 @@
 """The optimal control program: GCS-OCP (Section III-C) and D-OCP (Section II-D), transcribed (Section IV).
 
 **Frame.** The cruise is solved in EPSG:32118 metres (east, north), where the polygon containment of
-Eq. 28 is linear: ``east' = V_l sin(psi) + W_E``, ``north' = V_l cos(psi) + W_N``. The paper's
-latitude/longitude equations are used by :mod:`uamlit.verify` to measure the difference.
+Eq. 28 is linear: ``east' = V_l sin(psi) + W_E``, ``north' = V_l cos(psi) + W_N``, with ``psi`` the
+*grid* heading and ``W`` the wind in grid axes (the pipeline passes :func:`uamlit.geo.grid_wind`, the
+true wind turned by the meridian convergence). ``Trajectory.heading_deg`` is that grid heading;
+``to_dataframe()`` adds ``heading_true_deg``. The paper's latitude/longitude equations are used by
+:mod:`uamlit.verify` to measure the frame error.
 
 **Decision variables** (all scaled to order one: positions in km, time in units of a reference time,
 thrust in units of ``m g``, angles in units of their limits, power in units of ``P_max``):
@@ -17,14 +20,18 @@ thrust in units of ``m g``, angles in units of their limits, power in units of `
 **End blocks.** The cruise starts and ends hovering into the wind (``V_l = |W|``, ~5 m/s), so it begins
 with a turn towards the route at low airspeed, where the turn rate ``T sin(phi) / (m V_l)`` is large and
 varies like ``1 / V_l`` while the vehicle accelerates. A heading error made there persists along the
-whole route, so an open-loop re-simulation drifts by ``distance x error``: on the real 20-30 km rows a
-3-10 s interval over that turn cost 1-7 degrees, i.e. 0.4-3 km (above the 1.5 % tolerance of
-:mod:`uamlit.verify`). The end blocks (default 10 intervals of at most ``end_step_max_s = 3`` s at each
-end, *in addition to* N_cr, so that they exist however many regions share N_cr) resolve that turn and
-the acceleration to within ~0.1 degree, together with the airspeed-ratio guard (without it the
-optimiser shrank an end block to 2 s and crossed the low-speed phase in one 120 s interval: 30 degrees
-of heading error). With ``end_refinement = 0`` the cruise has exactly N_cr intervals (the paper's
-count).
+whole route, so an open-loop re-simulation drifts by ``distance x error``: 0.13 degrees over 20 km is
+45 m. The end blocks (default 30 intervals of at most ``end_step_max_s = 1`` s at each end, *in
+addition to* N_cr, so that they exist however many regions share N_cr) resolve that turn and the
+acceleration to within a metre of re-simulated drift, together with the airspeed-ratio guard (without
+it the optimiser shrank an end block to 2 s and crossed the low-speed phase in one 120 s interval: 30
+degrees of heading error). With ``end_refinement = 0`` the cruise has exactly N_cr intervals (the
+paper's count).
+
+**Vertical phases.** Each has N_as (N_de) equal intervals plus ``vertical_end_refinement`` short
+intervals at each end, each group with its own free duration, so that the ramps from rest to
+``V_v,max`` and back (a fraction of a second: thrust has no rate limit) are not spread over a whole
+9 s step; each phase then ends within 0.1 % of its rest-to-rest time bound.
 
 "Points" are the nodes (Euler, trapezoid) or the nodes and interval midpoints (Hermite-Simpson,
 separated form: states and controls at the midpoints are variables too, and every path constraint and
@@ -52,20 +59,23 @@ acceleration from hover into one long interval.
 
 **Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
 are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the
-wind because the ascent hovers in the wind, position = origin), and so are the controls ``T``,
-``theta``, ``v_i`` and ``phi = 0`` (the rate limits allow no jump in zero time). The node then
-satisfies both phases' path constraints, which forces ``dV_v/dt = 0`` there. The same holds at the
-start of descent. Boundary conditions ``h(0) = h_0``, ``h(t_F) = h_F``, ``V_v(0) = V_v(t_F) = 0``.
+wind because the ascent hovers in the wind, position = origin), and so are the pitch ``theta`` (its
+rate is limited, so it cannot jump in zero time) and ``phi = 0``. The thrust may change there (the
+paper asks continuity of the states only, and thrust has no rate limit). The same holds at the start of
+descent. Boundary conditions ``h(0) = h_0``, ``h(t_F) = h_F``, ``V_v(0) = V_v(t_F) = 0``.
 
 **Obstacles.** GCS-OCP: cruise segment ``j`` (its points, both ends included) lies in region ``j`` of
-the candidate, ``A_j x <= b_j``; a transition point is constrained by both neighbouring regions, so
-every straight piece between consecutive points lies in one convex region. D-OCP: obstacles are circles
-(:func:`circles_from_polygons`); for each cruise piece ``p -> q`` and circle ``(c, r)`` a separating
-direction ``n = (cos(beta), sin(beta))`` is a decision variable and ``n.(p - c) >= r``,
-``n.(q - c) >= r``. This is *exactly* "distance from the segment to ``c`` is at least ``r``" (Eq. 27):
-if both ends lie in the half-plane ``n.(x - c) >= r``, so does the whole segment; conversely the
-direction from ``c`` to the segment's closest point is such an ``n``. It is smooth, unlike the clipped
-projection. Distances are planar (EPSG:32118) instead of great-circle.
+the candidate, ``A_j x <= b_j - margin``; a transition point is constrained by both neighbouring
+regions. With Hermite-Simpson (``continuous_obstacles``, default) the two inner Bernstein control
+points of every interval's position cubic, ``x_k + h v_k / 3`` and ``x_{k+1} - h v_{k+1} / 3``, lie in
+the region too, so the whole continuous curve (inside the hull of its control points) does, not only
+its points. D-OCP: obstacles are circles (:func:`circles_from_polygons`); for each cruise piece (an
+interval's cubic, by its four control points) and circle ``(c, r)`` a separating direction
+``n = (cos(beta), sin(beta))`` is a decision variable and ``n.(p - c) >= r + margin`` for every control
+point ``p``: the hull, hence the curve, lies in that half-plane (Eq. 27, conservative by the hull). It
+is smooth, unlike the clipped projection. ``obstacle_margin_m`` (2 m) keeps the flown flight, which
+differs from the solved curve by the re-simulation's drift, outside the exact 25 m buffer. Distances
+are planar (EPSG:32118) instead of great-circle.
 
 **Objective.** ``min t_F = t_as + sum(cruise durations) + t_de`` (scaled by a reference time), plus a
 tiny energy term (``OcpOptions.energy_weight``). With the bounds imposed at the collocation points
@@ -109,6 +119,8 @@ SegmentDurations = Literal["free", "shared"]
 _GUESS_POWER_W = 250e3
 #: IPOPT return statuses counted as converged.
 CONVERGED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: IPOPT return statuses of a solve stopped by the wall-time safety net (machine dependent).
+TIMEOUT_STATUSES = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -170,11 +182,28 @@ class OcpOptions:
     #: first segment and as many close the last, each group with its own duration, so that the
     #: low-speed turn from the hover heading (into the wind) towards the route and the acceleration are
     #: resolved by short steps (see the module docstring). 0 disables them (exactly N_cr intervals).
-    end_refinement: int = 10
-    #: Longest interval allowed in those end blocks, s (``inf``: no limit). 10 x 3 s covers the turn and
-    #: most of the acceleration to V_l,max; longer first intervals (5-10 s) left 1-7 degrees of heading
-    #: error on the real rows.
-    end_step_max_s: float = 3.0
+    end_refinement: int = 30
+    #: Longest interval allowed in those end blocks, s (``inf``: no limit). 30 x 1 s covers the turn and
+    #: the acceleration from hover to near V_l,max. Measured on a straight 20 km run (N_cr = 40), the
+    #: planar re-simulation ends 7.5 m from the solution with 20 x 1 s, 54 m with 20 x 0.5 s (the
+    #: acceleration then spills into the long interior intervals), 0.7 m with 30 x 1 s; the earlier
+    #: 10 x 3 s left 38-58 m on the real rows (a ~0.13 degree heading error from the turn out of hover).
+    end_step_max_s: float = 1.0
+    #: Intervals added at each end of each vertical phase (on top of N_as / N_de), each end group with
+    #: its own free duration: the ramps from rest to V_v,max and back take a fraction of a second
+    #: (thrust has no rate limit), and with ten equal steps of ~9 s the cubic speed profile spent
+    #: about 4 s on each ramp (ascent 95.9 s against its 88.9 s bound on the no-obstacle row 1/163).
+    #: 0 gives the paper's N_as equal intervals.
+    vertical_end_refinement: int = 2
+    #: Cruise curve inside its regions: the Bernstein control points of each cruise interval's
+    #: Hermite cubic of position (``x_k + h v_k / 3`` and ``x_{k+1} - h v_{k+1} / 3``) satisfy the
+    #: interval's region (GCS-OCP) or clear every circle (D-OCP), so the continuous curve, not only its
+    #: points, avoids the obstacles (convex hull). Hermite-Simpson only.
+    continuous_obstacles: bool = True
+    #: Safety margin, m: the regions are shrunk by it (``A x <= b - margin``, unit normals) and the D-OCP
+    #: circles grown by it, so that the flown flight -- which differs from the solved curve by the
+    #: re-simulation's drift and IPOPT's constraint tolerance -- stays outside the exact 25 m buffer.
+    obstacle_margin_m: float = 2.0
     #: Mesh-accuracy guard: over one cruise interval (node to node) ``V_l + airspeed_ratio_offset_ms``
     #: may change by at most this factor (``inf`` disables it). The turn rate ``T sin(phi) / (m V_l)``
     #: varies like ``1 / V_l``; Simpson's rule on ``1 / V`` over an interval where V grows by a factor
@@ -217,6 +246,9 @@ class OcpOptions:
     #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
     #: shorter flight times (0.1-0.5 %).
     mu_strategy: str = "adaptive"
+    #: IPOPT iteration limit of one solve (``None``: ``Transcription.ipopt_max_iter``, the paper's 3000).
+    #: The deterministic budget: convergence never depends on the machine's speed.
+    max_iterations: int | None = None
     #: IPOPT print level.
     print_level: int = 0
     #: Extra IPOPT options as (name, value) pairs, e.g. (("mu_strategy", "adaptive"),).
@@ -332,7 +364,13 @@ class Trajectory:
     def to_dataframe(self):  # -> pandas.DataFrame
         import pandas as pd
 
-        return pd.DataFrame({c: getattr(self, c) for c in self.COLUMNS})
+        from uamlit.geo import grid_to_true_heading_deg
+
+        df = pd.DataFrame({c: getattr(self, c) for c in self.COLUMNS})
+        # heading_deg is the grid heading of EPSG:32118 (the OCP's state); readers want true north too
+        df.insert(df.columns.get_loc("heading_deg") + 1, "heading_true_deg",
+                  grid_to_true_heading_deg(self.heading_deg, self.east_m, self.north_m))
+        return df
 
 
 @dataclass(frozen=True, eq=False)
@@ -345,10 +383,13 @@ class OcpResult:
       ``trajectory`` is the accepted one with the least flight time;
     * ``"rejected"``: solves converged but ``accept`` rejected every one of them; ``trajectory`` is the
       rejected one with the least flight time (so that the caller can report why it failed);
-    * ``"dnc"``: no solve converged; ``trajectory`` is ``None`` and ``flight_time_s`` NaN.
+    * ``"dnc"``: no solve converged within its iteration limit; ``trajectory`` is ``None`` and
+      ``flight_time_s`` NaN;
+    * ``"timeout"``: no solve converged and at least one was stopped by the wall-time safety net (the
+      only status that may depend on the machine).
     """
 
-    status: Literal["ok", "rejected", "dnc"]
+    status: Literal["ok", "rejected", "dnc", "timeout"]
     flight_time_s: float
     trajectory: Trajectory | None
     records: tuple[SolveRecord, ...]
@@ -692,26 +733,62 @@ def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, option
     return dict(vl=vl, psi=psi, omega=omega, theta=theta, phi=phi, T=thrust, vi=vi, c=climb)
 
 
+def vertical_blocks(n: int, options: OcpOptions) -> tuple[int, ...]:
+    """Intervals per duration block of a vertical phase of ``n`` intervals: ``(e, n, e)`` with
+    ``e = options.vertical_end_refinement`` end intervals for each ramp, or ``(n,)``."""
+    e = max(int(options.vertical_end_refinement), 0)
+    return (e, n, e) if e else (n,)
+
+
+def block_steps(durations: ArrayLike, blocks: Sequence[int], m: int) -> NDArray[np.float64]:
+    """Point-to-point steps of a phase made of duration blocks (equal steps inside a block)."""
+    d = np.atleast_1d(np.asarray(durations, float))
+    return np.concatenate([np.full(m * nb, dj / (m * nb)) for dj, nb in zip(d, blocks)])
+
+
+def _block_steps_mx(dur: ca.MX, blocks: Sequence[int], m: int) -> tuple[ca.MX, ca.MX]:
+    """The symbolic steps of :func:`block_steps`: one per interval and one per point-to-point step."""
+    dt = ca.vertcat(*[ca.repmat(dur[j] / nb, nb, 1) for j, nb in enumerate(blocks)])
+    dt_pt = ca.vertcat(*[ca.repmat(dur[j] / (m * nb), m * nb, 1) for j, nb in enumerate(blocks)])
+    return dt, dt_pt
+
+
+#: Guessed duration of one vertical ramp (rest to V_v,max or back), s.
+_GUESS_RAMP_S = 1.0
+
+
 def _vertical_guess(h_from: float, h_to: float, n: int, problem: OcpProblem, options: OcpOptions
                     ) -> dict[str, Any]:
-    """Constant vertical speed except zero at both ends; the same for Euler and trapezoid:
-    ``dh = dt (n - 1) v``."""
+    """Vertical speed ramping linearly from rest to ``guess_vertical_fraction * V_v,max`` over the first
+    end block, constant, and back to rest over the last (without end blocks: zero at both ends and
+    constant between); altitudes integrated from it and scaled to end exactly at ``h_to``."""
     veh, wind = problem.vehicle, problem.wind
+    m = points_per_interval(options.scheme)
     v = math.copysign(options.guess_vertical_fraction * problem.limits.max_vertical_speed_ms, h_to - h_from)
-    n = points_per_interval(options.scheme) * n   # point-to-point steps
-    dt = abs(h_to - h_from) / ((n - 1) * abs(v))
-    vv = np.full(n + 1, v)
-    vv[0] = vv[-1] = 0.0
-    if options.scheme == "euler":
-        h = h_from + dt * np.concatenate([[0.0], np.cumsum(vv[:-1])])
+    blocks = vertical_blocks(n, options)
+    dh = abs(h_to - h_from)
+    if len(blocks) == 3:
+        ramp = _GUESS_RAMP_S
+        durs = np.array([ramp, max(dh / abs(v) - ramp, 1.0), ramp])
+        t = np.concatenate([[0.0], np.cumsum(block_steps(durs, blocks, m))])
+        total = t[-1]
+        vv = v * np.clip(np.minimum(t / ramp, (total - t) / ramp), 0.0, 1.0)
     else:
-        h = h_from + dt * np.concatenate([[0.0], np.cumsum(0.5 * (vv[:-1] + vv[1:]))])
+        npts = m * n   # point-to-point steps
+        step = dh / ((npts - 1) * abs(v))
+        durs = np.array([step * npts])
+        t = np.arange(npts + 1) * step
+        vv = np.full(npts + 1, v)
+        vv[0] = vv[-1] = 0.0
+    h_rel = np.concatenate([[0.0], np.cumsum(np.diff(t) * 0.5 * (vv[:-1] + vv[1:]))])
+    h = h_from + h_rel * ((h_to - h_from) / h_rel[-1])
     vl = dyn.hover_airspeed(wind)
     thrust, theta = zip(*(dyn.hover_thrust_n(veh, wind, float(x)) for x in vv))
     thrust, theta = np.array(thrust), np.array(theta)
     vi = dyn.induced_velocity(thrust, theta, vl, vv, veh)
     climb = np.maximum(dyn.climb_power_w(thrust, theta, vl, vv), 0.0)
-    return dict(h=h, vv=vv, T=thrust, theta=theta, vi=vi, c=climb, duration=dt * n)
+    return dict(h=h, vv=vv, T=thrust, theta=theta, vi=vi, c=climb, blocks=blocks, block_durations=durs,
+                duration=float(durs.sum()))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -801,7 +878,8 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
 
     # ---- vertical phases (n intervals, m n + 1 points) -------------------------------------------
     def vertical(prefix: str, g: dict[str, Any], n: int, h_start: float, h_end: float, sign: float):
-        npt = m * n + 1
+        blocks = g["blocks"]
+        npt = m * sum(blocks) + 1
         vv_lb, vv_ub = (0.0, lim.max_vertical_speed_ms) if sign > 0 else (-lim.max_vertical_speed_ms, 0.0)
         # Interior altitudes need no bounds: the sign of V_v makes h monotone. (Bounding them would put
         # the first Euler node, h_1 = h_0 + dt * 0, on its bound: a degenerate KKT system.)
@@ -818,8 +896,8 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         th = nlp.var(f"{prefix}_theta", npt, th_max, g["theta"], -th_max, th_max)
         vi = nlp.var(f"{prefix}_vi", npt, vh_ref, g["vi"], 0.0)
         c = nlp.var(f"{prefix}_c", npt, p_max, g["c"], 0.0)
-        dur = nlp.var(f"{prefix}_dur", 1, t_ref, g["duration"], 1e-3)
-        dt = dur / n
+        dur = nlp.var(f"{prefix}_dur", len(blocks), t_ref, g["block_durations"], 1e-2 * np.asarray(blocks, float))
+        dt, dt_pt = _block_steps_mx(dur, blocks, m)
         vl = vw
         av = dyn.vertical_acceleration(T, th, vl, vv, veh)
         nlp.eq(_quadrature(scheme, h, vv, dt), h_scale)
@@ -830,11 +908,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, p_max)
         P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
         nlp.constrain(P, -np.inf, p_max, p_max)
-        rate_limits(th, thd_max, ca.repmat(dur / (m * n), m * n, 1), th_max)
+        rate_limits(th, thd_max, dt_pt, th_max)
         state_hull(vv, av, dt, vv_lb, vv_ub, lim.max_vertical_speed_ms)
         control_hull(th, th_max)
         energy_state(prefix, P, dt, npt, g["duration"])
-        return dict(T=T, th=th, vi=vi, dur=dur, dt=dt, P=P)
+        return dict(T=T, th=th, vi=vi, dur=ca.sum1(dur), dt=dt, P=P)
 
     A = vertical("as", ga, na, h0, hc, +1.0)
 
@@ -883,13 +961,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
         dur_ub = np.array([options.end_step_max_s * nb if end else np.inf
                            for nb, end in zip(blocks, spec.block_is_end)])
         dur = nlp.var("cr_dur", len(blocks), t_ref, spec.guess_block_durations, 1e-3, dur_ub)
-        dt = ca.vertcat(*[ca.repmat(dur[j] / blocks[j], blocks[j], 1) for j in range(len(blocks))])
-        cruise_time = ca.sum1(dur)
     else:
+        blocks = (nc,)
         dur = nlp.var("cr_dur", 1, t_ref, float(np.sum(spec.guess_dt)), 1e-3)
-        dt = ca.repmat(dur / nc, nc, 1)
-        cruise_time = dur
-    dt_pt = ca.vertcat(*[ca.repmat(dt[k] / m, m, 1) for k in range(nc)]) if m > 1 else dt
+    dt, dt_pt = _block_steps_mx(dur, blocks, m)
+    cruise_time = ca.sum1(dur)
     ve, vn = dyn.planar_velocity(vl, psi, wind)
     al = dyn.horizontal_acceleration(T, th, ph, vl, veh)
     nlp.eq(_quadrature(scheme, E, ve, dt), L)
@@ -910,46 +986,22 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     control_hull(ph, ph_max)
     energy_state("cr", Pc, dt, npc, float(np.sum(spec.guess_dt)))
     D = vertical("de", gd, nd, hc, hf, -1.0)
-    # Phase changes: the shared nodes carry the same controls. (v_i is then equal on both sides by its
-    # own residual; an extra v_i continuity row would make the Jacobian rank-deficient.)
-    for a_, b_, sc in ((A["T"][-1], T[0], mg), (A["th"][-1], th[0], th_max),
-                       (T[-1], D["T"][0], mg), (th[-1], D["th"][0], th_max)):
-        nlp.eq(a_ - b_, sc)
+    # Phase changes: the states are continuous by the boundary values above; of the controls only the
+    # pitch, whose rate is limited, cannot jump. The thrust has no rate limit and may change at the phase
+    # change (the paper asks continuity of the states only): forcing it too made dV_v/dt = 0 at the top
+    # of the climb and cost ~4 s per ramp.
+    for a_, b_ in ((A["th"][-1], th[0]), (th[-1], D["th"][0])):
+        nlp.eq(a_ - b_, th_max)
     # obstacles
+    curve = _curve_points(nlp, E, N, ve, vn, dt, m, options.continuous_obstacles, xy0, L)
     if spec.regions is not None:
-        # Segment j: its points k0..k0+m nj inside region j. A transition point gets the rows of both
-        # regions, without duplicates (IRIS regions share the corridor's sides; a repeated active row
-        # would make the constraint Jacobian rank-deficient).
-        k0 = 0
-        prev: tuple[NDArray, NDArray] | None = None
-        for (Aj, bj), nj in zip(spec.regions, seg_nodes):
-            first = k0
-            last = k0 + m * nj
-            if prev is not None:
-                keep = _rows_not_in(Aj, bj, *prev)
-                pt = ca.horzcat(E[k0], N[k0])
-                nlp.constrain(ca.mtimes(pt, ca.DM(Aj[keep].T)) - ca.DM(bj[keep]).T, -np.inf, 0.0, L)
-                first = k0 + 1
-            pts = ca.horzcat(E[first:last + 1], N[first:last + 1])
-            nlp.constrain(ca.mtimes(pts, ca.DM(Aj.T)) - ca.repmat(ca.DM(bj).T, last + 1 - first, 1),
-                          -np.inf, 0.0, L)
-            prev = (Aj, bj)
-            k0 = last
+        _region_constraints(nlp, E, N, curve, spec.regions, seg_nodes, m, options.obstacle_margin_m, L)
     if spec.circles is not None and len(spec.circles):
-        circ = np.asarray(spec.circles, float)
-        nci = circ.shape[0]
-        npieces = npc - 1
-        beta = nlp.var("cr_beta", (npieces, nci), 1.0, _separating_angles(xy0, circ))
-        cx = ca.repmat(ca.DM(circ[:, 0]).T, npieces, 1)
-        cy = ca.repmat(ca.DM(circ[:, 1]).T, npieces, 1)
-        r = ca.repmat(ca.DM(circ[:, 2]).T, npieces, 1)
-        cb, sb = ca.cos(beta), ca.sin(beta)
-        for ee, nn in ((E[:-1], N[:-1]), (E[1:], N[1:])):
-            dist = cb * (ca.repmat(ee, 1, nci) - cx) + sb * (ca.repmat(nn, 1, nci) - cy) - r
-            nlp.constrain(dist, 0.0, np.inf, L)
+        _circle_constraints(nlp, E, N, curve, spec.circles, xy0, m, options.obstacle_margin_m, L)
     t_f = A["dur"] + cruise_time + D["dur"]
 
-    ipopt = {"ipopt.tol": tr.ipopt_tol, "ipopt.max_iter": tr.ipopt_max_iter,
+    max_iter = tr.ipopt_max_iter if options.max_iterations is None else int(options.max_iterations)
+    ipopt = {"ipopt.tol": tr.ipopt_tol, "ipopt.max_iter": max_iter,
              "ipopt.print_level": options.print_level, "ipopt.sb": "yes", "print_time": False,
              "ipopt.mu_strategy": options.mu_strategy,
              "record_time": True}
@@ -978,12 +1030,105 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     status = str(stats.get("return_status", "unknown"))
     converged = status in CONVERGED_STATUSES
     ipopt_s = float(stats.get("t_wall_total", float("nan")))
-    ft = float(nlp.value(x, "as_dur")[0] + np.sum(nlp.value(x, "cr_dur")) + nlp.value(x, "de_dur")[0])
+    ft = float(sum(np.sum(nlp.value(x, k)) for k in ("as_dur", "cr_dur", "de_dur")))
     record = SolveRecord(label, nc - spec.n_extra, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
                          nlp.nx, nlp.ng, ft if converged else float("nan"), nc)
     if not converged:
         return record, None
     return record, _assemble(nlp, x, problem, spec.block_nodes, options)
+
+
+def _unit_rows(A: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``A x <= b`` with unit-length rows (so that ``b - margin`` shrinks by ``margin`` metres)."""
+    norm = np.linalg.norm(A, axis=1)
+    return A / norm[:, None], b / norm
+
+
+def _curve_points(nlp: _Nlp, E: ca.MX, N: ca.MX, ve: ca.MX, vn: ca.MX, dt: ca.MX, m: int, continuous: bool,
+                  guess_xy: NDArray[np.float64], L: float) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX] | None:
+    """The inner Bernstein control points of every cruise interval's Hermite cubic of position,
+    ``x_k + h v_k / 3`` and ``x_{k+1} - h v_{k+1} / 3`` (east and north of each, one row per interval),
+    or None (not Hermite-Simpson, or ``continuous`` off). With the interval's end nodes they span a convex
+    hull that contains the whole curve, so constraining them keeps the continuous curve in a convex set.
+
+    They are decision variables tied to those expressions by equalities, so that the obstacle rows stay
+    linear (regions) or bilinear (circles) in them: written directly in the states, every D-OCP
+    separating angle would couple with its block's duration, airspeeds and headings, and CasADi's
+    Hessian grew past 4 GB on a 72-circle corridor."""
+    if m != 2 or not continuous:
+        return None
+    i0, _, i1 = _hs_indices(E.shape[0])
+    g0, g1 = guess_xy[i0], guess_xy[i1]
+    out = []
+    for name, x, v, sign, frac in (("cr_b1e", E[i0], ve[i0], 1.0, (2 * g0 + g1) / 3),
+                                   ("cr_b1n", N[i0], vn[i0], 1.0, (2 * g0 + g1) / 3),
+                                   ("cr_b2e", E[i1], ve[i1], -1.0, (g0 + 2 * g1) / 3),
+                                   ("cr_b2n", N[i1], vn[i1], -1.0, (g0 + 2 * g1) / 3)):
+        b = nlp.var(name, len(i0), L, frac[:, 0] if name.endswith("e") else frac[:, 1])
+        nlp.eq(b - x - sign * dt * v / 3, L)
+        out.append(b)
+    return tuple(out)  # type: ignore[return-value]
+
+
+def _region_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve, regions, seg_nodes: Sequence[int], m: int,
+                        margin_m: float, L: float) -> None:
+    """GCS-OCP (Eq. 28): segment ``j``'s points (both ends included) and, with ``curve``, its intervals'
+    inner control points lie in region ``j`` shrunk by ``margin_m``. A transition point gets the rows of
+    both regions, without duplicates (IRIS regions share the corridor's sides; a repeated active row would
+    make the constraint Jacobian rank-deficient)."""
+    k0 = 0
+    q0 = 0
+    prev: tuple[NDArray, NDArray] | None = None
+    for (Aj, bj), nj in zip(regions, seg_nodes):
+        Aj, bj = _unit_rows(np.asarray(Aj, float), np.asarray(bj, float))
+        bj = bj - margin_m
+        first, last = k0, k0 + m * nj
+        if prev is not None:
+            keep = _rows_not_in(Aj, bj, *prev)
+            _inside(nlp, E[k0], N[k0], Aj[keep], bj[keep], L)
+            first = k0 + 1
+        _inside(nlp, E[first:last + 1], N[first:last + 1], Aj, bj, L)
+        if curve is not None:
+            for ce, cn in ((curve[0], curve[1]), (curve[2], curve[3])):
+                _inside(nlp, ce[q0:q0 + nj], cn[q0:q0 + nj], Aj, bj, L)
+        prev = (Aj, bj)
+        k0, q0 = last, q0 + nj
+
+
+def _inside(nlp: _Nlp, e: ca.MX, n: ca.MX, A: NDArray[np.float64], b: NDArray[np.float64], L: float) -> None:
+    """Rows ``[e n] A^T <= b^T`` for every point."""
+    if A.shape[0] == 0 or e.shape[0] == 0:
+        return
+    nlp.constrain(ca.mtimes(ca.horzcat(e, n), ca.DM(A.T)) - ca.repmat(ca.DM(b).T, e.shape[0], 1), -np.inf, 0.0, L)
+
+
+def _circle_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve, circles: NDArray[np.float64],
+                        xy0: NDArray[np.float64], m: int, margin_m: float, L: float) -> None:
+    """D-OCP (Eq. 27): every cruise piece clears every circle grown by ``margin_m``. A piece is the
+    Hermite cubic of one interval (its four Bernstein control points, with ``curve``) or the straight
+    segment between consecutive points. For each piece and circle ``(c, r)`` a separating direction
+    ``n = (cos beta, sin beta)`` is a decision variable and every control point ``p`` has
+    ``n.(p - c) >= r``: the hull, hence the piece, lies in that half-plane, so the piece is at least ``r``
+    from ``c``; conversely the direction from ``c`` to the closest point of a convex piece is such an ``n``
+    (exact for segments, conservative by the hull for cubics). Smooth, unlike the clipped projection."""
+    circ = np.asarray(circles, float)
+    nci = circ.shape[0]
+    if curve is not None:
+        i0, _, i1 = _hs_indices(E.shape[0])
+        points = [(E[i0], N[i0]), (curve[0], curve[1]), (curve[2], curve[3]), (E[i1], N[i1])]
+        guess = xy0[::m]
+    else:
+        points = [(E[:-1], N[:-1]), (E[1:], N[1:])]
+        guess = xy0
+    npieces = points[0][0].shape[0]
+    beta = nlp.var("cr_beta", (npieces, nci), 1.0, _separating_angles(guess, circ))
+    cx = ca.repmat(ca.DM(circ[:, 0]).T, npieces, 1)
+    cy = ca.repmat(ca.DM(circ[:, 1]).T, npieces, 1)
+    r = ca.repmat(ca.DM(circ[:, 2] + margin_m).T, npieces, 1)
+    cb, sb = ca.cos(beta), ca.sin(beta)
+    for ee, nn in points:
+        dist = cb * (ca.repmat(ee, 1, nci) - cx) + sb * (ca.repmat(nn, 1, nci) - cy) - r
+        nlp.constrain(dist, 0.0, np.inf, L)
 
 
 def _rows_not_in(A: NDArray[np.float64], b: NDArray[np.float64], A_prev: NDArray[np.float64],
@@ -1038,21 +1183,14 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes:
     veh, wind = problem.vehicle, problem.wind
     tr = problem.transcription
     m = points_per_interval(options.scheme)
-    na, nd = m * tr.n_ascent, m * tr.n_descent          # point-to-point steps
     val = lambda k: nlp.value(x, k)  # noqa: E731
     vw = dyn.hover_airspeed(wind)
     hc = problem.cruise_altitude_m
-    dur_c = val("cr_dur")
-    if options.segment_durations == "free":
-        dt_c = np.concatenate([np.full(m * n, d / (m * n)) for n, d in zip(seg_nodes, dur_c)])
-    else:
-        n_all = m * int(sum(seg_nodes))
-        dt_c = np.full(n_all, dur_c[0] / n_all)
-    nc = dt_c.size
-    ta, td = val("as_dur")[0], val("de_dur")[0]
-    t = np.concatenate([np.arange(na + 1) * ta / na,
-                        ta + np.cumsum(dt_c),
-                        ta + dt_c.sum() + np.arange(1, nd + 1) * td / nd])
+    dt_c = block_steps(val("cr_dur"), seg_nodes if options.segment_durations == "free" else (int(sum(seg_nodes)),), m)
+    dt_a = block_steps(val("as_dur"), vertical_blocks(tr.n_ascent, options), m)
+    dt_d = block_steps(val("de_dur"), vertical_blocks(tr.n_descent, options), m)
+    na, nc, nd = dt_a.size, dt_c.size, dt_d.size          # point-to-point steps
+    t = np.concatenate([[0.0], np.cumsum(np.concatenate([dt_a, dt_c, dt_d]))])
     phase = np.array(["ascent"] * na + ["cruise"] * nc + ["descent"] * (nd + 1))
     # ascent points 0..na-1 | cruise points 0..nc-1 | descent points 0..nd
     alt = np.concatenate([val("as_h")[:-1], np.full(nc, hc), val("de_h")])
@@ -1088,9 +1226,14 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes:
 Accept = Callable[[Trajectory], bool]
 
 
+def _unconverged_status(records: Sequence[SolveRecord]) -> Literal["dnc", "timeout"]:
+    """``timeout`` if any of the (unconverged) solves was stopped by the wall-time safety net."""
+    return "timeout" if any(r.status in TIMEOUT_STATUSES for r in records) else "dnc"
+
+
 def _result(record: SolveRecord, traj: Trajectory | None, label: str) -> OcpResult:
     if traj is None:
-        return OcpResult("dnc", float("nan"), None, (record,), "")
+        return OcpResult(_unconverged_status((record,)), float("nan"), None, (record,), "")
     return OcpResult("ok", record.flight_time_s, traj, (record,), label)
 
 
@@ -1140,7 +1283,7 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None,
     Results already "rejected" by an earlier test are not re-tested; ``known`` maps ``id(trajectory)`` to
     verdicts of ``accept`` reached before (counted and recorded even if the loop stops earlier)."""
     n_rejected = sum(res.n_rejected for res in results)
-    candidates = sorted((res for res in results if res.trajectory is not None and res.status != "dnc"),
+    candidates = sorted((res for res in results if res.trajectory is not None),
                         key=lambda r: r.flight_time_s)
     verdict: dict[int, bool] = {}
     chosen: OcpResult | None = None
@@ -1171,7 +1314,7 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None,
     if candidates:
         b = candidates[0]
         return OcpResult("rejected", b.flight_time_s, b.trajectory, tuple(records), b.best_label, n_rejected)
-    return OcpResult("dnc", float("nan"), None, tuple(records), "", n_rejected)
+    return OcpResult(_unconverged_status(records), float("nan"), None, tuple(records), "", n_rejected)
 
 
 def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequence[CandidateLike],

@@ -51,7 +51,7 @@ def write_plan(result, out: str | Path, formats: tuple[str, ...] = ("czml", "kml
         files["candidates.geojson"] = candidates_geojson(result.gcs)
     traj = result.trajectory
     if traj is not None:
-        df = traj.to_dataframe()
+        df = exports.with_true_heading(traj.to_dataframe())    # heading_true_deg next to the grid heading_deg
         files["trajectory.csv"] = df.drop(columns=[c for c in ("induced_velocity_ms",) if c in df]).to_csv(
             index=False, float_format="%.6f")
         props = {"method": result.method, "status": result.status, "flight_time_s": result.flight_time_s}

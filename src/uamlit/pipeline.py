@@ -16,7 +16,7 @@ import numpy as np
 from uamlit.baselines import BL1Result, bl1
 from uamlit.buildings import BuildingData
 from uamlit.geo import CorridorGeometry, to_planar
-from uamlit.obstacles import ObstacleOptions, ObstacleSet, obstacles_at_altitude
+from uamlit.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.params import Params
 from uamlit.scenarios import Scenario
 
@@ -36,6 +36,10 @@ class Prepared:
     #: The whole building frame the scenario was prepared from (EPSG:4326): verification checks every
     #: building within reach of a trajectory, and diagnostics look at other altitudes.
     buildings: gpd.GeoDataFrame | None = None
+    #: Raw planar footprints of every building that is an obstacle at the cruise altitude, anywhere in
+    #: the data (:func:`uamlit.obstacles.footprints_at_altitude`): what verification measures the exact
+    #: clearance against (D-OCP is not confined to the corridor).
+    footprints: FootprintSet | None = None
 
     @property
     def wind_grid(self):
@@ -85,7 +89,21 @@ def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, para
                 f"the {what} lies inside obstacle {hits[0]} (buffered planform) at cruise altitude "
                 f"{scenario.altitude_m:g} m: choose another point or a higher altitude"
             )
-    return Prepared(scenario, params, corridor, obstacles, gdf)
+    footprints = footprints_at_altitude(gdf, scenario.altitude_m, params.limits, obstacle_options)
+    return check_free_space(Prepared(scenario, params, corridor, obstacles, gdf, footprints))
+
+
+def check_free_space(prepared: Prepared) -> Prepared:
+    """Raise :class:`PlanningError` with one line when the corridor's free space does not join the
+    origin to the destination (an enclosed endpoint, a passage only the exact buffers leave open, ...,
+    with the lowest cruise altitude that joins them; :mod:`uamlit.freespace`); else return ``prepared``.
+    The common case costs one polygon union (15-50 ms)."""
+    from uamlit.freespace import check_endpoints
+
+    report = check_endpoints(prepared.obstacles, prepared.buildings, prepared.params.limits)
+    if not report.ok:
+        raise PlanningError(report.message)
+    return prepared
 
 
 def run_bl1(prepared: Prepared) -> BL1Result:
@@ -107,19 +125,22 @@ class PlanConfig:
     n_candidates: int = 5
     #: Seed of the randomized rounding.
     seed: int = 0
-    #: Wall-time budget of one IPOPT solve, s (IPOPT's ``max_wall_time``); a solve that exceeds it has
-    #: not converged. The paper gives no budget, only the 3000-iteration limit, which a D-OCP solve with
-    #: a hundred or more circles (0.1-0.6 s per iteration here) would take 5-30 minutes to reach;
-    #: GCS-OCP solves mostly take under 2 s. With 30 s the whole Table III takes about 12 minutes on 2
-    #: cores, five D-OCP DNC rows (5 x 30 s each) being half of the worker time.
-    #: The budget makes D-OCP's DNC depend on the machine's speed: most converging D-OCP solves take a
-    #: few seconds, but on the densest corridors one can need most of the budget.
-    max_solve_wall_s: float = 30.0
+    #: Iteration limit of one IPOPT solve: the deterministic budget that decides convergence, so that
+    #: the same inputs give the same statuses on any machine. The paper uses 3000; every converged solve
+    #: of our Table III needed at most ~170 iterations, and a D-OCP solve on the dense corridors costs
+    #: 0.2-1 s per iteration, so 3000 would cost up to 50 minutes per solve. A solve that reaches the
+    #: limit is ``dnc`` ("did not converge within 500 iterations").
+    max_iterations: int = 500
+    #: Safety net on the wall time of one IPOPT solve, s (IPOPT's ``max_wall_time``). It is meant never
+    #: to decide a result: a solve stopped by it is reported as its own status, ``timeout`` (machine
+    #: dependent, unlike ``dnc``).
+    max_solve_wall_s: float = 1800.0
 
     def ocp_options(self):
         from uamlit.ocp import OcpOptions
 
-        return OcpOptions(ipopt_options=(("max_wall_time", float(self.max_solve_wall_s)),))
+        return OcpOptions(max_iterations=int(self.max_iterations),
+                          ipopt_options=(("max_wall_time", float(self.max_solve_wall_s)),))
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +148,7 @@ class PlanResult:
     """The outcome of one method on one scenario, with every stage's result it produced."""
 
     method: str
-    status: str  # "ok", "dnc" or "failed_verification"
+    status: str  # "ok", "dnc", "timeout" or "failed_verification"
     prepared: Prepared
     runtime_s: float
     flight_time_s: float | None
@@ -192,11 +213,32 @@ class PlanResult:
             v = self.verification
             out["verification"] = {
                 "passed": bool(v.passed), "collision_free": not v.enters_obstacle,
-                "min_clearance_m": _r(v.min_clearance_m), "max_bound_violation": _r(_max_violation(v), 6),
-                "max_drift_m": _r(v.max_drift_m), "max_alt_drift_m": _r(v.max_alt_drift_m),
-                "failures": list(v.failures),
+                "min_clearance_m": _r(v.min_clearance_m), "planned_clearance_m": _r(v.planned_clearance_m),
+                "flown_clearance_m": _r(v.flown_clearance_m),
+                "max_bound_violation_ratio": _r(v.max_bound_violation_ratio, 4), "worst_bound": v.worst_bound,
+                "integration_drift_m": _r(v.integration_drift_m), "frame_error_m": _r(v.frame_error_m),
+                "max_alt_drift_m": _r(v.max_alt_drift_m), "failures": list(v.failures),
             }
+        phases = self.phase_times()
+        if phases:
+            out["phase_times_s"] = phases
         return out
+
+    def phase_times(self) -> dict:
+        """Ascent and descent times of the trajectory against their lower bounds
+        (:func:`uamlit.bounds.rest_to_rest_time_s`), s; empty without a trajectory."""
+        traj = self.trajectory
+        if traj is None:
+            return {}
+        from uamlit.bounds import vertical_phase_bounds_s
+
+        ph = np.asarray(traj.phase)
+        t_as = float(traj.t_s[np.flatnonzero(ph == "cruise")[0]] - traj.t_s[0])
+        t_de = float(traj.t_s[-1] - traj.t_s[np.flatnonzero(ph == "descent")[0]])
+        s = self.prepared.scenario
+        b_as, b_de = vertical_phase_bounds_s(s.origin_elev_m, s.dest_elev_m, s.altitude_m, self.prepared.params.limits)
+        return {"ascent": _r(t_as), "ascent_bound": _r(b_as), "descent": _r(t_de), "descent_bound": _r(b_de),
+                "cruise": _r(traj.flight_time_s - t_as - t_de)}
 
     def row(self) -> dict:
         """One flat row of the results table."""
@@ -208,7 +250,10 @@ class PlanResult:
             "n_obstacles": s["n_obstacles"], "n_regions": s.get("n_regions"),
             "lower_bound_s": s.get("lower_bound_s"), "gap_pct": s.get("gap_pct"), "energy_MJ": s.get("energy_MJ"),
             "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
-            "max_bound_violation": v.get("max_bound_violation"), "max_drift_m": v.get("max_drift_m"),
+            "planned_clearance_m": v.get("planned_clearance_m"), "flown_clearance_m": v.get("flown_clearance_m"),
+            "max_bound_violation_ratio": v.get("max_bound_violation_ratio"),
+            "integration_drift_m": v.get("integration_drift_m"), "frame_error_m": v.get("frame_error_m"),
+            **{f"{k}_s": val for k, val in s.get("phase_times_s", {}).items()},
             "distance_km": s["distance_km"],
             **self._solver_size(),
         }
@@ -232,10 +277,6 @@ def _r(x, nd: int = 3):
     return None if x is None or not np.isfinite(float(x)) else round(float(x), nd)
 
 
-def _max_violation(v) -> float:
-    return max((b.max_violation for b in v.bounds), default=0.0)
-
-
 def ocp_problem(prepared: Prepared):
     from uamlit.ocp import OcpProblem
 
@@ -243,16 +284,28 @@ def ocp_problem(prepared: Prepared):
     return OcpProblem(
         origin_xy=prepared.corridor.start, destination_xy=prepared.corridor.goal,
         origin_elevation_m=s.origin_elev_m, destination_elevation_m=s.dest_elev_m, cruise_altitude_m=s.altitude_m,
-        vehicle=p.vehicle, limits=p.limits, wind=p.wind, transcription=p.transcription,
+        vehicle=p.vehicle, limits=p.limits, wind=prepared.wind_grid, transcription=p.transcription,
     )
 
 
 def decompose_regions(prepared: Prepared):
-    """IRIS on the corridor's free space (chapter 2)."""
+    """IRIS on the corridor's free space (chapter 2), seeded at the start and the goal of cruise first
+    and joining them along the free space when the grid regions do not. Raises :class:`PlanningError`
+    (one line) when the regions cannot join them: why the free space does not, or that it does."""
+    from uamlit.freespace import format_latlon
     from uamlit.iris import IrisOptions, decompose
 
-    return decompose(prepared.obstacles.polygons, prepared.corridor,
-                     IrisOptions(seed_spacing_m=prepared.params.corridor.max_seed_spacing_m))
+    c = prepared.corridor
+    dec = decompose(prepared.obstacles.polygons, c,
+                    IrisOptions(seed_spacing_m=prepared.params.corridor.max_seed_spacing_m),
+                    priority_seeds=[c.start, c.goal])
+    if not dec.endpoints_connected:
+        check_free_space(prepared)  # raises when the free space itself does not join them
+        raise PlanningError(
+            f"the IRIS regions do not join the origin {format_latlon(c.start)} to the destination "
+            f"{format_latlon(c.goal)} at {prepared.scenario.altitude_m:g} m although the free space does "
+            f"({len(dec.regions)} regions, {dec.path_seeds} seeds along the free path)")
+    return dec
 
 
 def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
@@ -262,7 +315,7 @@ def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
     from uamlit.gcs import GcsOptions, plan as gcs_plan
 
     opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
-    return gcs_plan(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.params.wind,
+    return gcs_plan(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
                     prepared.params.limits, opts)
 
 
@@ -270,7 +323,7 @@ def _verify(prepared: Prepared, trajectory):
     from uamlit.verify import verify
 
     p = prepared.params
-    return verify(trajectory, prepared.obstacles.polygons, p.vehicle, p.limits, p.wind)
+    return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
 
 
 def lower_bound(prepared: Prepared) -> float:
@@ -317,7 +370,9 @@ def _acceptor(prepared: Prepared, cache: dict):
 
 def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, **stages) -> PlanResult:
     """Status from the OCP outcome: ``ok`` (the least-time verified solve), ``failed_verification`` (solves
-    converged but none passed verification; the least-time one is reported with its findings) or ``dnc``."""
+    converged but none passed verification; the least-time one is reported with its findings), ``dnc``
+    (no solve converged within the iteration limit) or ``timeout`` (the wall-time safety net stopped a
+    solve)."""
     traj = ocp_result.trajectory
     verification = verified.get(id(traj)) if traj is not None else None
     if traj is not None and verification is None:
@@ -327,7 +382,7 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, **stag
     elif traj is not None:
         status = "failed_verification"
     else:
-        status = "dnc"
+        status = ocp_result.status   # "dnc" (iteration limit) or "timeout" (the wall-time safety net)
     flight = ocp_result.flight_time_s if traj is not None else None
     if verification is not None:
         say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")

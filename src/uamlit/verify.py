@@ -1,24 +1,38 @@
-"""Independent verification of a solved trajectory.
+"""Independent verification of a solved trajectory: "verified" means safe as flown.
 
-Three checks, none of which trusts the NLP:
+Four checks, none of which trusts the NLP:
 
-1. **Obstacles.** The *continuous* cruise path (every straight piece between consecutive nodes, not
-   only the nodes) against the real buffered building planforms (shapely polygons, EPSG:32118 metres):
-   the smallest clearance and whether any piece enters an obstacle (by more than
-   ``VerifyOptions.obstacle_tol_m``).
+1. **Clearance of the flown path** against the *exact* buffered planforms: ``shapely.distance(path,
+   raw footprint) - L_l`` (``L_l`` = 25 m) must be >= 0 -- no tolerance. Two paths are tested: (a) the
+   continuous *planned* curve (the cubic Hermite interpolant of position on each Hermite-Simpson interval,
+   with the node ground velocities from airspeed, grid heading and grid wind; straight pieces for Euler
+   and trapezoid) and (b) the *re-simulated* planar flight (solve_ivp's dense output). Each curve is
+   sampled densely and the bound ``max|x''| dt^2 / 8`` on its deviation from the sampled polyline is
+   subtracted, so the reported clearances are lower bounds (within ``curve_tol_m``, 1 cm) of the exact
+   ones. Every building whose buffered footprint lies within reach of the trajectory is tested (an
+   STRtree query over the whole data set at the cruise altitude, :class:`uamlit.obstacles.FootprintSet`),
+   not only those touching the corridor.
 2. **Bounds.** Every bound of Eq. 9 / Table II and the path constraints of Section II-C on the output
    columns, with the model quantities (accelerations, induced velocity, power, energy) recomputed from
-   the states and controls by :mod:`uamlit.dynamics`; each reported with its largest violation. The
-   speed, pitch, roll and rate bounds are also checked *between* the points, on the re-simulated flight
-   and its control interpolant (``*_between_points``, within ``between_rel_tol``).
-3. **Re-simulation.** The solved controls (held between nodes for ``scheme="euler"``, linear for
-   ``"trapezoid"``, quadratic for ``"hermite-simpson"``, i.e. as the transcription assumed) are integrated with ``scipy.integrate.solve_ivp``
-   (adaptive DOP853, ``rtol`` ~1e-8), interval by interval, from the initial state of each phase: the
-   vertical phases with Eq. 7, the cruise with the paper's own latitude/longitude equations (Eq. 8,
-   sphere of radius ``R_e + h``). The largest horizontal distance (m) between the re-simulated and the
-   solved positions and the largest altitude difference are reported. The same cruise is also
-   re-simulated with the planar equations the OCP used, which separates the transcription error
-   (planar drift) from the frame difference (lat/lon drift minus planar drift).
+   the states and controls by :mod:`uamlit.dynamics`; each reported as its largest violation and as the
+   ``ratio`` violation / tolerance (the quantity to report across units). The speed, pitch, roll and
+   rate bounds are also checked *between* the points, on the re-simulated flight and its control
+   interpolant (``*_between_points``, within ``between_rel_tol``). Values the trajectory assembler writes
+   as constants (hover ground speed, cruise altitude, cruise vertical speed) are not "checked".
+3. **Integration drift.** The solved controls (held between points for ``scheme="euler"``, linear for
+   ``"trapezoid"``, quadratic for ``"hermite-simpson"``, as the transcription assumed) are integrated
+   with ``scipy.integrate.solve_ivp`` (adaptive DOP853, ``rtol`` 1e-8) from the initial state of each
+   phase with the OCP's own planar equations in EPSG:32118 grid axes and the *grid* wind
+   (:func:`uamlit.geo.grid_wind` at the cruise midpoint). ``integration_drift_m``, the largest horizontal
+   distance from the solved points, must stay under ``max_integration_drift_m`` (5 m: a stated few
+   metres, not a fraction of the path). The vertical phases are re-simulated with Eq. 7
+   (``max_alt_drift_m``).
+4. **Frame error.** The same controls flown on the paper's latitude/longitude equations (Eq. 8) with the
+   ellipsoid's radii of curvature (GRS80 ``M + h``, ``N + h``), the *true* wind, and the true heading
+   ``psi + gamma(lat, lon)`` at every instant (the heading state stays the grid heading, rate
+   ``T sin(phi) / (m V_l)``), projected to EPSG:32118: ``frame_error_m``, its largest distance from the
+   planar re-simulation, measures what the OCP's planar grid model neglects (scale factor, the constant
+   wind rotation) and must stay under ``max_frame_error_m`` (1 m).
 
 A trajectory that fails any check has ``passed = False`` and its reasons in ``failures``.
 """
@@ -35,7 +49,8 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from uamlit import dynamics as dyn
-from uamlit.geo import to_planar
+from uamlit.geo import grid_wind, meridian_convergence_deg, to_planar
+from uamlit.obstacles import FootprintSet
 from uamlit.ocp import Trajectory, cumulative_integral, json_safe
 from uamlit.params import Limits, Vehicle, Wind
 
@@ -48,16 +63,11 @@ class VerifyOptions:
     bound_rel_tol: float = 1e-3
     #: Allowed residual of the force-balance path constraints, N (about 1e-4 of the weight).
     force_tol_n: float = 5.0
-    #: Allowed error of the hover conditions (airspeed = |W|, ground speed = 0), m/s.
-    hover_speed_tol_ms: float = 1e-3
-    #: A path piece "enters" an obstacle if it meets the obstacle shrunk by this much, m.
-    obstacle_tol_m: float = 0.05
-    #: Allowed horizontal drift of both re-simulations: the larger of ``max_drift_m`` and
-    #: ``max_drift_fraction`` times the cruise path length. Open-loop re-simulation turns a small
-    #: heading error into a drift that grows with distance (1.5 % ~ a 0.9 degree heading error), hence
-    #: the relative part.
-    max_drift_m: float = 50.0
-    max_drift_fraction: float = 0.015
+    #: Largest allowed horizontal distance of the planar re-simulation from the solved points, m.
+    max_integration_drift_m: float = 5.0
+    #: Largest allowed horizontal distance between the lat/lon (ellipsoid, true frame) and the planar
+    #: (grid) re-simulations, m.
+    max_frame_error_m: float = 1.0
     #: Largest allowed altitude drift of the re-simulation, m.
     max_alt_drift_m: float = 5.0
     #: Airspeed floor in the heading equation psi' = T sin(phi) / (m V_l) of the re-simulation, m/s
@@ -69,6 +79,13 @@ class VerifyOptions:
     #: Allowed violation of those bounds between the points, as a fraction of the bound: the
     #: re-simulation differs from the transcription's interpolant by the latter's truncation error.
     between_rel_tol: float = 0.01
+    #: Largest deviation of a curve from its sampled polyline (the bound subtracted from the clearance), m.
+    curve_tol_m: float = 0.01
+    #: Cap on the samples of one interval of a curve (the bound is then larger, still subtracted).
+    max_samples_per_interval: int = 2000
+    #: Footprints whose buffer lies within this distance of the path are measured exactly, m; the
+    #: clearance of a path farther from every building is the nearest footprint's.
+    reach_margin_m: float = 100.0
     #: solve_ivp relative and absolute tolerances.
     rtol: float = 1e-8
     atol: float = 1e-9
@@ -84,36 +101,54 @@ class BoundCheck:
     unit: str
 
     @property
+    def ratio(self) -> float:
+        """``max_violation / tolerance`` (<= 1 when the bound holds)."""
+        if self.tolerance > 0:
+            return float(self.max_violation / self.tolerance)
+        return math.inf if self.max_violation > 0 else 0.0
+
+    @property
     def ok(self) -> bool:
         return bool(self.max_violation <= self.tolerance)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-safe fields plus ``ok`` (non-finite floats become ``None``)."""
-        return json_safe({**asdict(self), "ok": self.ok})
+        """JSON-safe fields plus ``ratio`` and ``ok`` (non-finite floats become ``None``)."""
+        return json_safe({**asdict(self), "ratio": self.ratio, "ok": self.ok})
 
 
 @dataclass(frozen=True)
 class Verification:
-    """The outcome of :func:`verify`. Floats may be non-finite (``min_clearance_m`` is ``inf`` without
-    obstacles, ``final_drift_m`` NaN if the cruise was not re-simulated): use :meth:`to_dict` for JSON."""
+    """The outcome of :func:`verify`. Floats may be non-finite (the clearances are ``inf`` without any
+    building): use :meth:`to_dict` for JSON."""
 
     passed: bool
     failures: tuple[str, ...]
-    #: Smallest distance from the cruise path to an obstacle, m (``inf`` without obstacles).
+    #: ``min(planned_clearance_m, flown_clearance_m)``: exact clearance (distance to the raw footprint
+    #: minus the lateral buffer) of the worse path, m; < 0 means inside a buffer.
     min_clearance_m: float
+    #: Exact clearance of the continuous planned curve (Hermite cubic / straight pieces), m.
+    planned_clearance_m: float
+    #: Exact clearance of the re-simulated planar flight, m.
+    flown_clearance_m: float
+    #: Id of the footprint nearest to either path ("" without buildings).
+    nearest_footprint_id: str
+    #: Whether either path enters a buffered footprint, and how many distinct buildings.
     enters_obstacle: bool
     n_obstacles_entered: int
+    #: Buildings within reach of the trajectory that were measured exactly.
+    n_footprints_checked: int
     bounds: tuple[BoundCheck, ...]
-    #: Largest horizontal drift of the lat/lon (paper's Eq. 8) re-simulation from the solved nodes, m.
-    max_drift_m: float
-    #: Largest horizontal drift of the planar re-simulation (the OCP's own equations), m.
-    max_drift_planar_m: float
+    #: Largest ``max_violation / tolerance`` over the bounds (<= 1 when all hold), and its bound.
+    max_bound_violation_ratio: float
+    worst_bound: str
+    #: Largest horizontal distance of the planar re-simulation (grid axes, grid wind) from the solved
+    #: points, m.
+    integration_drift_m: float
+    #: Largest horizontal distance between the lat/lon (ellipsoid, true wind and heading) and the planar
+    #: re-simulations, m.
+    frame_error_m: float
     #: Largest altitude drift of the re-simulated vertical phases, m.
     max_alt_drift_m: float
-    #: Horizontal drift at the end of cruise (lat/lon re-simulation), m.
-    final_drift_m: float
-    #: The drift allowed for this trajectory, m.
-    allowed_drift_m: float
 
     def bound(self, name: str) -> BoundCheck:
         for b in self.bounds:
@@ -121,15 +156,9 @@ class Verification:
                 return b
         raise KeyError(name)
 
-    @property
-    def max_bound_violation_ratio(self) -> float:
-        """Largest ``max_violation / tolerance`` over the bounds (<= 1 when all hold; 0 if none)."""
-        return max((b.max_violation / b.tolerance if b.tolerance > 0 else (math.inf if b.max_violation > 0 else 0.0)
-                    for b in self.bounds), default=0.0)
-
     def to_dict(self) -> dict[str, Any]:
         """A JSON-safe dict: every field (``bounds`` as a list of :meth:`BoundCheck.to_dict`, ``failures``
-        as a list) with non-finite floats as ``None`` (e.g. ``min_clearance_m`` without obstacles)."""
+        as a list) with non-finite floats as ``None`` (e.g. the clearances without buildings)."""
         out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "bounds"}
         out["bounds"] = [b.to_dict() for b in self.bounds]
         return json_safe(out)
@@ -141,7 +170,7 @@ def _viol(x: NDArray[np.float64], lo: float | NDArray, hi: float | NDArray) -> f
     return float(np.max(np.maximum(np.maximum(x - hi, lo - x), 0.0)))
 
 
-def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits, wind: Wind,
+def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits,
                  options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
     """Every bound and path constraint, recomputed from the trajectory's states and controls."""
     o = options or VerifyOptions()
@@ -152,20 +181,17 @@ def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits, wind: Wind,
     vv, vl = traj.airspeed_v_ms, traj.airspeed_h_ms
     th, phi = np.radians(traj.pitch_deg), np.radians(traj.roll_deg)
     T = traj.thrust_N
-    psi = np.radians(traj.heading_deg)
     dt = np.diff(traj.t_s)
     vvm, vlm = limits.max_vertical_speed_ms, limits.max_horizontal_speed_ms
     a_max = limits.max_accel_ms2
-    # Vertical speed: [0, V] in ascent, [-V, 0] in descent, 0 in (level) cruise.
-    vv_lo = np.where(asc, 0.0, np.where(des, -vvm, 0.0))
-    vv_hi = np.where(asc, vvm, np.where(des, 0.0, 0.0))
+    # Vertical speed: [0, V] in ascent, [-V, 0] in descent (the cruise's is written as 0: not checked).
+    vv_lo = np.where(asc, 0.0, -vvm)[vert]
+    vv_hi = np.where(asc, vvm, 0.0)[vert]
     a_v = np.where(vert, dyn.vertical_acceleration(T, th, vl, vv, vehicle), 0.0)
     a_l = np.where(cru, dyn.horizontal_acceleration(T, th, phi, vl, vehicle), 0.0)
     vi = dyn.induced_velocity(np.maximum(T, 0.0), th, vl, vv, vehicle)
     P = dyn.power_w(np.maximum(T, 0.0), vi, th, vl, vv, vehicle)
     energy = float(cumulative_integral(traj.t_s, P, traj.scheme)[-1])
-    ge, gn = dyn.planar_velocity(vl, psi, wind)
-    ground = np.hypot(ge, gn)
     pos = dt > 0
     th_rate = np.abs(np.diff(th)[pos] / dt[pos])
     ph_rate = np.abs(np.diff(phi)[pos] / dt[pos])
@@ -173,9 +199,8 @@ def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits, wind: Wind,
     jump = float(np.max(np.abs(np.diff(th)[~pos]), initial=0.0) + np.max(np.abs(np.diff(phi)[~pos]), initial=0.0))
     th_max, ph_max = math.radians(limits.max_pitch_deg), math.radians(limits.max_roll_deg)
     thd, phd = math.radians(limits.max_pitch_rate_degs), math.radians(limits.max_roll_rate_degs)
-    cruise_alt = traj.alt_m[cru]
     checks = [
-        BoundCheck("vertical_speed", _viol(vv, vv_lo, vv_hi), rt * vvm, "m/s"),
+        BoundCheck("vertical_speed", _viol(vv[vert], vv_lo, vv_hi), rt * vvm, "m/s"),
         BoundCheck("horizontal_airspeed", _viol(vl, 0.0, vlm), rt * vlm, "m/s"),
         BoundCheck("pitch", math.degrees(_viol(th, -th_max, th_max)), rt * limits.max_pitch_deg, "deg"),
         BoundCheck("roll", math.degrees(_viol(phi, -ph_max, ph_max)), rt * limits.max_roll_deg, "deg"),
@@ -186,43 +211,129 @@ def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits, wind: Wind,
         BoundCheck("thrust", _viol(T, 0.0, np.inf), 1e-6, "N"),
         BoundCheck("power", _viol(P / 1e3, 0.0, vehicle.max_power_kw), rt * vehicle.max_power_kw, "kW"),
         BoundCheck("energy", _viol(np.array([energy / 1e6]), 0.0, vehicle.max_energy_mj), rt * vehicle.max_energy_mj, "MJ"),
-        BoundCheck("cruise_altitude", _viol(cruise_alt, limits.min_altitude_m, limits.max_altitude_m),
-                   rt * limits.min_altitude_m, "m"),
         BoundCheck("level_flight_balance", float(np.max(np.abs(dyn.level_flight_residual(T, th, phi, vehicle))[cru],
                                                         initial=0.0)), o.force_tol_n, "N"),
         BoundCheck("hover_force_balance", float(np.max(np.abs(dyn.hover_balance_residual(T, th, vl, vv, vehicle))[vert],
                                                        initial=0.0)), o.force_tol_n, "N"),
         BoundCheck("hover_roll", math.degrees(float(np.max(np.abs(phi[vert]), initial=0.0))), rt * limits.max_roll_deg, "deg"),
-        BoundCheck("hover_ground_speed", float(np.max(ground[vert], initial=0.0)), o.hover_speed_tol_ms, "m/s"),
-        BoundCheck("time_monotone", float(np.max(np.maximum(-dt, 0.0), initial=0.0)), 0.0, "s"),
+        BoundCheck("time_monotone", float(np.max(np.maximum(-dt, 0.0), initial=0.0)), 1e-9, "s"),
     ]
     return tuple(checks)
 
 
-def check_obstacles(traj: Trajectory, obstacle_polygons: Sequence[shapely.Geometry],
-                    tol_m: float = 0.05) -> tuple[float, int]:
-    """(min clearance m, number of obstacles entered) of the continuous cruise polyline."""
-    xy = traj.cruise_xy()
-    keep = np.concatenate([[True], np.any(np.diff(xy, axis=0) != 0, axis=1)])
-    xy = xy[keep]
-    geom = shapely.LineString(xy) if len(xy) > 1 else shapely.Point(xy[0])
-    polys = np.asarray(list(obstacle_polygons), dtype=object)
-    if polys.size == 0:
-        return math.inf, 0
-    dist = shapely.distance(geom, polys)
-    shrunk = shapely.buffer(polys, -tol_m)
-    entered = shapely.intersects(geom, shrunk) & ~shapely.is_empty(shrunk)
-    return float(np.min(dist)), int(np.sum(entered))
+# --------------------------------------------------------------------------------------------------
+# Curves and their exact clearance
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SampledCurve:
+    """A curve as a dense polyline and a bound on its distance from it (m)."""
+
+    xy: NDArray[np.float64]
+    deviation_m: float
+
+    @property
+    def geometry(self) -> shapely.Geometry:
+        keep = np.concatenate([[True], np.any(np.diff(self.xy, axis=0) != 0, axis=1)])
+        xy = self.xy[keep]
+        return shapely.LineString(xy) if len(xy) > 1 else shapely.Point(xy[0])
 
 
+def _n_samples(second_derivative_bound: float, o: VerifyOptions) -> tuple[int, float]:
+    """Sub-intervals of a unit-parameter piece with ``max|x''| <= A`` (parameter units) so that the chord
+    error ``A / (8 S^2)`` is at most ``curve_tol_m``; returns ``(S, A / (8 S^2))``."""
+    a = max(float(second_derivative_bound), 0.0)
+    s = min(max(1, math.ceil(math.sqrt(a / (8.0 * o.curve_tol_m)))), o.max_samples_per_interval)
+    return s, a / (8.0 * s * s)
+
+
+def _cruise_range(traj: Trajectory) -> tuple[int, int]:
+    s = traj.cruise_slice()
+    return s.start, s.stop - 1          # first cruise point, first descent point
+
+
+def planned_curve(traj: Trajectory, wind_grid: Wind, options: VerifyOptions | None = None) -> SampledCurve:
+    """The continuous cruise curve the transcription planned: on each Hermite-Simpson interval (nodes at
+    the even points) the cubic Hermite interpolant of position with the node ground velocities
+    ``(V_l sin psi + W_E, V_l cos psi + W_N)`` (grid heading, grid wind), i.e. the Bezier curve with
+    control points ``x_k, x_k + h v_k / 3, x_{k+1} - h v_{k+1} / 3, x_{k+1}``; straight pieces between
+    consecutive points for Euler and trapezoid. Sampled so that the curve lies within the returned
+    ``deviation_m`` of the polyline (``max|x''| h^2 / 8`` per sub-interval, exact for a cubic: ``x''`` is
+    linear, so its largest norm is at an end)."""
+    o = options or VerifyOptions()
+    i0, i1 = _cruise_range(traj)
+    xy = np.column_stack([traj.east_m, traj.north_m])
+    if traj.scheme != "hermite-simpson":
+        return SampledCurve(xy[i0:i1 + 1].copy(), 0.0)
+    ve, vn = dyn.planar_velocity(traj.airspeed_h_ms, np.radians(traj.heading_deg), wind_grid)
+    vel = np.column_stack([ve, vn])
+    t = traj.t_s
+    parts = [xy[i0:i0 + 1]]
+    dev = 0.0
+    for k in range(i0, i1, 2):
+        kb = min(k + 2, i1)
+        h = t[kb] - t[k]
+        p0, p3 = xy[k], xy[kb]
+        p1, p2 = p0 + h * vel[k] / 3.0, p3 - h * vel[kb] / 3.0
+        acc = 6.0 * max(np.linalg.norm(p2 - 2 * p1 + p0), np.linalg.norm(p3 - 2 * p2 + p1))
+        n, d = _n_samples(acc, o)
+        n += n % 2                       # an even count puts a sample at the interval's midpoint
+        dev = max(dev, d)
+        s = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        r = 1.0 - s
+        pts = r**3 * p0 + 3 * r**2 * s * p1 + 3 * r * s**2 * p2 + s**3 * p3
+        if kb == k + 2:
+            # the solved midpoint itself (on the cubic when the solution is consistent; a corrupted or
+            # inconsistent midpoint is measured where it is)
+            pts[n // 2 - 1] = xy[k + 1]
+        parts.append(pts)
+    return SampledCurve(np.vstack(parts), dev)
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Exact clearance of one curve: ``min distance(curve, footprint) - L_l`` (a lower bound within the
+    curve's ``deviation_m``), the nearest footprint, and the buildings whose buffer the curve enters."""
+
+    clearance_m: float
+    nearest_id: str
+    entered: frozenset[str]
+    checked: frozenset[int]
+
+
+def curve_clearance(curve: SampledCurve, footprints: FootprintSet, options: VerifyOptions | None = None) -> Clearance:
+    """:class:`Clearance` of ``curve`` against every footprint within reach (STRtree query with the
+    curve's geometry at ``L_l + reach_margin_m``); the nearest footprint if none is within reach."""
+    o = options or VerifyOptions()
+    if len(footprints) == 0:
+        return Clearance(math.inf, "", frozenset(), frozenset())
+    geom = curve.geometry
+    idx = footprints.near(geom, o.reach_margin_m)
+    if idx.size == 0:
+        idx = np.atleast_1d(footprints.tree.query_nearest(geom, all_matches=False))
+    c = shapely.distance(geom, footprints.geometries[idx]) - footprints.lateral_buffer_m - curve.deviation_m
+    j = int(np.argmin(c))
+    entered = frozenset(footprints.ids[i] for i in idx[c < 0])
+    return Clearance(float(c[j]), footprints.ids[idx[j]], entered, frozenset(int(i) for i in idx))
+
+
+def exact_clearance_m(geom: shapely.Geometry, footprint: shapely.Geometry,
+                      lateral_buffer_m: float = Limits().lateral_buffer_m) -> float:
+    """Clearance of a point or line from a raw footprint's exact lateral buffer, m (< 0 inside)."""
+    return float(shapely.distance(geom, footprint) - lateral_buffer_m)
+
+
+# --------------------------------------------------------------------------------------------------
+# Re-simulation
+# --------------------------------------------------------------------------------------------------
 def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str):
     """Controls on point interval ``k`` as the transcription assumed them: held (Euler), linear
-    (trapezoid) or the quadratic through node, midpoint, node (Hermite-Simpson)."""
+    (trapezoid) or the quadratic through node, midpoint, node (Hermite-Simpson). The returned function
+    takes a time or an array of times inside the interval."""
     if scheme == "hermite-simpson":
         i = k - (k % 2)
         ta, tm, tb = t_nodes[i], t_nodes[i + 1], t_nodes[i + 2]
 
-        def uq(t: float) -> list[float]:
+        def uq(t):
             la = (t - tm) * (t - tb) / ((ta - tm) * (ta - tb))
             lm = (t - ta) * (t - tb) / ((tm - ta) * (tm - tb))
             lb = (t - ta) * (t - tm) / ((tb - ta) * (tb - tm))
@@ -232,10 +343,10 @@ def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str
     t0, t1 = t_nodes[k], t_nodes[k + 1]
     hold = scheme == "euler"
 
-    def u(t: float) -> list[float]:
+    def u(t):
         if hold:
-            return [v[k] for v in values]
-        s = min(max((t - t0) / (t1 - t0), 0.0), 1.0)
+            return [v[k] + 0.0 * t for v in values]
+        s = (t - t0) / (t1 - t0)
         return [v[k] + s * (v[k + 1] - v[k]) for v in values]
 
     return u
@@ -285,12 +396,31 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
     )
 
 
-def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOptions | None = None
-               ) -> dict[str, NDArray[np.float64]]:
-    """Re-simulate the solved controls. Returns per-node arrays ``alt`` (vertical phases re-simulated,
-    cruise copied), ``east_ll, north_ll`` (cruise from the lat/lon equations, projected back to
-    EPSG:32118), ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise from the planar equations) and ``vv``;
-    NaN where not simulated."""
+def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms: float, alt_m: float,
+                      wind: Wind) -> tuple[float, float]:
+    """``(dlat/dt, dlon/dt)`` (rad/s) of the vehicle flying grid heading ``psi`` at horizontal airspeed
+    ``V_l`` in the *true* wind: the true heading is ``psi + gamma(lat, lon)`` (meridian convergence of
+    EPSG:32118 at the current position), the ground velocity ``V_l (sin, cos)(psi + gamma) + W``, and the
+    rates those of the ellipsoid at height ``alt_m`` (:func:`uamlit.dynamics.latlon_rates_ellipsoid`)."""
+    gam = math.radians(float(meridian_convergence_deg(math.degrees(lat_rad), math.degrees(lon_rad))))
+    chi = psi_grid_rad + gam
+    ve = vl_ms * math.sin(chi) + wind.east_ms
+    vn = vl_ms * math.cos(chi) + wind.north_ms
+    dlat, dlon = dyn.latlon_rates_ellipsoid(lat_rad, ve, vn, alt_m)
+    return float(dlat), float(dlon)
+
+
+def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOptions | None = None,
+               wind_grid: Wind | None = None) -> dict[str, NDArray[np.float64]]:
+    """Re-simulate the solved controls. ``wind`` is the true wind; ``wind_grid`` its grid components
+    (default :func:`uamlit.geo.grid_wind` between the first and last cruise points).
+
+    Returns per-point arrays ``alt`` and ``vv`` (vertical phases re-simulated, cruise copied),
+    ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise, planar grid equations), ``east_ll, north_ll``
+    (cruise, lat/lon ellipsoid equations in the true frame, projected to EPSG:32118), ``vv_min, vv_max,
+    vl_max`` (extremes over each interval, at its end point), NaN where not simulated; and the flown
+    planar cruise as a dense polyline ``flown_xy`` (k, 2) with ``flown_deviation_m``, a bound on the
+    flight's distance from it (``1.5 max|x''| dt^2 / 8`` with ``|x''|`` sampled on the re-simulation)."""
     o = options or VerifyOptions()
     t = traj.t_s
     n = t.size
@@ -298,9 +428,17 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
     th, phi = np.radians(traj.pitch_deg), np.radians(traj.roll_deg)
     T = traj.thrust_N
     vl_n = traj.airspeed_h_ms
+    if wind_grid is None:
+        i0, i1 = _cruise_range(traj)
+        wind_grid = grid_wind(wind, (traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
+    wg = wind_grid
     out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl", "psi_pl",
                                            "vl_pl", "vv_min", "vv_max", "vl_max")}
+    lat_ll, lon_ll = np.full(n, np.nan), np.full(n, np.nan)
+    flown: list[NDArray[np.float64]] = []
+    flown_dev = 0.0
     samples = o.samples_per_interval
+    vmin = o.min_airspeed_ms
     phases = traj.phase
     k = 0
     while k < n - 1:
@@ -328,76 +466,119 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
                 out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
         else:
             h = float(traj.alt_m[k])
-            lat0, lon0 = math.radians(traj.lat[k]), math.radians(traj.lon[k])
             psi0 = math.radians(traj.heading_deg[k])
-            y_ll = np.array([lat0, lon0, psi0, vl_n[k]])
+            y_ll = np.array([math.radians(traj.lat[k]), math.radians(traj.lon[k]), psi0, vl_n[k]])
             y_pl = np.array([traj.east_m[k], traj.north_m[k], psi0, vl_n[k]])
-            out["east_ll"][k], out["north_ll"][k] = traj.east_m[k], traj.north_m[k]
+            lat_ll[k], lon_ll[k] = traj.lat[k], traj.lon[k]
             out["east_pl"][k], out["north_pl"][k] = traj.east_m[k], traj.north_m[k]
+            out["psi_pl"][k], out["vl_pl"][k] = psi0, vl_n[k]
+            flown.append(y_pl[None, :2].copy())
             for j in range(k, k_end):
                 u = _control_fn(t, [T, th, phi], j, scheme)
 
-                def common(tt, psi, vl, u=u):
+                def common(tt, vl, u=u):
                     Tj, thj, phj = u(tt)
-                    return dyn.lateral_force_per_mass(Tj, phj, vehicle) / max(vl, o.min_airspeed_ms), \
+                    return dyn.lateral_force_per_mass(Tj, phj, vehicle) / max(vl, vmin), \
                         dyn.horizontal_acceleration(Tj, thj, phj, vl, vehicle)
 
-                def rhs_ll(tt, yy):
-                    dpsi, dvl = common(tt, yy[2], yy[3])
-                    dlat, dlon = dyn.latlon_rates(yy[0], yy[3], yy[2], h, wind)
+                def rhs_ll(tt, yy, common=common):
+                    dpsi, dvl = common(tt, yy[3])
+                    dlat, dlon = latlon_rates_true(yy[0], yy[1], yy[2], yy[3], h, wind)
                     return [dlat, dlon, dpsi, dvl]
 
-                def rhs_pl(tt, yy):
-                    dpsi, dvl = common(tt, yy[2], yy[3])
-                    ve, vn = dyn.planar_velocity(yy[3], yy[2], wind)
+                def rhs_pl(tt, yy, common=common):
+                    dpsi, dvl = common(tt, yy[3])
+                    ve, vn = dyn.planar_velocity(yy[3], yy[2], wg)
                     return [ve, vn, dpsi, dvl]
 
                 if t[j + 1] > t[j]:
                     span = (t[j], t[j + 1])
                     y_ll = solve_ivp(rhs_ll, span, y_ll, method="DOP853", rtol=o.rtol, atol=1e-12).y[:, -1]
-                    ys = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol,
-                                   t_eval=np.linspace(*span, samples)).y
-                    y_pl = ys[:, -1]
+                    sol = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol,
+                                    dense_output=True)
+                    y_pl = sol.y[:, -1]
+                    ts = np.linspace(*span, samples)
+                    ys = sol.sol(ts)
                     out["vl_max"][j + 1] = ys[3].max()
-                e, nn = to_planar(math.degrees(y_ll[0]), math.degrees(y_ll[1]))
-                out["east_ll"][j + 1], out["north_ll"][j + 1] = float(e), float(nn)
+                    # |x''| = |(dV_l, V_l dpsi)| on the samples, with a safety factor, to size the polyline
+                    Tj, thj, phj = u(ts)
+                    lat_acc = dyn.lateral_force_per_mass(Tj, phj, vehicle) * ys[3] / np.maximum(ys[3], vmin)
+                    acc = np.hypot(dyn.horizontal_acceleration(Tj, thj, phj, ys[3], vehicle), lat_acc)
+                    m, d = _n_samples(1.5 * float(np.max(acc)) * (span[1] - span[0]) ** 2, o)
+                    flown_dev = max(flown_dev, d)
+                    flown.append(sol.sol(np.linspace(*span, m + 1)[1:])[:2].T)
+                lat_ll[j + 1], lon_ll[j + 1] = math.degrees(y_ll[0]), math.degrees(y_ll[1])
                 out["east_pl"][j + 1], out["north_pl"][j + 1] = y_pl[0], y_pl[1]
                 out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl[2], y_pl[3]
                 out["alt"][j + 1] = h
         k = k_end
+    ok = np.isfinite(lat_ll)
+    out["east_ll"][ok], out["north_ll"][ok] = to_planar(lat_ll[ok], lon_ll[ok])
+    out["flown_xy"] = np.vstack(flown) if flown else np.zeros((0, 2))
+    out["flown_deviation_m"] = np.asarray(flown_dev)
     return out
 
 
-def verify(trajectory: Trajectory, obstacle_polygons: Sequence[shapely.Geometry], vehicle: Vehicle,
+def _footprint_set(footprints: FootprintSet | Sequence[shapely.Geometry], limits: Limits) -> FootprintSet:
+    if isinstance(footprints, FootprintSet):
+        return footprints
+    return FootprintSet.from_polygons(footprints, limits.lateral_buffer_m)
+
+
+def _nanmax(x: NDArray[np.float64]) -> float:
+    return float(np.nanmax(x)) if np.any(np.isfinite(x)) else 0.0
+
+
+def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.Geometry], vehicle: Vehicle,
            limits: Limits, wind: Wind, options: VerifyOptions | None = None) -> Verification:
-    """Verify a trajectory against obstacles, bounds and a re-simulation (see the module docstring)."""
+    """Verify a trajectory (see the module docstring).
+
+    ``footprints``: the raw building footprints that are obstacles at the cruise altitude, as a
+    :class:`uamlit.obstacles.FootprintSet` (:func:`uamlit.obstacles.footprints_at_altitude` over the whole
+    building frame), or a sequence of raw planar footprint polygons (buffer ``limits.lateral_buffer_m``).
+    Not buffered polygons: the exact buffer is measured here. ``wind`` is the *true* wind (east/north);
+    the grid wind is derived from it (:func:`uamlit.geo.grid_wind` between the first and last cruise
+    points, the corridor's start and goal)."""
     o = options or VerifyOptions()
-    bounds = check_bounds(trajectory, vehicle, limits, wind, o)
-    clearance, n_in = check_obstacles(trajectory, obstacle_polygons, o.obstacle_tol_m)
-    sim = resimulate(trajectory, vehicle, wind, o)
-    bounds = bounds + check_between_points(trajectory, sim, limits, o)
-    d_ll = np.hypot(sim["east_ll"] - trajectory.east_m, sim["north_ll"] - trajectory.north_m)
-    d_pl = np.hypot(sim["east_pl"] - trajectory.east_m, sim["north_pl"] - trajectory.north_m)
-    d_alt = np.abs(sim["alt"] - trajectory.alt_m)
-    drift = float(np.nanmax(d_ll)) if np.any(np.isfinite(d_ll)) else 0.0
-    drift_pl = float(np.nanmax(d_pl)) if np.any(np.isfinite(d_pl)) else 0.0
-    drift_alt = float(np.nanmax(d_alt)) if np.any(np.isfinite(d_alt)) else 0.0
-    s = trajectory.cruise_slice()
-    final = float(d_ll[s.stop - 1]) if np.isfinite(d_ll[s.stop - 1]) else float("nan")
+    traj = trajectory
+    fp = _footprint_set(footprints, limits)
+    i0, i1 = _cruise_range(traj)
+    if math.isfinite(fp.altitude_m) and abs(fp.altitude_m - float(traj.alt_m[i0])) > 1e-6:
+        raise ValueError(f"footprints are for {fp.altitude_m:g} m, the trajectory cruises at {traj.alt_m[i0]:g} m")
+    wg = grid_wind(wind, (traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
+    sim = resimulate(traj, vehicle, wind, o, wind_grid=wg)
+    bounds = check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, limits, o)
+    planned = curve_clearance(planned_curve(traj, wg, o), fp, o)
+    flown = curve_clearance(SampledCurve(sim["flown_xy"], float(sim["flown_deviation_m"])), fp, o)
+    drift = _nanmax(np.hypot(sim["east_pl"] - traj.east_m, sim["north_pl"] - traj.north_m))
+    frame = _nanmax(np.hypot(sim["east_ll"] - sim["east_pl"], sim["north_ll"] - sim["north_pl"]))
+    drift_alt = _nanmax(np.abs(sim["alt"] - traj.alt_m))
+    buf = fp.lateral_buffer_m
     failures = []
-    if n_in:
-        failures.append(f"cruise path enters {n_in} obstacle(s)")
+    for what, c in (("planned path", planned), ("re-simulated flight", flown)):
+        if not c.clearance_m >= 0:
+            ids = ", ".join(sorted(c.entered)[:5]) + (", ..." if len(c.entered) > 5 else "")
+            failures.append(f"{what} enters the {buf:g} m buffer of {len(c.entered)} building(s) ({ids}): "
+                            f"clearance {c.clearance_m:.2f} m")
     for b in bounds:
         if not b.ok:
-            failures.append(f"{b.name} violated by {b.max_violation:.4g} {b.unit} (tolerance {b.tolerance:.3g})")
-    xy = trajectory.cruise_xy()
-    cruise_len = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
-    allowed = max(o.max_drift_m, o.max_drift_fraction * cruise_len)
-    if not drift <= allowed:
-        failures.append(f"lat/lon re-simulation drifts {drift:.1f} m (> {allowed:.1f} m)")
-    if not drift_pl <= allowed:
-        failures.append(f"planar re-simulation drifts {drift_pl:.1f} m (> {allowed:.1f} m)")
+            failures.append(f"{b.name} violated by {b.max_violation:.4g} {b.unit} (tolerance {b.tolerance:.3g}, "
+                            f"{b.ratio:.3g} x)")
+    if not drift <= o.max_integration_drift_m:
+        failures.append(f"planar re-simulation drifts {drift:.2f} m from the solved points "
+                        f"(> {o.max_integration_drift_m:g} m)")
+    if not frame <= o.max_frame_error_m:
+        failures.append(f"lat/lon and planar re-simulations differ by {frame:.2f} m (> {o.max_frame_error_m:g} m)")
     if not drift_alt <= o.max_alt_drift_m:
         failures.append(f"altitude re-simulation drifts {drift_alt:.2f} m (> {o.max_alt_drift_m:g} m)")
-    return Verification(not failures, tuple(failures), clearance, n_in > 0, n_in, bounds, drift, drift_pl,
-                        drift_alt, final, allowed)
+    nearest = planned if planned.clearance_m <= flown.clearance_m else flown
+    entered = planned.entered | flown.entered
+    worst = max(bounds, key=lambda b: b.ratio)
+    return Verification(
+        passed=not failures, failures=tuple(failures),
+        min_clearance_m=min(planned.clearance_m, flown.clearance_m),
+        planned_clearance_m=planned.clearance_m, flown_clearance_m=flown.clearance_m,
+        nearest_footprint_id=nearest.nearest_id, enters_obstacle=bool(entered), n_obstacles_entered=len(entered),
+        n_footprints_checked=len(planned.checked | flown.checked), bounds=bounds,
+        max_bound_violation_ratio=worst.ratio, worst_bound=worst.name,
+        integration_drift_m=drift, frame_error_m=frame, max_alt_drift_m=drift_alt)
