@@ -38,8 +38,13 @@
 # **Frame.** The paper writes the cruise in latitude and longitude,
 # $\dot\lambda = (V_l\cos\psi + W_N)/(R_e + h)$, $\dot\tau = (V_l\sin\psi + W_E)/((R_e + h)\cos\lambda)$.
 # uamlit solves it in EPSG:32118 metres, where the polygons of chapter 2 are linear constraints
-# $A_i x \le b_i$; the verification below re-simulates the solved controls on the paper's own
-# latitude/longitude equations and reports the difference.
+# $A_i x \le b_i$. That projection's grid north differs from true north by the meridian convergence
+# $\gamma$ (about $0.01$-$0.15^\circ$ in NYC): the OCP flies a *grid* heading in the wind turned into grid
+# axes, and every heading that leaves the OCP (the CSV, CZML and KML files) is converted back to true
+# north. The verification below re-simulates the solved controls twice: on the planar equations (its
+# distance from the solution is the *integration drift*) and on the paper's own latitude/longitude
+# equations with the ellipsoid's radii of curvature, true wind and true heading (its distance from the
+# planar re-simulation is the *frame error*).
 #
 # **Constraints.** Hover in the wind during the vertical phases ($V_l = |W|$, $\phi = 0$, heading into
 # the wind, $T\sin\theta = D\cos\gamma$); level flight in cruise ($V_v = 0$, $T\cos\phi\cos\theta = mg$);
@@ -47,8 +52,11 @@
 # $h(0) = h_0$, $h(t_F) = h_F$, $V_v(0) = V_v(t_F) = 0$. The objective is $t_F$.
 #
 # **GCS-OCP.** The cruise is split into segments, one per region of the candidate, in order (Eq. 28). Every
-# node of a segment lies in its region, and the node where two segments meet lies in *both* regions, so
-# every straight piece between nodes stays inside one region. Algorithm 1 solves the OCP for every
+# point of a segment lies in its region, and the point where two segments meet lies in *both* regions.
+# Between the points the Hermite-Simpson position is a cubic; its two inner Bernstein control points,
+# $x_k + h v_k/3$ and $x_{k+1} - h v_{k+1}/3$, are kept in the region too, so the whole continuous curve
+# (inside the convex hull of its control points) stays in the region, 2 m inside its edges
+# (`OcpOptions.obstacle_margin_m`). Algorithm 1 solves the OCP for every
 # candidate and every $N_{cr}$ and keeps the least flight time among the solves that pass verification.
 
 # %% tags=["parameters"]
@@ -70,20 +78,25 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from uamlit import gcs, iris, maps, ocp, plots
-from uamlit.obstacles import ObstacleSet
+from uamlit.buildings import load_buildings
 from uamlit.outputs import write_plan
 from uamlit.params import Params
-from uamlit.pipeline import Prepared, ocp_problem, trajectory_stage
+from uamlit.pipeline import ocp_problem, prepare, trajectory_stage
 from uamlit.scenarios import Scenario
 from uamlit.verify import verify
 
 out = Path(workdir)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
-obstacles = ObstacleSet.load(out / "obstacles.json")    # chapter 1
+p = Params()
+prepared = prepare(scenario, load_buildings(buildings).buildings, p)   # chapter 1's stage, validated
+obstacles = prepared.obstacles
 dec = iris.Decomposition.load(out / "regions.json")      # chapter 2
 cands = gcs.load_result(out / "candidates.json")         # chapter 3
-p = Params()
-prepared = Prepared(scenario, p, obstacles.corridor, obstacles)
+
+
+def check(trajectory):
+    """Verification of a flight as it would be flown (the true wind; the exact footprints)."""
+    return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
 
 # %% [markdown] tags=[]
 # ## Algorithm 1 on the book's flight
@@ -131,19 +144,22 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 # %% [markdown] tags=[]
 # ## Verification
 #
-# Every trajectory uamlit reports is checked against the real buffered planforms (every cruise segment,
-# not only the nodes), every bound of Table II, and a re-simulation of the solved controls with an
-# adaptive integrator on the paper's latitude/longitude equations. The speed, angle and rate bounds are
-# checked at the points and *between* them (`*_between_points`: on the re-simulated flight and the
-# control interpolant it flies).
+# Every trajectory uamlit reports is checked as it would be flown. (a) The continuous planned curve (the
+# Hermite cubics, sampled to within 1 cm) and (b) the re-simulated flight both stay outside the *exact*
+# 25 m buffer of every building within reach (distance to the raw footprint minus 25 m, not the polygonal
+# buffer the planner uses). (c) Every bound of Table II holds at the points and between them
+# (`*_between_points`: on the re-simulated flight and the control interpolant it flies), each reported
+# as a fraction of its own tolerance. (d) The planar re-simulation ends within 5 m of the solution
+# (integration drift) and the latitude/longitude re-simulation within 1 m of the planar one (frame
+# error). No tolerance is a percentage of the route.
 
 # %% tags=[]
 v = result.verification
-print(f"passed: {v.passed}; collision-free: {not v.enters_obstacle}; minimum clearance {v.min_clearance_m:.1f} m; "
-      f"re-simulation drift {v.max_drift_m:.1f} m horizontally, {v.max_alt_drift_m:.2f} m in altitude")
+print(f"passed: {v.passed}; clearance of the planned curve {v.planned_clearance_m:.1f} m, of the flown "
+      f"flight {v.flown_clearance_m:.1f} m; integration drift {v.integration_drift_m:.2f} m, frame error "
+      f"{v.frame_error_m:.2f} m, altitude drift {v.max_alt_drift_m:.3f} m")
 pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
-               "largest violation, % of tolerance": round(100 * b.max_violation / b.tolerance) if b.tolerance else
-               (0 if b.max_violation == 0 else float("inf")), "ok": b.ok} for b in v.bounds])
+               "largest violation, % of tolerance": round(100 * b.ratio), "ok": b.ok} for b in v.bounds])
 
 # %% [markdown] tags=[]
 # *Table 4.1: the verification of the book's flight, bound by bound.*
@@ -165,7 +181,7 @@ rows = []
 for name, o in {"bounds at the points only": replace(ocp.OcpOptions(), continuous_bounds=False),
                 "uamlit default": ocp.OcpOptions()}.items():
     r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
-    vr = verify(r.trajectory, obstacles.polygons, p.vehicle, p.limits, p.wind)
+    vr = check(r.trajectory)
     rows.append({"transcription": name, "flight_time_s": r.flight_time_s, "verified": vr.passed,
                  **{b.name.removesuffix("_between_points"): b.max_violation for b in vr.bounds if "between" in b.name}})
 pd.DataFrame(rows).round(3)
@@ -185,10 +201,11 @@ pd.DataFrame(rows).round(3)
 rows = []
 for scheme in ("euler", "trapezoid", "hermite-simpson"):
     r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, replace(ocp.OcpOptions(), scheme=scheme))
-    vv = verify(r.trajectory, obstacles.polygons, p.vehicle, p.limits, p.wind) if r.trajectory is not None else None
+    vv = check(r.trajectory) if r.trajectory is not None else None
     rec = r.records[-1]
     rows.append({"scheme": scheme, "status": r.status, "flight_time_s": r.flight_time_s, "variables": rec.n_variables,
-                 "iterations": rec.iterations, "drift_m": vv.max_drift_m if vv else None,
+                 "iterations": rec.iterations, "integration_drift_m": vv.integration_drift_m if vv else None,
+                 "frame_error_m": vv.frame_error_m if vv else None,
                  "alt_drift_m": vv.max_alt_drift_m if vv else None, "ipopt_s": rec.ipopt_time_s})
 schemes = pd.DataFrame(rows)
 schemes.drop(columns="ipopt_s").round(2)
@@ -211,6 +228,42 @@ for name, o in {"paper: equal nodes, one step": replace(ocp.OcpOptions(), node_a
     rows.append({"allocation": name, "status": r.status, "flight_time_s": r.flight_time_s,
                  "iterations": r.records[-1].iterations})
 pd.DataFrame(rows).round(2)
+
+# %% [markdown] tags=[]
+# ## Turns out of hover and the ends of the vertical phases
+#
+# The cruise starts hovering into the wind at $V_l = |W| \approx 5$ m/s and turns towards the route while
+# it accelerates; the turn rate $T\sin\phi/(m V_l)$ varies like $1/V_l$ there, and a heading error of
+# 0.1 degrees made in that turn is 35 m at the end of a 20 km route. uamlit opens and closes the cruise
+# with *end blocks* of short intervals (`OcpOptions.end_refinement` intervals of at most
+# `end_step_max_s`, on top of $N_{cr}$). The vertical phases get two short intervals at each end
+# (`vertical_end_refinement`): the ramps from rest to 1.5 m/s take a fraction of a second, and ten
+# equal steps of about 9 s spread each ramp over a whole step. The table compares the settings on the
+# chosen candidate at $N_{cr} = 40$; the time bounds are the rest-to-rest bounds of chapter 6.
+
+# %% tags=[]
+from uamlit.bounds import vertical_phase_bounds_s
+
+b_as, b_de = vertical_phase_bounds_s(scenario.origin_elev_m, scenario.dest_elev_m, altitude_m, p.limits)
+rows = []
+for name, o in {"10 x 3 s end blocks, 10 equal vertical steps (before)":
+                replace(ocp.OcpOptions(), end_refinement=10, end_step_max_s=3.0, vertical_end_refinement=0),
+                "20 x 1 s end blocks": replace(ocp.OcpOptions(), end_refinement=20),
+                "uamlit default (30 x 1 s, 2 short vertical steps at each end)": ocp.OcpOptions()}.items():
+    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
+    tr = r.trajectory
+    t_as = tr.t_s[tr.phase == "cruise"][0] - tr.t_s[0]
+    t_de = tr.t_s[-1] - tr.t_s[tr.phase == "descent"][0]
+    vr = check(tr)
+    rows.append({"transcription": name, "flight_time_s": r.flight_time_s, "ascent_s": t_as,
+                 "ascent / bound": t_as / b_as, "descent_s": t_de, "descent / bound": t_de / b_de,
+                 "integration_drift_m": vr.integration_drift_m, "verified": vr.passed})
+pd.DataFrame(rows).round(3)
+
+# %% [markdown] tags=[]
+# *Table 4.3: end blocks and vertical steps on the chosen candidate at $N_{cr} = 40$. The integration
+# drift is the distance between the planar re-simulation of the solved controls (adaptive DOP853) and
+# the solved points; the verification accepts at most 5 m.*
 
 # %% tags=[]
 _ = write_plan(result, out / "gcs-ocp")

@@ -31,15 +31,17 @@
 #   and passes the verification of chapter 4; when none does, the result is DNC (did not converge).
 #   GCS-OCP, by Algorithm 1, solves every candidate at every $N_{cr}$ and keeps the fastest verified one.
 #
-# Every IPOPT solve, of either method, has the paper's limits (tolerance $10^{-4}$, 3000 iterations) and
-# a wall-time budget of 30 s (`PlanConfig.max_solve_wall_s`). A D-OCP solve with a hundred circles or
-# more takes 0.1-0.6 s per iteration here and would need 5-30 minutes to reach 3000 iterations. Most
-# D-OCP solves that converge take a few seconds, but on the densest corridors a converging solve can need
-# most of the budget, and GCS-OCP solves take under 2 s. A solve that exceeds the budget has not
-# converged, so a DNC here means "not within the budget at any $N_{cr}$, on this machine": on a slower
-# machine a borderline row can turn into a DNC. The results table lists IPOPT's statuses and times for
-# every row, and `uamlit plan --max-solve-wall-s` (or `PlanConfig(max_solve_wall_s=...)`) gives D-OCP
-# more time.
+# Every IPOPT solve, of either method, has the paper's tolerance ($10^{-4}$) and a fixed **iteration
+# limit** of 200 (`PlanConfig.max_iterations`, `uamlit plan --max-iter`): convergence is decided by a
+# count, never by the clock, so the same inputs give the same statuses on any machine. The paper's 3000
+# iterations would cost up to 50 minutes per D-OCP solve on the dense corridors (0.2-1 s per iteration
+# there); every converged solve we have recorded needed at most about 170 (the results table lists the
+# IPOPT statuses of every row), and 200 keeps a non-converging D-OCP row to about 10 minutes. A **DNC**
+# means "no $N_{cr}$ converged within 200 iterations". A generous wall-time cap of
+# 30 minutes per solve (`--max-solve-wall-s`) remains only as a safety net; a solve it stops is reported
+# as its own status, **timeout**, the only status that could depend on the machine.
+# D-OCP's obstacle constraint keeps the whole Hermite cubic of each cruise interval (its four Bernstein
+# control points) outside every circle, as GCS-OCP keeps it inside its regions (chapter 4).
 
 # %% tags=["parameters"]
 origin_lat = 40.8254

@@ -35,6 +35,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from myst_nb import glue
+
 from uamlit import tables
 from uamlit.scenarios import load_paper_table3, table3_scenarios
 
@@ -53,7 +55,8 @@ num = lambda x: f"{x:.0f}" if isinstance(x, (int, float, np.floating)) and pd.no
 side[cols].style.set_uuid("table3").format(num, subset=cols[2:]).format("{:g}", subset=["altitude_m"]).hide(axis="index")
 
 # %% [markdown] tags=[]
-# *Table 6.1: total flight times (s). "dnc": no $N_{cr}$ gave a converged solve within the per-solve budget of chapter 5;
+# *Table 6.1: total flight times (s). "dnc": no $N_{cr}$ gave a converged solve within the iteration limit of
+# chapter 5 (a count, so the same on any machine); "timeout": the wall-time safety net stopped a solve;
 # "failed_verification": converged, but no solve passed the verification of chapter 4.*
 
 # %% [markdown] tags=[]
@@ -85,13 +88,23 @@ for name, r in (("D-OCP", d), ("GCS-OCP", g)):
           f"; ok up to {r[r['status'] == 'ok']['n_obstacles'].max()} obstacles")
 side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %", "paper D-OCP vs GCS-OCP %"]]
 
+# %% tags=["remove-cell"]
+d_bad = d[d["status"] != "ok"].sort_values(["origin", "altitude_m"])
+glue("n_both", len(both), display=False)
+glue("n_docp_longer", int((both["D-OCP vs GCS-OCP %"] > 0).sum()), display=False)
+glue("docp_max_longer", f"{both['D-OCP vs GCS-OCP %'].max():.1f}", display=False)
+glue("docp_not_ok", ", ".join(f"origin {o} at {a:g} m ({n} obstacles, {st})" for o, a, n, st in
+                              zip(d_bad["origin"], d_bad["altitude_m"], d_bad["n_obstacles"], d_bad["status"]))
+     or "no row", display=False)
+glue("gcs_ok", f"{int((g['status'] == 'ok').sum())} of {len(g)}", display=False)
+glue("gcs_max_obs", int(g[g["status"] == "ok"]["n_obstacles"].max()), display=False)
+
 # %% [markdown] tags=[]
-# Both hold on our numbers. (2) holds by small margins: where both methods converge and verify, D-OCP is
-# the longer on all rows but one, by at most about 1 %. D-OCP stops at its first converged $N_{cr}$, as in
-# the paper, while GCS-OCP keeps the fastest verified of its 25 solves, and with few obstacles the two
-# solve nearly the same problem. (3) holds: D-OCP does not converge within its budget on the densest
-# corridors (origin 3 below 170 m, origin 2 at 136 and 165 m), while GCS-OCP solves and verifies every
-# row.
+# On our numbers: where both methods converge and verify ({glue:text}`n_both` rows), D-OCP is the longer
+# on {glue:text}`n_docp_longer`, by at most {glue:text}`docp_max_longer` %. D-OCP stops at its first
+# converged $N_{cr}$, as in the paper, while GCS-OCP keeps the fastest verified of its 25 solves, and with
+# few obstacles the two solve nearly the same problem. D-OCP is not ok on: {glue:text}`docp_not_ok`.
+# GCS-OCP is ok and verified on {glue:text}`gcs_ok` rows, up to {glue:text}`gcs_max_obs` obstacles.
 
 # %% [markdown] tags=[]
 # **(4) The flight time grows with the cruise altitude** (for the same origin).
@@ -137,7 +150,8 @@ print("flight time increasing with altitude:", mono)
 #   with one time step; on the book's flight that costs 50 % of flight time against our allocation by
 #   guessed time with a free duration per segment.
 # * **D-OCP.** Ours shares the transcription, the end refinement and the verification of GCS-OCP, and
-#   keeps every cruise *segment*, not only its nodes, outside every circle.
+#   keeps the whole continuous cruise curve (every interval's cubic, by its control points), not only
+#   its nodes, outside every circle.
 #
 # The rows with at most one obstacle separate the solver from the obstacles: there D-OCP and GCS-OCP
 # solve almost the same problem, in the paper as here.
@@ -149,28 +163,69 @@ few["ours vs lower bound %"] = [float(g.set_index(["origin", "altitude_m"]).loc[
 few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP", "paper D-OCP", "GCS-OCP vs paper %",
      "ours vs lower bound %"]]
 
+# %% tags=["remove-cell"]
+glue("few_lo", f"{-few['GCS-OCP vs paper %'].max():.0f}", display=False)
+glue("few_hi", f"{-few['GCS-OCP vs paper %'].min():.0f}", display=False)
+glue("few_gap_lo", f"{few['ours vs lower bound %'].min():.1f}", display=False)
+glue("few_gap_hi", f"{few['ours vs lower bound %'].max():.1f}", display=False)
+
 # %% [markdown] tags=[]
 # *Table 6.2: the rows with at most one obstacle in the paper's data (flight times in s).*
 #
-# On these rows the paper's GCS-OCP and D-OCP agree with each other to within 2 %, yet lie 5-11 % above
-# ours, while ours are within 4-5 % of the lower bound that no feasible trajectory can beat (last
-# column). The difference therefore comes from the transcription and the solutions, not from obstacles or
-# the planner. With obstacles, the paper's D-OCP is up to 22 % slower than its GCS-OCP; ours, where it
-# converges, is within about 1 % (finding 2). A D-OCP started on the straight line through the circles can end
-# in a poorer local optimum, which our exact, smooth segment-circle constraint and the shared refinement
-# seem to avoid on these corridors; D-OCP's weakness shows here as DNC instead (finding 3).
+# On these rows the paper's GCS-OCP and D-OCP agree with each other to within 2 %, yet lie
+# {glue:text}`few_lo`-{glue:text}`few_hi` % above ours, while ours are within {glue:text}`few_gap_lo`-{glue:text}`few_gap_hi` % of the
+# lower bound that no feasible trajectory can beat (last column). The difference therefore comes from the
+# transcription and the solutions, not from obstacles or the planner. With obstacles, the paper's D-OCP is
+# up to 22 % slower than its GCS-OCP; ours, where it converges, is within {glue:text}`docp_max_longer` %
+# (finding 2). A D-OCP started on the straight line through the circles can end in a poorer local
+# optimum, which our exact, smooth segment-circle constraint and the shared refinement seem to avoid on
+# these corridors; D-OCP's weakness shows as DNC instead (finding 3).
 
 # %% [markdown] tags=[]
 # ## The lower bound and the gap
 
 # %% tags=[]
-lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct", "energy_MJ",
-        "collision_free", "min_clearance_m", "max_drift_m"]]
+lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct", "energy_MJ"]]
 lb.style.set_uuid("bound").format(precision=1).hide(axis="index")
 
 # %% [markdown] tags=[]
 # *Table 6.3: GCS-OCP flight time against the lower bound of chapter 4 (no feasible trajectory can be
-# faster), with the verification findings.*
+# faster).*
+#
+# ## Verified as flown
+#
+# Every trajectory of Table III is verified as it would be flown (chapter 4): the planned curve and the
+# re-simulated flight outside the exact 25 m buffer of every building within reach, every bound at every
+# instant (the worst, as a fraction of its tolerance), the planar re-simulation within 5 m of the solution
+# (integration drift) and the latitude/longitude re-simulation within 1 m of the planar one (frame
+# error). The vertical phases are shown against their rest-to-rest time bounds.
+
+# %% tags=[]
+flown = results[results["method"].isin(["gcs-ocp", "d-ocp"]) & results["integration_drift_m"].notna()].copy()
+flown["ascent / bound"] = flown["ascent_s"] / flown["ascent_bound_s"]
+flown["descent / bound"] = flown["descent_s"] / flown["descent_bound_s"]
+cols = ["origin", "altitude_m", "method", "status", "planned_clearance_m", "flown_clearance_m", "integration_drift_m",
+        "frame_error_m", "max_bound_violation_ratio", "ascent_s", "ascent / bound", "descent_s", "descent / bound"]
+(flown.sort_values(["origin", "altitude_m", "method"])[cols].style.set_uuid("flown")
+ .format(precision=2).format("{:g}", subset=["altitude_m"]).format("{:.4f}", subset=["ascent / bound", "descent / bound"])
+ .hide(axis="index"))
+
+# %% tags=["remove-cell"]
+gf = flown[flown["method"] == "gcs-ocp"]
+glue("max_drift", f"{flown['integration_drift_m'].max():.2f}", display=False)
+glue("max_frame", f"{flown['frame_error_m'].max():.2f}", display=False)
+glue("min_flown_clear", f"{flown['flown_clearance_m'].min():.1f}", display=False)
+glue("max_vert_excess", f"{100 * (max(flown['ascent / bound'].max(), flown['descent / bound'].max()) - 1):.2f}",
+     display=False)
+
+# %% [markdown] tags=[]
+# *Table 6.4: the verification of every converged row as flown: clearances (m) of the planned curve and of
+# the re-simulated flight from the exact buffered footprints, the integration drift and the frame error
+# (m), the worst bound as a fraction of its tolerance, and the vertical phases against their bounds.*
+#
+# Over all rows the integration drift is at most {glue:text}`max_drift` m, the frame error at most
+# {glue:text}`max_frame` m, the flown flight keeps at least {glue:text}`min_flown_clear` m from every exact
+# buffer, and no vertical phase is more than {glue:text}`max_vert_excess` % above its time bound.
 
 # %% [markdown] tags=[]
 # ## Run times

@@ -290,3 +290,60 @@ def test_calm_air_leaves_hover_heading_free() -> None:
     assert traj.airspeed_h_ms[s.start] == pytest.approx(0.0, abs=1e-6)
     v = verify(traj, OBSTACLES, prob.vehicle, prob.limits, prob.wind)
     assert v.passed, v.failures
+
+
+# --------------------------------------------------------------------------------------------------
+# Issue 9: the continuous curve, the vertical phases, the deterministic budget
+# --------------------------------------------------------------------------------------------------
+def _bernstein_points(traj: Trajectory, wind: Wind) -> np.ndarray:
+    """The inner Bernstein control points of every cruise interval's position cubic (Hermite-Simpson)."""
+    from uamlit import dynamics as dyn
+
+    s = traj.cruise_slice()
+    idx = np.arange(s.start, s.stop)[::2]
+    xy = np.column_stack([traj.east_m, traj.north_m])
+    ve, vn = dyn.planar_velocity(traj.airspeed_h_ms, np.radians(traj.heading_deg), wind)
+    v = np.column_stack([ve, vn])
+    h = np.diff(traj.t_s[idx])[:, None]
+    return np.vstack([xy[idx[:-1]] + h * v[idx[:-1]] / 3, xy[idx[1:]] - h * v[idx[1:]] / 3])
+
+
+def test_curve_control_points_inside_the_regions(dogleg) -> None:
+    pts = _bernstein_points(dogleg.trajectory, PROBLEM.wind)
+    union = shapely.union_all([r.polygon for r in REGIONS])
+    margin = OcpOptions().obstacle_margin_m
+    # every control point inside the union of the regions shrunk by the margin (IPOPT tolerance 0.1 m)
+    assert np.all(shapely.distance(union.buffer(-margin + 0.1), shapely.points(pts)) == 0.0)
+    # without the hull constraints the curve may leave the regions between the points
+    loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(continuous_obstacles=False, obstacle_margin_m=0.0))
+    assert loose.ok
+    out = shapely.distance(union, shapely.points(_bernstein_points(loose.trajectory, PROBLEM.wind)))
+    assert np.max(out) > 0.0
+
+
+def test_vertical_phases_within_one_percent_of_their_bounds(dogleg) -> None:
+    from uamlit.bounds import vertical_phase_bounds_s
+
+    traj = dogleg.trajectory
+    t_as = traj.t_s[traj.phase == "cruise"][0] - traj.t_s[0]
+    t_de = traj.t_s[-1] - traj.t_s[traj.phase == "descent"][0]
+    b_as, b_de = vertical_phase_bounds_s(10.0, 5.0, 150.0, PROBLEM.limits)
+    assert b_as <= t_as <= 1.01 * b_as and b_de <= t_de <= 1.01 * b_de
+    # the paper's ten equal steps spend seconds on each ramp
+    equal = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(vertical_end_refinement=0))
+    tr = equal.trajectory
+    assert tr.t_s[tr.phase == "cruise"][0] - tr.t_s[0] > 1.03 * b_as
+
+
+def test_dnc_is_decided_by_iterations_not_wall_time() -> None:
+    prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
+    circles = np.array([[_E + 1500, _N + 50, 120.0]])
+    statuses = []
+    for wall in (30.0, 60.0):
+        o = OcpOptions(max_iterations=5, ipopt_options=(("max_wall_time", wall),))
+        r = run_d_ocp(prob, circles, n_cruise_set=(20,), options=o)
+        statuses.append((r.status, tuple(x.status for x in r.records), tuple(x.iterations for x in r.records)))
+    assert statuses[0] == statuses[1] == ("dnc", ("Maximum_Iterations_Exceeded",), (5,))
+    # the wall-time safety net, when it stops a solve, is its own status
+    t = run_d_ocp(prob, circles, n_cruise_set=(20,), options=OcpOptions(ipopt_options=(("max_wall_time", 1e-3),)))
+    assert t.status == "timeout" and t.trajectory is None

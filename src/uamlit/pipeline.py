@@ -126,11 +126,12 @@ class PlanConfig:
     #: Seed of the randomized rounding.
     seed: int = 0
     #: Iteration limit of one IPOPT solve: the deterministic budget that decides convergence, so that
-    #: the same inputs give the same statuses on any machine. The paper uses 3000; every converged solve
-    #: of our Table III needed at most ~170 iterations, and a D-OCP solve on the dense corridors costs
-    #: 0.2-1 s per iteration, so 3000 would cost up to 50 minutes per solve. A solve that reaches the
-    #: limit is ``dnc`` ("did not converge within 500 iterations").
-    max_iterations: int = 500
+    #: the same inputs give the same statuses on any machine. The paper uses 3000. Every converged solve
+    #: we have recorded needed at most ~170 iterations (GCS-OCP 20-60; D-OCP up to 166, on 73 circles),
+    #: while a D-OCP solve on the densest corridors costs 0.2-1 s per iteration, so 3000 would cost up to
+    #: 50 minutes per solve and 500 about an hour per row of Table III; 200 bounds a non-converging D-OCP
+    #: row to about 10 minutes of worker time. A solve that reaches the limit is ``dnc``.
+    max_iterations: int = 200
     #: Safety net on the wall time of one IPOPT solve, s (IPOPT's ``max_wall_time``). It is meant never
     #: to decide a result: a solve stopped by it is reported as its own status, ``timeout`` (machine
     #: dependent, unlike ``dnc``).
