@@ -3,9 +3,11 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-# The building file; override with `make book UAMLIT_BUILDINGS=/path/to/file`.
-UAMLIT_BUILDINGS ?= $(abspath ../shared/data/nyc_tall_buildings.geojson)
+# The building file: the embedded data/buildings/nyc_tall_buildings.parquet unless overridden with
+# `make book UAMLIT_BUILDINGS=/path/to/file` (or UAMLIT_BUILDINGS in the environment).
+ifdef UAMLIT_BUILDINGS
 export UAMLIT_BUILDINGS
+endif
 
 .PHONY: setup book notebooks test test-lib bench clean
 

@@ -17,7 +17,6 @@ the scenario origins 2-4 (75, 76 and 67 IRIS regions; 632-886 directed edges aft
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 import warnings
@@ -51,8 +50,8 @@ CORRIDORS = {
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--buildings", default=os.environ.get(
-        "UAMLIT_BUILDINGS", str(REPO.parent / "shared" / "data" / "nyc_tall_buildings.geojson")))
+    ap.add_argument("--buildings", default=None,
+                    help="building file (default: $UAMLIT_BUILDINGS, else the embedded data/buildings file)")
     ap.add_argument("--repeat", type=int, default=3, help="timing repetitions (the best is reported)")
     ap.add_argument("--altitude", type=float, default=136.0)
     args = ap.parse_args()

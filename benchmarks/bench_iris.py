@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
 import sys
 import time
@@ -25,7 +24,9 @@ import numpy as np
 import shapely
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_BUILDINGS = REPO.parent / "shared" / "data" / "nyc_tall_buildings.geojson"
+from uamlit.buildings import resolve_buildings_path
+
+DEFAULT_BUILDINGS = resolve_buildings_path(None)   # $UAMLIT_BUILDINGS, else the embedded default
 #: Fallback corridor (used only when data/scenarios.csv lacks the origin): Columbus Circle to JFK.
 FALLBACK = (40.7680, -73.9819, 40.6397, -73.7789)
 TIME_GOAL_S = 5.0
@@ -128,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--buildings", type=Path,
-                    default=Path(os.environ.get("UAMLIT_BUILDINGS", DEFAULT_BUILDINGS)))
+                    default=DEFAULT_BUILDINGS)
     ap.add_argument("--origin", default="3")
     ap.add_argument("--altitude", type=float, default=136.0)
     ap.add_argument("--repeat", type=int, default=1, help="decompose this many times, report the fastest")

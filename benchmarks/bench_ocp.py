@@ -19,7 +19,7 @@ Prints
 
 Timings on a shared machine are noisy; the medians are what to quote.
 
-With ``--real ROWS`` (e.g. ``--real 0,7,15``; needs ``UAMLIT_BUILDINGS``) it instead runs the pipeline's
+With ``--real ROWS`` (e.g. ``--real 0,7,15``; the embedded buildings or ``UAMLIT_BUILDINGS``) it instead runs the pipeline's
 IRIS and GCS stages on those rows of Table III (:func:`uamlit.scenarios.table3_scenarios`, 0-based) and
 then every candidate x N_cr with the default options and with ``--variant`` (keyword arguments of
 :class:`uamlit.ocp.OcpOptions`, e.g. ``--variant "end_refinement=0, control_smoothing=0"``), printing
@@ -113,7 +113,7 @@ def real_rows(rows: list[int], n_set: tuple[int, ...], variants: dict[str, OcpOp
     from uamlit.pipeline import PlanConfig, decompose_regions, ocp_problem, plan_candidates, prepare
     from uamlit.scenarios import table3_scenarios
 
-    data = load_buildings(os.environ["UAMLIT_BUILDINGS"])
+    data = load_buildings(None)   # $UAMLIT_BUILDINGS, else the embedded default
     table = table3_scenarios()
     for ri in rows:
         s = table[ri]

@@ -31,7 +31,7 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
-buildings = None  # path of the building file; None means $UAMLIT_BUILDINGS
+buildings = None  # path of the building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 workdir = "../_out/book"
 
 # %% tags=[]

@@ -1,4 +1,5 @@
-"""Shared fixtures. Real-data tests read the building file named by ``UAMLIT_BUILDINGS``."""
+"""Shared fixtures. Real-data tests read the building file named by ``UAMLIT_BUILDINGS``, else the
+embedded default ``data/buildings/nyc_tall_buildings.parquet``."""
 
 from __future__ import annotations
 
@@ -8,18 +9,20 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-_DEFAULT = REPO.parent / "shared" / "data" / "nyc_tall_buildings.geojson"
 
 
 @pytest.fixture(scope="session")
 def buildings_path() -> Path:
-    """Path of the real NYC building file. In CI (``CI`` set) a missing file is an error, not a skip."""
-    path = Path(os.environ.get("UAMLIT_BUILDINGS", _DEFAULT))
-    if not path.exists():
+    """Path of the real NYC building file, as every command resolves it (``$UAMLIT_BUILDINGS``, else the
+    embedded default). In CI (``CI`` set) a missing file is an error, not a skip."""
+    from uamlit.buildings import BuildingDataError, resolve_buildings_path
+
+    try:
+        return resolve_buildings_path(None)
+    except BuildingDataError as exc:
         if os.environ.get("CI"):
-            pytest.fail(f"UAMLIT_BUILDINGS={path} does not exist")
-        pytest.skip(f"real building data not available at {path}")
-    return path
+            pytest.fail(str(exc))
+        pytest.skip(f"real building data not available: {exc}")
 
 
 @pytest.fixture(scope="session")

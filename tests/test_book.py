@@ -39,3 +39,44 @@ def test_old_injected_cells_are_dropped(tmp_path) -> None:
     _drop_injected_cells(nb)
     cells = nbformat.read(nb, as_version=4).cells
     assert [c.source for c in cells] == ["a = 1", "print(a)"]
+
+
+def test_table3_is_rewritten_only_when_a_result_changed(tmp_path) -> None:
+    import pandas as pd
+
+    from uamlit.book import _same_results
+
+    df = pd.DataFrame({"origin": ["1", "1"], "method": ["bl1", "gcs-ocp"], "flight_time_s": [479.9, 470.2],
+                       "runtime_s": [0.04, 9.1], "ipopt_time_s": [None, 7.7]})
+    csv = tmp_path / "table3.csv"
+    assert not _same_results(df, csv)
+    csv.write_text(df.to_csv(index=False))
+    assert _same_results(df, csv)
+    assert _same_results(df.assign(runtime_s=[0.05, 9.8], ipopt_time_s=[None, 8.0]), csv)   # run times only
+    assert not _same_results(df.assign(flight_time_s=[479.9, 470.3]), csv)
+
+
+def test_an_unchanged_chapter_is_not_rewritten(tmp_path) -> None:
+    """papermill's timings and paths do not count as a change of the executed chapter."""
+    from uamlit.book import _normalised
+
+    a = _notebook(tmp_path / "a.ipynb", ("a = 1", ["parameters"]))
+    nb = nbformat.read(a, as_version=4)
+    nb.metadata["papermill"] = {"duration": 1.0, "output_path": "/x/.a.executing.ipynb"}
+    nb.cells[0].metadata["execution"] = {"iopub.execute_input": "2026-12-13T13:31:21Z"}
+    nb.cells[0].metadata["papermill"] = {"duration": 0.01}
+    b = tmp_path / "b.ipynb"
+    nbformat.write(nb, b)
+    assert _normalised(a) == _normalised(b)
+    nb.cells[0].source = "a = 2"
+    nbformat.write(nb, b)
+    assert _normalised(a) != _normalised(b)
+
+
+def test_book_options_other_than_the_default_go_out_of_tree() -> None:
+    assert BookOptions().is_default()
+    assert replace(BookOptions(), workdir="/elsewhere").is_default()
+    for change in ({"altitude_m": 150.0}, {"half_width_m": 500.0}, {"buildings": "/b.parquet"},
+                   {"departure": "2027-01-01T00:00:00.000000Z"}, {"dest": (40.77725, -73.87261)}):
+        assert not replace(BookOptions(), **change).is_default(), change
+    assert BookOptions().slug() == "40.82540_-73.92008-40.63972_-73.77889-136m"

@@ -69,11 +69,47 @@ def test_geopackage_and_geoparquet_with_top_amsl(tmp_path):
 
 
 def test_error_missing_file(tmp_path, monkeypatch):
+    import uamlit.buildings as b
+
     monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
-    with pytest.raises(BuildingDataError, match="no building file given"):
+    monkeypatch.setattr(b, "EMBEDDED_BUILDINGS", tmp_path / "gone.parquet")
+    with pytest.raises(BuildingDataError, match="no building file given and the embedded default .* is missing"):
         resolve_buildings_path(None)
     with pytest.raises(BuildingDataError, match="does not exist"):
         load_buildings(tmp_path / "nope.geojson")
+    with pytest.raises(BuildingDataError, match="is a directory, not a file"):
+        load_buildings(tmp_path)
+
+
+def test_embedded_default_loads_without_env_or_shared(monkeypatch, capsys):
+    """No --buildings, no $UAMLIT_BUILDINGS, no ../shared: the embedded GeoParquet, fast."""
+    import time
+
+    from uamlit.buildings import EMBEDDED_BUILDINGS, buildings_choice
+
+    monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
+    monkeypatch.setenv("HOME", "/nonexistent")
+    assert resolve_buildings_path(None) == EMBEDDED_BUILDINGS and buildings_choice(None) == "embedded default"
+    assert "shared" not in EMBEDDED_BUILDINGS.parts
+    t0 = time.perf_counter()
+    d = load_buildings(None)
+    dt = time.perf_counter() - t0
+    with capsys.disabled():
+        print(f"\n[embedded buildings: {d.n_features} features loaded in {dt:.3f} s]")
+    assert d.n_features == 7867 and d.schema == "shared_tall" and d.path == EMBEDDED_BUILDINGS
+    assert "FAA Digital Obstacle File 2024-02-18" in d.vintage and "2014" in d.vintage
+    b = d.buildings
+    assert b["id"].is_unique and b["top_amsl_m"].max() == pytest.approx(550.5, abs=0.1)   # One WTC
+    assert set(b["source"]) == {"nyc_doitt_3d_2014", "osm_2025-01-25_midtown", "osm_2024-05-29_lower",
+                                "faa_dof_2024-02-18"}
+
+
+def test_gzipped_geojson_is_read(tmp_path):
+    import gzip
+
+    p = tmp_path / "fp.geojson.gz"
+    p.write_bytes(gzip.compress(json.dumps(_fc([_feat({"top_amsl_m": 100})])).encode()))
+    assert load_buildings(p).n_features == 1
 
 
 def test_env_variable_names_the_file(tmp_path, monkeypatch):

@@ -90,5 +90,90 @@ def test_book_checks_the_building_file_before_running_anything(tmp_path, capsys,
     monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
     assert main(["book", "--buildings", str(tmp_path / "missing.geojson"), "--no-html"]) == EXIT_INPUT
     assert "does not exist" in capsys.readouterr().err
+    monkeypatch.setenv("UAMLIT_BUILDINGS", str(tmp_path))
     assert main(["book", "--no-html"]) == EXIT_INPUT
-    assert "no building file given" in capsys.readouterr().err
+    assert "is a directory, not a file" in capsys.readouterr().err
+
+
+def _one_error_line(capsys) -> str:
+    err = capsys.readouterr().err
+    errors = [line for line in err.splitlines() if "error" in line]
+    assert len(errors) == 1 and "Traceback" not in err, err
+    return errors[0]
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("args,message", [
+    (["--origin", "40.8254,-73.92", "--dest-elev", "-50", "--altitude", "136"],
+     "destination elevation -50 m is outside the plausible NYC range -10..200 m AMSL"),
+    (["--origin", "40.8254,-73.92", "--origin-elev", "250", "--altitude", "300"], "origin elevation 250 m is outside"),
+    # a negative first number is read as the value, not as an option (here: longitude first, so swapped)
+    (["--origin", "-74.0022,40.7536", "--altitude", "136"], "(latitude and longitude swapped?)"),
+    (["--origin", "40.8254,-73.92", "--dest", "-73.77889,40.63972", "--altitude", "136"], "destination -73.77889"),
+    (["--origin", "40.8254,-73.92", "--altitude", "136", "--buildings", "{tmp}"], "is a directory, not a file"),
+    (["--origin", "atlantis", "--altitude", "136"], "cannot parse coordinate or place 'atlantis'"),
+])
+def test_input_gaps_give_one_line_and_exit_2(env, tmp_path, capsys, args, message):
+    out = tmp_path / "run"
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    with pytest.raises(SystemExit) if "atlantis" in args else nullcontext():
+        assert main(["plan", *args, "--method", "bl1", "--out", str(out)]) == EXIT_INPUT
+    assert message in _one_error_line(capsys)
+    assert not out.exists()
+
+
+@pytest.mark.realdata
+def test_named_places_and_departure(env, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["plan", "--origin", "downtown-heliport", "--dest", "jfk", "--altitude", "136", "--method", "bl1",
+                 "--departure", "2027-03-05T06:07:08-05:00", "--out", str(out)]) == EXIT_OK
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["departure_utc"].startswith("2027-03-05T11:07:08")
+    assert summary["origin"] == {"lat": 40.70111, "lon": -74.00889, "elev_m": 2.1}    # the place's elevation
+    assert summary["dest"] == {"lat": 40.63972, "lon": -73.77889, "elev_m": 4.0}
+
+
+def test_data_info_names_the_embedded_file_and_its_vintage(capsys, monkeypatch):
+    monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
+    assert main(["data", "info"]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "nyc_tall_buildings.parquet (embedded default)" in out and "vintage: DoITT 3D Building Model 2014" in out
+
+
+def _hashes(folder):
+    import hashlib
+
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+def test_book_for_another_flight_rejects_a_bad_origin_before_any_chapter(tmp_path, capsys, monkeypatch):
+    import uamlit.book
+
+    monkeypatch.setattr(uamlit.book, "execute_chapters", lambda *a, **k: pytest.fail("a chapter ran"))
+    out = tmp_path / "book"
+    # the README's old example: inside a buffered planform at 180 m
+    assert main(["book", "--origin", "40.7580,-73.9855", "--altitude", "180", "--out", str(out)]) == EXIT_INPUT
+    assert "inside obstacle" in _one_error_line(capsys)
+    assert main(["book", "--origin", "40.8254,-73.92", "--altitude", "100", "--out", str(out)]) == EXIT_INPUT
+    assert "outside the permitted 136-1225" in _one_error_line(capsys)
+    assert not out.exists()
+
+
+@pytest.mark.realdata
+def test_book_for_another_flight_writes_only_under_its_folder(tmp_path, capsys):
+    import nbformat
+
+    from uamlit.book import NOTEBOOKS
+
+    before = _hashes(NOTEBOOKS)
+    out = tmp_path / "book"
+    assert main(["book", "--origin", "origin-1", "--altitude", "150", "--chapters", "01_data", "--no-html",
+                 "--out", str(out)]) == EXIT_OK
+    assert _hashes(NOTEBOOKS) == before
+    nb = nbformat.read(out / "notebooks" / "01_data.ipynb", as_version=4)
+    injected = [c.source for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    assert len(injected) == 1 and "altitude_m = 150" in injected[0] and str(out / "_work") in injected[0]
+    assert "origin_lat = 40.72531" in injected[0] and "origin_elev_m = 30" in injected[0]   # origin-1's own
+    assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code")
+    assert (out / "_toc.yml").exists() and "01_data" in (out / "_toc.yml").read_text()
+    assert "02_iris" not in (out / "_toc.yml").read_text()

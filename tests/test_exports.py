@@ -5,7 +5,8 @@ from xml.etree import ElementTree as ET
 import pandas as pd
 import pytest
 
-from uamlit.exports import trajectory_czml, trajectory_geojson, trajectory_kml
+from uamlit.exports import DEFAULT_DEPARTURE, parse_departure, trajectory_czml, trajectory_geojson, trajectory_kml
+from uamlit.geo import NYC_GEOID_UNDULATION_M, amsl_to_ellipsoidal, geoid_undulation_m
 
 DEP = dt.datetime(2026, 5, 1, 8, 30, tzinfo=dt.timezone.utc)
 DF = pd.DataFrame({"t_s": [0.0, 70.0, 400.5, 480.0], "phase": ["ascent", "cruise", "cruise", "descent"],
@@ -30,7 +31,7 @@ def test_czml_parses_back_with_epoch_and_positions():
     assert pos["epoch"].startswith("2026-05-01T08:30:00")
     samples = pos["cartographicDegrees"]
     assert len(samples) == 4 * len(DF)
-    assert samples[4:8] == [70.0, -73.92, 40.8254, 136.0]
+    assert samples[4:8] == [70.0, -73.92, 40.8254, pytest.approx(136.0 + NYC_GEOID_UNDULATION_M)]
     assert doc[1]["availability"].endswith("2026-05-01T08:38:00.000000Z")
 
 
@@ -97,3 +98,33 @@ def test_kml_and_czml_write_true_headings():
     doc = json.loads(trajectory_czml(df, DEP))
     num = doc[1]["properties"]["heading_true_deg"]["number"]
     assert num[1::2] == pytest.approx(_pyproj_true(df), abs=1e-5) and num[0::2] == list(df["t_s"])
+
+
+def test_czml_heights_are_ellipsoidal_kml_stays_amsl():
+    """Cesium reads CZML heights above the WGS84 ellipsoid: AMSL + N, N about -32.7 m in NYC."""
+    assert -34.0 < NYC_GEOID_UNDULATION_M < -31.5
+    assert geoid_undulation_m([40.64, 40.83], [-73.78, -73.92]) == pytest.approx([NYC_GEOID_UNDULATION_M] * 2)
+    with pytest.raises(ValueError, match="only known for the NYC area"):
+        geoid_undulation_m(51.5, -0.1)
+    samples = json.loads(trajectory_czml(DF, DEP))[1]["position"]["cartographicDegrees"]
+    heights = samples[3::4]
+    assert heights == pytest.approx(list(DF["alt_m"] + NYC_GEOID_UNDULATION_M), abs=1e-3)
+    assert heights == pytest.approx(list(amsl_to_ellipsoidal(DF["alt_m"], DF["lat"], DF["lon"])), abs=1e-3)
+    root = ET.fromstring(trajectory_kml(DF, DEP).encode())
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    assert root.find(".//k:LineString/k:altitudeMode", ns).text == "absolute"
+    alts = [float(c.split(",")[2]) for c in root.find(".//k:LineString/k:coordinates", ns).text.split()]
+    assert alts == pytest.approx(list(DF["alt_m"]))
+
+
+def test_departure_sets_the_epoch_of_czml_and_geojson():
+    other = parse_departure("2027-03-05T06:07:08-05:00")
+    assert other == dt.datetime(2027, 3, 5, 11, 7, 8, tzinfo=dt.timezone.utc)
+    assert parse_departure("2027-03-05T06:07") == dt.datetime(2027, 3, 5, 6, 7, tzinfo=dt.timezone.utc)
+    with pytest.raises(ValueError, match="cannot parse departure time"):
+        parse_departure("tomorrow")
+    for dep, stamp in ((DEFAULT_DEPARTURE, "2026-01-01T12:00:00"), (other, "2027-03-05T11:07:08")):
+        doc = json.loads(trajectory_czml(DF, dep))
+        assert doc[0]["clock"]["currentTime"].startswith(stamp) and doc[1]["position"]["epoch"].startswith(stamp)
+        props = json.loads(trajectory_geojson(DF, dep))["features"][0]["properties"]
+        assert props["times_utc"][0].startswith(stamp)

@@ -2,18 +2,31 @@
 
 Chapters 1-5 run for one scenario (default: the paper's Fig. 3 example, origin 5 at 136 m); each chapter
 saves its stage's result under ``_out/book/`` for the next one to read.
+
+* The default scenario runs the committed chapters in place (``make book``). An executed chapter replaces
+  the committed ``.ipynb`` only when its content changed (papermill's run times and paths aside), and
+  ``data/results/table3.csv`` is rewritten only when a result other than a run time changed, so a build of an
+  unchanged checkout leaves ``git status`` clean (jupytext is pinned in ``pyproject.toml``: it writes its
+  version into each paired ``.py``).
+* Any other scenario (:meth:`BookOptions.is_default` false) executes *copies* of the chapters, read from
+  their paired ``.py`` sources, into an output folder (default ``_out/books/<origin>-<dest>-<alt>/``) and
+  builds that book there: ``notebooks/`` is not touched. Such a book reads the committed Table III.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import subprocess
 import sys
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable
 
-from uamlit.scenarios import table3_scenarios
+from uamlit.exports import DEFAULT_DEPARTURE, iso_utc
+from uamlit.params import CorridorOptions
+from uamlit.scenarios import Scenario, table3_scenarios
 
 REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
@@ -23,6 +36,10 @@ CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_basel
 TABLE_CHAPTERS: tuple[str, ...] = ("05_baselines", "06_results")
 #: The Table III results table (committed: chapter 6's regression tests read it).
 RESULTS_DIR = REPO / "data" / "results"
+#: Where books for other scenarios are built (one folder each; ignored by git).
+BOOKS_DIR = REPO / "_out" / "books"
+#: Table III columns that are run times: they differ between runs of the same inputs.
+TIMING_COLUMNS = ("runtime_s", "ipopt_time_s", "build_time_s", "ipopt_s_per_solve")
 
 
 def _example():
@@ -38,18 +55,37 @@ class BookOptions:
     dest: tuple[float, float] = (_example().dest_lat, _example().dest_lon)
     dest_elev_m: float = _example().dest_elev_m
     altitude_m: float = _example().altitude_m
-    #: Building file; None means ``$UAMLIT_BUILDINGS``.
+    half_width_m: float = CorridorOptions().half_width_m
+    #: Building file; None means ``$UAMLIT_BUILDINGS``, else the embedded default.
     buildings: str | None = None
+    #: Departure time (ISO 8601, UTC) of the time-stamped outputs.
+    departure: str = iso_utc(DEFAULT_DEPARTURE)
     #: Folder (relative to the notebooks) where chapters save and load stage results.
     workdir: str = "../_out/book"
 
     def parameters(self) -> dict:
+        """The papermill parameters (a chapter receives those it declares)."""
         d = asdict(self)
         return {
             "origin_lat": d["origin"][0], "origin_lon": d["origin"][1], "origin_elev_m": d["origin_elev_m"],
             "dest_lat": d["dest"][0], "dest_lon": d["dest"][1], "dest_elev_m": d["dest_elev_m"],
-            "altitude_m": d["altitude_m"], "buildings": d["buildings"], "workdir": d["workdir"],
+            "altitude_m": d["altitude_m"], "half_width_m": d["half_width_m"], "buildings": d["buildings"],
+            "departure": d["departure"], "workdir": d["workdir"],
         }
+
+    def scenario(self) -> Scenario:
+        return Scenario(self.origin[0], self.origin[1], self.altitude_m, self.origin_elev_m,
+                        self.dest[0], self.dest[1], self.dest_elev_m)
+
+    def is_default(self) -> bool:
+        """The committed book's scenario (then the chapters run in place)."""
+        return replace(self, workdir=BookOptions.workdir) == BookOptions()
+
+    def slug(self) -> str:
+        """Folder name of this scenario's book: ``<origin>-<dest>-<alt>``."""
+        def point(p):
+            return f"{p[0]:.5f}_{p[1]:.5f}"
+        return f"{point(self.origin)}-{point(self.dest)}-{self.altitude_m:g}m"
 
 
 def _changed_parameters(notebook: Path, wanted: dict) -> dict:
@@ -84,26 +120,57 @@ def _drop_injected_cells(notebook: Path) -> None:
 
 
 def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
-                     progress: Callable[[str], None] = print) -> None:
+                     progress: Callable[[str], None] = print, out_dir: Path | None = None,
+                     results_csv: str = "../data/results/table3.csv") -> None:
+    """Execute ``chapters`` in order: in place (``out_dir`` None), or copies under ``out_dir/notebooks``."""
     import papermill as pm
 
+    wanted = {**options.parameters(), "results_csv": results_csv}
     for name in chapters:
-        nb = NOTEBOOKS / f"{name}.ipynb"
-        progress(f"executing {nb.name}")
-        wanted = {**options.parameters(), "results_csv": "../data/results/table3.csv"}
-        # the paired .py may be newer (edited as text): bring its edits into the .ipynb first, or
-        # writing the executed .ipynb would overwrite them at the sync below
-        _sync(nb)
-        _drop_injected_cells(nb)
-        # executed into a temporary file, moved into place only when every cell ran
+        if out_dir is None:
+            nb = NOTEBOOKS / f"{name}.ipynb"
+            # the paired .py may be newer (edited as text): bring its edits into the .ipynb first, or
+            # writing the executed .ipynb would overwrite them at the sync below
+            _sync(nb)
+            _drop_injected_cells(nb)
+        else:
+            nb = _copy_chapter(name, out_dir / "notebooks")
+        progress(f"executing {nb}")
+        # executed into a temporary file, moved into place only when every cell ran (and, in place,
+        # only when its content changed)
         tmp = nb.with_name(f".{nb.stem}.executing.ipynb")
         try:
-            pm.execute_notebook(str(nb), str(tmp), parameters=_changed_parameters(nb, wanted), cwd=str(NOTEBOOKS),
+            pm.execute_notebook(str(nb), str(tmp), parameters=_changed_parameters(nb, wanted), cwd=str(nb.parent),
                                 kernel_name="python3", progress_bar=False)
-            os.replace(tmp, nb)
+            if out_dir is not None or _normalised(tmp) != _normalised(nb):
+                os.replace(tmp, nb)
         finally:
             tmp.unlink(missing_ok=True)
-        _sync(nb)
+        if out_dir is None:
+            _sync(nb)
+
+
+def _copy_chapter(name: str, folder: Path) -> Path:
+    """A chapter read from its paired ``.py`` (the text source) written as an unpaired ``.ipynb`` in ``folder``."""
+    import jupytext
+
+    nb = jupytext.read(NOTEBOOKS / f"{name}.py")
+    nb.metadata.get("jupytext", {}).pop("formats", None)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.ipynb"
+    jupytext.write(nb, path)
+    return path
+
+
+def _normalised(notebook: Path) -> str:
+    """A notebook without what changes from run to run of the same content (papermill's and Jupyter's
+    timings, paths and the ids papermill may add)."""
+    nb = json.loads(notebook.read_text())
+    nb.get("metadata", {}).pop("papermill", None)
+    for cell in nb.get("cells", []):
+        for key in ("papermill", "execution"):
+            cell.get("metadata", {}).pop(key, None)
+    return json.dumps(nb, sort_keys=True)
 
 
 def _sync(notebook: Path) -> None:
@@ -118,26 +185,85 @@ def run_table3(buildings: str | None, progress: Callable[[str], None] = print, w
 
     df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
                    BatchOptions(workers=workers, cache_dir=REPO / "_out" / "cache"), progress=progress)
-    csv, _ = write_table(df.drop(columns=["cached", "cache_key"], errors="ignore"), RESULTS_DIR, "table3")
+    df = df.drop(columns=["cached", "cache_key"], errors="ignore")
+    csv = RESULTS_DIR / "table3.csv"
+    if _same_results(df, csv):
+        progress(f"Table III unchanged (run times aside): {csv} kept")
+        return csv
+    csv, _ = write_table(df, RESULTS_DIR, "table3")
     return csv
 
 
-def build_html(progress: Callable[[str], None] = print) -> Path:
+def _same_results(df, csv: Path) -> bool:
+    """Whether the results table ``df`` equals the one in ``csv`` in every column but the run times."""
+    import io
+
+    import pandas as pd
+
+    if not csv.exists():
+        return False
+    new = df.to_csv(index=False)
+    if new == csv.read_text():
+        return True
+    a, b = pd.read_csv(io.StringIO(new)), pd.read_csv(csv)
+    if list(a.columns) != list(b.columns):
+        return False
+    keep = [c for c in a.columns if c not in TIMING_COLUMNS]
+    return a[keep].equals(b[keep])
+
+
+def build_html(progress: Callable[[str], None] = print, root: Path = REPO, output: Path = REPO / "book") -> Path:
     progress("building the HTML book")
     jb = Path(sys.executable).with_name("jupyter-book")
-    subprocess.run([str(jb), "build", str(REPO), "--path-output", str(REPO / "book")], check=True)
-    out = REPO / "book" / "_build" / "html" / "index.html"
+    subprocess.run([str(jb), "build", str(root), "--path-output", str(output)], check=True)
+    out = output / "_build" / "html" / "index.html"
     progress(f"book: {out}")
     return out
 
 
+def _book_skeleton(out_dir: Path, chapters: tuple[str, ...]) -> None:
+    """The Jupyter Book around copied chapters: ``_config.yml``, ``book/`` and a ``_toc.yml`` of ``chapters``."""
+    import yaml
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(REPO / "_config.yml", out_dir / "_config.yml")
+    shutil.copytree(REPO / "book", out_dir / "book", dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("_build"))
+    toc = yaml.safe_load((REPO / "_toc.yml").read_text())
+    wanted = {f"notebooks/{c}" for c in chapters}
+    for part in toc.get("parts", []):
+        part["chapters"] = [c for c in part["chapters"]
+                            if not c["file"].startswith("notebooks/") or c["file"] in wanted]
+    toc["parts"] = [p for p in toc.get("parts", []) if p["chapters"]]
+    (out_dir / "_toc.yml").write_text(yaml.safe_dump(toc, sort_keys=False))
+
+
 def build_book(options: BookOptions | None = None, *, html: bool = True, table3: bool = True,
-               progress: Callable[[str], None] = print) -> None:
-    """Chapters 1-4 for the book's scenario, Table III (cached), chapters 5-6 (which also read it), then the HTML."""
+               progress: Callable[[str], None] = print, out_dir: Path | None = None,
+               chapters: tuple[str, ...] = CHAPTERS) -> Path | None:
+    """Chapters 1-4 for the book's scenario, Table III (cached), chapters 5-6 (which also read it), then the
+    HTML. The default scenario runs in place; any other one (or a given ``out_dir``) in ``out_dir``
+    (default ``_out/books/<slug>``), which never re-runs Table III. Returns the folder of a copied book."""
     options = options or BookOptions()
-    execute_chapters(options, tuple(c for c in CHAPTERS if c not in TABLE_CHAPTERS), progress)
-    if table3:
-        run_table3(options.buildings, progress)
-    execute_chapters(options, TABLE_CHAPTERS, progress)
+    unknown = [c for c in chapters if c not in CHAPTERS]
+    if unknown:
+        raise ValueError(f"unknown chapter(s) {', '.join(unknown)}: choose from {', '.join(CHAPTERS)}")
+    chapters = tuple(c for c in CHAPTERS if c in chapters)
+    first = tuple(c for c in chapters if c not in TABLE_CHAPTERS)
+    last = tuple(c for c in chapters if c in TABLE_CHAPTERS)
+    if out_dir is None and options.is_default():
+        execute_chapters(options, first, progress)
+        if table3 and last:
+            run_table3(options.buildings, progress)
+        execute_chapters(options, last, progress)
+        if html:
+            build_html(progress)
+        return None
+    out_dir = Path(out_dir or BOOKS_DIR / options.slug()).resolve()
+    options = replace(options, workdir=str(out_dir / "_work"))
+    progress(f"book for {options.slug()} in {out_dir} (chapters read the committed Table III)")
+    execute_chapters(options, first + last, progress, out_dir, str(RESULTS_DIR / "table3.csv"))
+    _book_skeleton(out_dir, chapters)
     if html:
-        build_html(progress)
+        build_html(progress, out_dir, out_dir)
+    return out_dir

@@ -8,6 +8,9 @@
   GeoJSON or as CSV with a WKT geometry column,
 * any GeoPackage / GeoParquet / GeoJSON with a ``top_amsl_m`` column (metres).
 
+With no path and no ``$UAMLIT_BUILDINGS``, the embedded default is used: ``data/buildings/nyc_tall_buildings.parquet``
+(the project's development file as GeoParquet; provenance and terms in ``data/buildings/README.md``).
+
 It returns a :class:`BuildingData` whose ``buildings`` GeoDataFrame (EPSG:4326) has at least ``id``,
 ``top_amsl_m`` (NaN when unknown), ``height_known``, ``source`` and the footprint ``geometry``. Invalid
 geometries are repaired and counted; unknown heights are counted and reported, never silently dropped.
@@ -16,6 +19,8 @@ Every problem raises :class:`BuildingDataError` with the file name and what is w
 
 from __future__ import annotations
 
+import datetime as dt
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,11 +31,16 @@ import pandas as pd
 import shapely
 
 from uamlit.geo import LONLAT_CRS, NYC_BOUNDS
+from uamlit.scenarios import DATA_DIR
 
 #: Feet to metres.
 FT_M = 0.3048
 #: Environment variable naming the default building file.
 BUILDINGS_ENV = "UAMLIT_BUILDINGS"
+#: The building file used when neither a path nor ``$UAMLIT_BUILDINGS`` is given (see its README).
+EMBEDDED_BUILDINGS = DATA_DIR / "buildings" / "nyc_tall_buildings.parquet"
+#: Key of the GeoParquet file metadata in which uamlit keeps a file's vintage and terms.
+_METADATA_KEY = b"uamlit"
 
 #: Open Data height schemas: (roof height column, ground elevation column), both feet.
 OPEN_DATA_SCHEMAS = (("height_roof", "ground_elevation"), ("heightroof", "groundelev"))
@@ -58,6 +68,8 @@ class BuildingData:
     n_unknown_ground: int
     #: Features without any polygonal geometry (dropped; counted here).
     n_empty_geometry: int
+    #: When the data were surveyed or assembled, as far as the file tells (see :func:`file_vintage`).
+    vintage: str = ""
 
     def report(self) -> str:
         return (
@@ -67,17 +79,48 @@ class BuildingData:
         )
 
 
+def buildings_choice(path: str | os.PathLike | None = None) -> str:
+    """Which rule picks the building file: ``given``, ``$UAMLIT_BUILDINGS`` or ``embedded default``."""
+    if path is not None:
+        return "given"
+    return f"${BUILDINGS_ENV}" if os.environ.get(BUILDINGS_ENV) else "embedded default"
+
+
 def resolve_buildings_path(path: str | os.PathLike | None = None) -> Path:
-    """The building file: the given path, else ``$UAMLIT_BUILDINGS``. Raises if neither exists."""
-    chosen = path if path is not None else os.environ.get(BUILDINGS_ENV)
-    if not chosen:
-        raise BuildingDataError(
-            f"no building file given: pass --buildings PATH or set {BUILDINGS_ENV}"
-        )
+    """The building file: the given path, else ``$UAMLIT_BUILDINGS``, else :data:`EMBEDDED_BUILDINGS`.
+    Raises :class:`BuildingDataError` (one line) if the chosen file is missing or is a directory."""
+    chosen = path if path is not None else (os.environ.get(BUILDINGS_ENV) or None)
+    if chosen is None:
+        if not EMBEDDED_BUILDINGS.is_file():
+            raise BuildingDataError(
+                f"no building file given and the embedded default {EMBEDDED_BUILDINGS} is missing: "
+                f"pass --buildings PATH or set {BUILDINGS_ENV}"
+            )
+        return EMBEDDED_BUILDINGS
     p = Path(chosen).expanduser()
+    if p.is_dir():
+        raise BuildingDataError(f"building file {p} is a directory, not a file")
     if not p.is_file():
         raise BuildingDataError(f"building file {p} does not exist")
     return p
+
+
+def file_vintage(p: Path, raw: pd.DataFrame | None = None) -> str:
+    """The data's vintage: the ``vintage`` a uamlit GeoParquet file records in its metadata, else the
+    latest NYC Open Data edit date in the file, else the file's modification date."""
+    if p.suffix.lower() in (".parquet", ".geoparquet"):
+        import pyarrow.parquet as pq
+
+        meta = pq.read_schema(p).metadata or {}
+        if _METADATA_KEY in meta:
+            return str(json.loads(meta[_METADATA_KEY]).get("vintage", ""))
+    for col in ("last_edited_date", "lstmoddate"):
+        if raw is not None and col in raw.columns:
+            latest = pd.to_datetime(raw[col], errors="coerce", utc=True).max()
+            if pd.notna(latest):
+                return f"NYC Open Data footprints edited up to {latest:%Y-%m-%d}"
+    mtime = dt.datetime.fromtimestamp(p.stat().st_mtime, dt.timezone.utc)
+    return f"unknown (file modified {mtime:%Y-%m-%d})"
 
 
 def load_buildings(path: str | os.PathLike | None = None) -> BuildingData:
@@ -113,6 +156,7 @@ def load_buildings(path: str | os.PathLike | None = None) -> BuildingData:
         n_unknown_height=int((~out["height_known"]).sum()),
         n_unknown_ground=int(unknown_ground[~empty].sum()),
         n_empty_geometry=int(empty.sum()),
+        vintage=file_vintage(p, raw),
     )
 
 
@@ -123,6 +167,8 @@ def _read_any(p: Path) -> gpd.GeoDataFrame:
             return _read_csv(p)
         if suffix in (".parquet", ".geoparquet"):
             return gpd.read_parquet(p)
+        if suffix.endswith(".gz"):                      # e.g. .geojson.gz: GDAL reads it through /vsigzip/
+            return gpd.read_file(f"/vsigzip/{p}")
         return gpd.read_file(p)
     except BuildingDataError:
         raise

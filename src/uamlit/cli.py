@@ -24,33 +24,71 @@ class CliError(Exception):
         self.code = code
 
 
-def _latlon(text: str) -> tuple[float, float]:
-    from uamlit.geo import parse_latlon
+#: Options whose value is a point: ``--origin -74.0,40.7`` is joined to ``--origin=-74.0,40.7`` before
+#: argparse sees it (argparse would read a value that starts with ``-`` and holds a comma as an option).
+POINT_OPTIONS = ("--origin", "--dest")
+BUILDINGS_HELP = "building file (default: $UAMLIT_BUILDINGS, else the embedded data/buildings/nyc_tall_buildings.parquet)"
+
+
+def _join_negative_values(argv: Sequence[str]) -> list[str]:
+    out, args = [], list(argv)
+    i = 0
+    while i < len(args):
+        if args[i] in POINT_OPTIONS and i + 1 < len(args) and len(args[i + 1]) > 1 and args[i + 1][0] == "-" \
+                and (args[i + 1][1].isdigit() or args[i + 1][1] == "."):
+            out.append(f"{args[i]}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(args[i])
+        i += 1
+    return out
+
+
+def _point(text: str):
+    """``LAT,LON`` or a place of data/places.csv (:func:`uamlit.places.resolve_point`)."""
+    from uamlit.places import resolve_point
 
     try:
-        return parse_latlon(text)
+        return resolve_point(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _add_scenario_args(p: argparse.ArgumentParser) -> None:
-    from uamlit.params import CorridorOptions
-    from uamlit.scenarios import Scenario
+def _departure(text: str):
+    from uamlit.exports import parse_departure
 
-    jfk = Scenario(0.0, 0.0, 0.0)
-    p.add_argument("--origin", type=_latlon, required=True, metavar="LAT,LON", help="origin, degrees")
-    p.add_argument("--origin-elev", type=float, default=jfk.origin_elev_m, metavar="M",
-                   help="origin ground elevation, m AMSL (default %(default)s)")
-    p.add_argument("--dest", type=_latlon, default=(jfk.dest_lat, jfk.dest_lon), metavar="LAT,LON",
-                   help="destination, degrees (default: the JFK point of data/scenarios.csv)")
-    p.add_argument("--dest-elev", type=float, default=jfk.dest_elev_m, metavar="M",
-                   help="destination elevation, m AMSL (default %(default)s)")
-    p.add_argument("--altitude", type=float, required=True, metavar="M", help="cruise altitude, m AMSL")
-    p.add_argument("--buildings", type=Path, default=None, metavar="PATH",
-                   help="building file (default: $UAMLIT_BUILDINGS)")
+    try:
+        return parse_departure(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _add_departure_arg(p: argparse.ArgumentParser) -> None:
+    from uamlit.exports import DEFAULT_DEPARTURE, iso_utc
+
+    p.add_argument("--departure", type=_departure, default=DEFAULT_DEPARTURE, metavar="ISO",
+                   help="departure time of the time-stamped outputs, ISO 8601 (no offset = UTC; default: the "
+                        f"fixed epoch {iso_utc(DEFAULT_DEPARTURE)}, so outputs are deterministic)")
+
+
+def _add_scenario_args(p: argparse.ArgumentParser, required: bool = True) -> None:
+    from uamlit.params import CorridorOptions
+
+    point = "LAT,LON|PLACE"
+    places = "LAT,LON in degrees, or a place of data/places.csv such as downtown-heliport or jfk"
+    p.add_argument("--origin", type=_point, required=required, default=None, metavar=point, help=f"origin: {places}")
+    p.add_argument("--origin-elev", type=float, default=None, metavar="M",
+                   help="origin ground elevation, m AMSL (default: the place's elevation, else 0)")
+    p.add_argument("--dest", type=_point, default=None, metavar=point,
+                   help="destination, as --origin (default: jfk, the destination of data/scenarios.csv)")
+    p.add_argument("--dest-elev", type=float, default=None, metavar="M",
+                   help="destination elevation, m AMSL (default: the place's elevation, else 0)")
+    p.add_argument("--altitude", type=float, required=required, default=None, metavar="M",
+                   help="cruise altitude, m AMSL")
+    p.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
     p.add_argument("--half-width", type=float, default=CorridorOptions().half_width_m, metavar="M",
                    help="corridor half-width, m (default %(default)s)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=Path, required=required, default=None, metavar="DIR", help="output folder")
 
 
 def _n_cr_list(text: str) -> tuple[int, ...]:
@@ -87,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_args(plan)
     plan.add_argument("--method", choices=("gcs-ocp", "d-ocp", "bl1"), default="gcs-ocp", help="planning method")
     _add_plan_args(plan)
+    _add_departure_arg(plan)
     plan.set_defaults(func=cmd_plan)
 
     regions = sub.add_parser("regions", help="IRIS regions and GCS candidates for one corridor")
@@ -103,8 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
         where.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
         where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="existing Dask scheduler")
         b.add_argument("--methods", default="bl1,d-ocp,gcs-ocp", help="comma-separated methods")
-        b.add_argument("--buildings", type=Path, default=None, metavar="PATH")
+        b.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
         b.add_argument("--out", type=Path, required=True, metavar="DIR")
+        _add_departure_arg(b)
         b.add_argument("--cache-dir", type=Path, default=None, metavar="DIR",
                        help="result cache (default: DIR/cache)")
         b.add_argument("--force", action="store_true", help="recompute cached results")
@@ -123,14 +163,18 @@ def build_parser() -> argparse.ArgumentParser:
     dl.add_argument("--force", action="store_true", help="ignore the cache")
     dl.set_defaults(func=cmd_download)
 
-    info = dsub.add_parser("info", help="load a building file and report what the loader found")
-    info.add_argument("--buildings", type=Path, default=None, metavar="PATH")
+    info = dsub.add_parser("info", help="which building file is in use, its vintage, and what the loader found")
+    info.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
     info.set_defaults(func=cmd_data_info)
 
-    book = sub.add_parser("book", help="execute the chapter notebooks with papermill and build the book")
-    book.add_argument("--origin", type=_latlon, default=None, metavar="LAT,LON")
-    book.add_argument("--altitude", type=float, default=None, metavar="M")
-    book.add_argument("--buildings", type=Path, default=None, metavar="PATH")
+    book = sub.add_parser("book", help="execute the chapter notebooks with papermill and build the book",
+                          description="Without scenario options: the committed book, in place (make book). "
+                                      "With any: copies of the chapters executed and built in --out "
+                                      "(default _out/books/<origin>-<dest>-<alt>/); notebooks/ is not touched.")
+    _add_scenario_args(book, required=False)
+    _add_departure_arg(book)
+    book.add_argument("--chapters", default=None, metavar="LIST",
+                      help="comma-separated chapters to execute, e.g. 01_data,02_iris (default: all)")
     book.add_argument("--no-html", action="store_true", help="only execute the notebooks")
     book.add_argument("--no-table3", action="store_true",
                       help="do not re-run Table III; chapter 6 reads the committed data/results/table3.csv")
@@ -140,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.func(args) or EXIT_OK)
     except CliError as exc:
@@ -154,13 +198,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def _elevation(given: float | None, place) -> float:
+    """An end point's elevation: the one given, else its place's, else 0 m."""
+    if given is not None:
+        return given
+    return place.elev_m if place.elev_m is not None else 0.0
+
+
 def _scenario_from_args(args: argparse.Namespace):
+    from uamlit.places import resolve_point
     from uamlit.scenarios import Scenario
 
+    dest = args.dest or resolve_point("jfk")
     return Scenario(
-        origin_lat=args.origin[0], origin_lon=args.origin[1], altitude_m=args.altitude,
-        origin_elev_m=args.origin_elev, dest_lat=args.dest[0], dest_lon=args.dest[1],
-        dest_elev_m=args.dest_elev,
+        origin_lat=args.origin.lat, origin_lon=args.origin.lon, altitude_m=args.altitude,
+        origin_elev_m=_elevation(args.origin_elev, args.origin), dest_lat=dest.lat, dest_lon=dest.lon,
+        dest_elev_m=_elevation(args.dest_elev, dest),
     )
 
 
@@ -206,7 +259,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     _progress("loading buildings")
     data = load_buildings(args.buildings)
     result = plan(scenario, data, args.method, config, progress=_progress)
-    write_plan(result, args.out)
+    write_plan(result, args.out, departure=args.departure)
     summary = result.summary()
     summary.pop("solves", None)
     _progress(f"{args.method}: {result.status}, flight time "
@@ -268,6 +321,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         raise CliError("--workers must be at least 1")
     t0 = time.perf_counter()
     df = run_batch(scenarios, path, opts, config, progress=_progress)
+    df = _with_times(df, args.departure)
     csv, pq = write_table(df, args.out)
     _progress(f"{len(df)} results in {time.perf_counter() - t0:.1f} s -> {csv}, {pq}")
     counts = df["status"].value_counts().to_dict()
@@ -275,10 +329,28 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def cmd_data_info(args: argparse.Namespace) -> int:
-    from uamlit.buildings import load_buildings
+def _with_times(df, departure):
+    """The results table with each flight's departure and arrival (UTC) after ``flight_time_s``."""
+    import pandas as pd
 
-    print(load_buildings(args.buildings).report())
+    from uamlit.exports import iso_utc
+
+    out = df.copy()
+    at = list(out.columns).index("flight_time_s") + 1 if "flight_time_s" in out.columns else len(out.columns)
+    arrival = [iso_utc(departure + pd.Timedelta(seconds=float(t))) if pd.notna(t) else None
+               for t in out.get("flight_time_s", pd.Series([None] * len(out)))]
+    out.insert(at, "departure_utc", iso_utc(departure))
+    out.insert(at + 1, "arrival_utc", arrival)
+    return out
+
+
+def cmd_data_info(args: argparse.Namespace) -> int:
+    from uamlit.buildings import buildings_choice, load_buildings
+
+    data = load_buildings(args.buildings)
+    print(f"building file: {data.path} ({buildings_choice(args.buildings)})")
+    print(f"vintage: {data.vintage}")
+    print(data.report())
     return EXIT_OK
 
 
@@ -300,20 +372,39 @@ def cmd_download(args: argparse.Namespace) -> int:
 
 
 def cmd_book(args: argparse.Namespace) -> int:
-    from uamlit.book import BookOptions, build_book
-    from uamlit.buildings import BUILDINGS_ENV, resolve_buildings_path
+    from dataclasses import replace
 
-    # The chapters run in notebooks/: hand them the building file as an absolute path.
+    from uamlit.book import BookOptions, build_book
+    from uamlit.buildings import BUILDINGS_ENV, load_buildings, resolve_buildings_path
+    from uamlit.exports import iso_utc
+    from uamlit.pipeline import prepare
+
+    # The chapters run in their own folder: hand them the building file as an absolute path.
     buildings = resolve_buildings_path(args.buildings).resolve()
-    if args.buildings is None:
+    if args.buildings is None and os.environ.get(BUILDINGS_ENV):
         os.environ[BUILDINGS_ENV] = str(buildings)
     opts = BookOptions()
-    if args.origin is not None or args.altitude is not None or args.buildings is not None:
-        from dataclasses import replace
+    if any(v is not None for v in (args.origin, args.origin_elev, args.dest, args.dest_elev, args.altitude)):
+        # a scenario option: the flight as `uamlit plan` reads it, the book's own flight filling the gaps
+        from uamlit.places import Place
 
-        opts = replace(opts, origin=args.origin or opts.origin, altitude_m=args.altitude or opts.altitude_m,
-                       buildings=str(buildings) if args.buildings else opts.buildings)
-    build_book(opts, html=not args.no_html, table3=not args.no_table3, progress=_progress)
+        args.origin = args.origin or Place(*opts.origin, opts.origin_elev_m)
+        args.dest = args.dest or Place(*opts.dest, opts.dest_elev_m)
+        args.altitude = opts.altitude_m if args.altitude is None else args.altitude
+        s = _scenario_from_args(args)
+        opts = replace(opts, origin=(s.origin_lat, s.origin_lon), origin_elev_m=s.origin_elev_m,
+                       dest=(s.dest_lat, s.dest_lon), dest_elev_m=s.dest_elev_m, altitude_m=s.altitude_m)
+    opts = replace(opts, half_width_m=args.half_width, departure=iso_utc(args.departure),
+                   buildings=str(buildings) if args.buildings is not None else None)
+    # the whole input is checked before any chapter runs, with the one-line errors of `uamlit plan`
+    params = _params_from_args(args)
+    _progress("checking the scenario")
+    prepare(opts.scenario(), load_buildings(buildings), params)
+    chapters = tuple(c.strip() for c in args.chapters.split(",") if c.strip()) if args.chapters else None
+    out = build_book(opts, html=not args.no_html, table3=not args.no_table3, progress=_progress,
+                     out_dir=args.out, **({"chapters": chapters} if chapters else {}))
+    if out is not None:
+        _progress(f"book written under {out}")
     return EXIT_OK
 
 

@@ -2,7 +2,10 @@
 
 All take the trajectory table of :meth:`uamlit.ocp.Trajectory.to_dataframe` (one row per node with at
 least ``t_s``, ``phase``, ``lat``, ``lon``, ``alt_m``) and a departure time (UTC) that becomes the epoch.
-Altitudes are metres above mean sea level. Headings are written from *true* north (``heading_true_deg``,
+Altitudes are metres above mean sea level (AMSL) in the GeoJSON and the KML (``altitudeMode`` absolute,
+which Google Earth reads as AMSL); CZML positions are heights above the WGS84 ellipsoid, as Cesium reads
+them: AMSL plus the geoid undulation (:func:`uamlit.geo.amsl_to_ellipsoidal`, about -32.7 m in NYC).
+The departure is :data:`DEFAULT_DEPARTURE` unless given (``--departure``), so outputs are deterministic. Headings are written from *true* north (``heading_true_deg``,
 the grid heading of the OCP plus the meridian convergence of EPSG:32118, see
 :func:`with_true_heading`): the CSV column, and the KML track's ``gx:angles``.
 """
@@ -15,13 +18,24 @@ from xml.etree import ElementTree as ET
 
 import pandas as pd
 
-#: Default departure time of exported flights (UTC); any time works, the flight is relative to it.
+#: Default departure time of exported flights (UTC): a fixed epoch, so the files are deterministic;
+#: ``--departure`` of ``uamlit plan``/``batch``/``book`` sets another (see :func:`parse_departure`).
 DEFAULT_DEPARTURE = dt.datetime(2026, 1, 1, 12, 0, 0, tzinfo=dt.timezone.utc)
 _KML_NS = "http://www.opengis.net/kml/2.2"
 _GX_NS = "http://www.google.com/kml/ext/2.2"
 
 
-def _iso(t: dt.datetime) -> str:
+def parse_departure(text: str) -> dt.datetime:
+    """An ISO 8601 time (``2026-05-01T08:30``, ``2026-05-01T08:30:00-04:00``, ``...Z``) as an aware UTC
+    datetime; a time without offset is UTC. Raises ``ValueError`` with one line."""
+    try:
+        t = dt.datetime.fromisoformat(str(text).strip().replace("z", "Z"))
+    except ValueError:
+        raise ValueError(f"cannot parse departure time {text!r}: expected ISO 8601, e.g. 2026-05-01T08:30Z") from None
+    return (t if t.tzinfo else t.replace(tzinfo=dt.timezone.utc)).astimezone(dt.timezone.utc)
+
+
+def iso_utc(t: dt.datetime) -> str:
     return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
 
 
@@ -58,7 +72,7 @@ def trajectory_geojson(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPART
     times = [float(t) for t in df["t_s"]]
     props = {
         "times_s": times,
-        "times_utc": [_iso(departure + dt.timedelta(seconds=t)) for t in times],
+        "times_utc": [iso_utc(departure + dt.timedelta(seconds=t)) for t in times],
         "phase": [str(p) for p in df["phase"]] if "phase" in df else None,
         **(properties or {}),
     }
@@ -67,23 +81,27 @@ def trajectory_geojson(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPART
 
 
 def trajectory_czml(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPARTURE, name: str = "eVTOL flight") -> str:
-    """A time-dynamic CZML document (czml3): the vehicle's sampled position and its path."""
+    """A time-dynamic CZML document (czml3): the vehicle's sampled position (heights above the WGS84
+    ellipsoid: AMSL plus the geoid undulation) and its path."""
     from czml3 import Clock, Document, Packet
     from czml3.properties import Color, Path, Point, PolylineMaterial, Position, SolidColorMaterial
     from czml3.types import TimeInterval
 
+    from uamlit.geo import amsl_to_ellipsoidal
+
     _check(df)
     t_end = departure + dt.timedelta(seconds=float(df["t_s"].iloc[-1]))
+    h_ell = amsl_to_ellipsoidal(df["alt_m"], df["lat"], df["lon"])
     samples: list[float] = []
-    for r in df.itertuples():
-        samples += [float(r.t_s), float(r.lon), float(r.lat), float(r.alt_m)]
+    for r, h in zip(df.itertuples(), h_ell):
+        samples += [float(r.t_s), float(r.lon), float(r.lat), round(float(h), 3)]
     interval = TimeInterval(start=departure, end=t_end)
     df = with_true_heading(df)
     extra = {}
     if "heading_true_deg" in df.columns:
         # a sampled custom property (Cesium reads it as a SampledProperty): the heading from true north
         extra["properties"] = {"heading_true_deg": {
-            "epoch": _iso(departure),
+            "epoch": iso_utc(departure),
             "number": [v for r in df.itertuples() for v in (float(r.t_s), round(float(r.heading_true_deg), 6))]}}
     doc = Document(packets=[
         Packet(id="document", name=name, version="1.0",
@@ -125,7 +143,7 @@ def trajectory_kml(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPARTURE,
     track = ET.SubElement(track_pm, f"{{{_GX_NS}}}Track")
     ET.SubElement(track, k("altitudeMode")).text = "absolute"
     for r in df.itertuples():
-        ET.SubElement(track, k("when")).text = _iso(departure + dt.timedelta(seconds=float(r.t_s)))
+        ET.SubElement(track, k("when")).text = iso_utc(departure + dt.timedelta(seconds=float(r.t_s)))
     for r in df.itertuples():
         ET.SubElement(track, f"{{{_GX_NS}}}coord").text = f"{r.lon:.8f} {r.lat:.8f} {r.alt_m:.3f}"
     df = with_true_heading(df)

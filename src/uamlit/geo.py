@@ -240,3 +240,33 @@ def true_wind(wind_grid: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike) -> "Wi
     lat, lon = reference_point(start_xy, goal_xy)
     e, n = true_to_grid_components(wind_grid.east_ms, wind_grid.north_ms, -meridian_convergence_deg(lat, lon))
     return Wind(float(e), float(n))
+
+
+# --------------------------------------------------------------------------------------------------
+# Heights: above mean sea level (the geoid) and above the WGS84 ellipsoid
+# --------------------------------------------------------------------------------------------------
+# uamlit's altitudes are heights above mean sea level (the building tops are NAVD88 / FAA AMSL). CZML
+# (Cesium) positions are heights above the WGS84 ellipsoid: h = H + N, with N the geoid undulation. In New
+# York City the EGM96 geoid lies about 32.7 m *below* the ellipsoid (N = -32.7 m; EGM2008 and NGS GEOID18
+# agree to within a few decimetres, and N varies by well under a metre across lon -74.3..-73.6,
+# lat 40.45..41.0). No geoid grid ships with PROJ's wheels and none can be fetched offline, so uamlit uses
+# this documented regional value as a constant: the residual (< 1 m) is far below the 25 m buffers.
+
+#: EGM96 geoid undulation N in New York City, metres (ellipsoidal height = height AMSL + N).
+NYC_GEOID_UNDULATION_M = -32.7
+
+
+def geoid_undulation_m(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
+    """Geoid undulation N (metres, ellipsoid minus geoid) at (lat, lon) degrees inside :data:`NYC_BOUNDS`:
+    the regional constant :data:`NYC_GEOID_UNDULATION_M`. Raises ``ValueError`` outside NYC, where it
+    does not hold."""
+    lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
+    lon0, lat0, lon1, lat1 = NYC_BOUNDS
+    if not ((lat_a >= lat0) & (lat_a <= lat1) & (lon_a >= lon0) & (lon_a <= lon1)).all():
+        raise ValueError(f"geoid undulation is only known for the NYC area (lat {lat0}..{lat1}, lon {lon0}..{lon1})")
+    return np.full(lat_a.shape, NYC_GEOID_UNDULATION_M)
+
+
+def amsl_to_ellipsoidal(alt_amsl_m: ArrayLike, lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
+    """Height above the WGS84 ellipsoid (metres) of a height above mean sea level: ``H + N``."""
+    return np.asarray(alt_amsl_m, float) + geoid_undulation_m(lat, lon)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import datetime as dt
 import json
 from pathlib import Path
 
@@ -40,9 +41,13 @@ def candidates_geojson(gcs_result) -> str:
     return gdf.to_json(drop_id=True)
 
 
-def write_plan(result, out: str | Path, formats: tuple[str, ...] = ("czml", "kml")) -> list[Path]:
-    """Write every file of a :class:`uamlit.pipeline.PlanResult` into ``out``; nothing if anything fails."""
+def write_plan(result, out: str | Path, formats: tuple[str, ...] = ("czml", "kml"),
+               departure: dt.datetime | None = None) -> list[Path]:
+    """Write every file of a :class:`uamlit.pipeline.PlanResult` into ``out``; nothing if anything fails.
+    ``departure`` (UTC) is the epoch of the time-stamped files (default :data:`uamlit.exports.DEFAULT_DEPARTURE`)."""
     from uamlit import exports
+
+    departure = departure or exports.DEFAULT_DEPARTURE
 
     files: dict[str, str] = {"obstacles.geojson": obstacles_geojson(result.prepared.obstacles)}
     if result.decomposition is not None:
@@ -55,12 +60,12 @@ def write_plan(result, out: str | Path, formats: tuple[str, ...] = ("czml", "kml
         files["trajectory.csv"] = df.drop(columns=[c for c in ("induced_velocity_ms",) if c in df]).to_csv(
             index=False, float_format="%.6f")
         props = {"method": result.method, "status": result.status, "flight_time_s": result.flight_time_s}
-        files["trajectory.geojson"] = exports.trajectory_geojson(df, properties=props)
+        files["trajectory.geojson"] = exports.trajectory_geojson(df, departure, properties=props)
         if "czml" in formats:
-            files["trajectory.czml"] = exports.trajectory_czml(df, name=f"uamlit {result.method}")
+            files["trajectory.czml"] = exports.trajectory_czml(df, departure, name=f"uamlit {result.method}")
         if "kml" in formats:
-            files["trajectory.kml"] = exports.trajectory_kml(df, name=f"uamlit {result.method}")
-    files["summary.json"] = json.dumps(result.summary(), indent=2)
+            files["trajectory.kml"] = exports.trajectory_kml(df, departure, name=f"uamlit {result.method}")
+    files["summary.json"] = json.dumps({**result.summary(), "departure_utc": exports.iso_utc(departure)}, indent=2)
     with staged_dir(out) as tmp:
         for name, text in files.items():
             atomic_write_text(tmp / name, text)

@@ -20,6 +20,10 @@ DATA_DIR = Path(__file__).resolve().parents[2] / "data"
 SCENARIOS_CSV = DATA_DIR / "scenarios.csv"
 PAPER_TABLE3_CSV = DATA_DIR / "paper_table3.csv"
 
+#: Plausible ground (pad, roof) elevations of a flight's end points in NYC, m AMSL: the lowest ground is a
+#: little below sea level, and the highest vertiport would be a roof of at most ~200 m.
+ELEVATION_RANGE_M = (-10.0, 200.0)
+
 _COLUMNS = ("origin", "name", "lat", "lon", "elev_m", "altitude_m", "dest_lat", "dest_lon", "dest_elev_m")
 
 
@@ -47,10 +51,14 @@ class Scenario:
         return f"origin {self.origin_id} at {self.altitude_m:g} m"
 
     def validate(self) -> None:
-        """Raise ``ValueError`` for coordinates outside NYC or elevations above the cruise altitude."""
+        """Raise ``ValueError`` for coordinates outside NYC, elevations outside :data:`ELEVATION_RANGE_M`
+        or elevations above the cruise altitude."""
         check_in_nyc(self.origin_lat, self.origin_lon, "origin")
         check_in_nyc(self.dest_lat, self.dest_lon, "destination")
+        lo, hi = ELEVATION_RANGE_M
         for what, elev in (("origin", self.origin_elev_m), ("destination", self.dest_elev_m)):
+            if not lo <= elev <= hi:
+                raise ValueError(f"{what} elevation {elev:g} m is outside the plausible NYC range {lo:g}..{hi:g} m AMSL")
             if elev >= self.altitude_m:
                 raise ValueError(f"{what} elevation {elev:g} m is not below the cruise altitude {self.altitude_m:g} m")
 
