@@ -239,18 +239,21 @@ pd.DataFrame(rows).round(2)
 # `end_step_max_s`, on top of $N_{cr}$). The vertical phases get two short intervals at each end
 # (`vertical_end_refinement`): the ramps from rest to 1.5 m/s take a fraction of a second, and ten
 # equal steps of about 9 s spread each ramp over a whole step. The table compares the settings on the
-# chosen candidate at $N_{cr} = 40$; the time bounds are the rest-to-rest bounds of chapter 6.
+# chosen candidate at the $N_{cr}$ of the chosen solve; the time bounds are the rest-to-rest bounds of
+# chapter 6. (At a coarse $N_{cr}$ the mid-route turns between regions can drift by tens of metres
+# whatever the end blocks; verification rejects those solves, as the `accepted` column above shows.)
 
 # %% tags=[]
 from uamlit.bounds import vertical_phase_bounds_s
 
 b_as, b_de = vertical_phase_bounds_s(scenario.origin_elev_m, scenario.dest_elev_m, altitude_m, p.limits)
+n_chosen = int(result.ocp.best_label.split("/N")[1])   # the chosen solve's N_cr
 rows = []
 for name, o in {"10 x 3 s end blocks, 10 equal vertical steps (before)":
                 replace(ocp.OcpOptions(), end_refinement=10, end_step_max_s=3.0, vertical_end_refinement=0),
                 "20 x 1 s end blocks": replace(ocp.OcpOptions(), end_refinement=20),
                 "uamlit default (30 x 1 s, 2 short vertical steps at each end)": ocp.OcpOptions()}.items():
-    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
+    r = ocp.solve_gcs_ocp(problem, seq, best.path, n_chosen, o)
     tr = r.trajectory
     t_as = tr.t_s[tr.phase == "cruise"][0] - tr.t_s[0]
     t_de = tr.t_s[-1] - tr.t_s[tr.phase == "descent"][0]
@@ -261,7 +264,7 @@ for name, o in {"10 x 3 s end blocks, 10 equal vertical steps (before)":
 pd.DataFrame(rows).round(3)
 
 # %% [markdown] tags=[]
-# *Table 4.3: end blocks and vertical steps on the chosen candidate at $N_{cr} = 40$. The integration
+# *Table 4.3: end blocks and vertical steps on the chosen candidate and $N_{cr}$. The integration
 # drift is the distance between the planar re-simulation of the solved controls (adaptive DOP853) and
 # the solved points; the verification accepts at most 5 m.*
 
