@@ -37,9 +37,11 @@
 # iterations would cost up to 50 minutes per D-OCP solve on the dense corridors (0.2-1 s per iteration
 # there); every converged solve we have recorded needed at most about 170 (the results table lists the
 # IPOPT statuses of every row), and 200 keeps a non-converging D-OCP row to about 10 minutes. A **DNC**
-# means "no $N_{cr}$ converged within 200 iterations". A generous wall-time cap of
-# 30 minutes per solve (`--max-solve-wall-s`) remains only as a safety net; a solve it stops is reported
-# as its own status, **timeout**, the only status that could depend on the machine.
+# means "no $N_{cr}$ converged within 200 iterations". A wall-time cap of 120 s per solve
+# (`--max-solve-wall-s`) remains as a safety net; a solve it stops is reported as its own status,
+# **timeout**, the only status that could depend on the machine. It matters on the densest corridors
+# only: with 170 or more circles one D-OCP iteration at $N_{cr} \ge 60$ costs several seconds (IPOPT's
+# factorisation of the KKT system), so 200 iterations would take 15-30 minutes per solve.
 # D-OCP's obstacle constraint keeps the whole Hermite cubic of each cruise interval (its four Bernstein
 # control points) outside every circle, as GCS-OCP keeps it inside its regions (chapter 4).
 

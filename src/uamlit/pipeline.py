@@ -132,10 +132,12 @@ class PlanConfig:
     #: 50 minutes per solve and 500 about an hour per row of Table III; 200 bounds a non-converging D-OCP
     #: row to about 10 minutes of worker time. A solve that reaches the limit is ``dnc``.
     max_iterations: int = 200
-    #: Safety net on the wall time of one IPOPT solve, s (IPOPT's ``max_wall_time``). It is meant never
-    #: to decide a result: a solve stopped by it is reported as its own status, ``timeout`` (machine
-    #: dependent, unlike ``dnc``).
-    max_solve_wall_s: float = 1800.0
+    #: Safety net on the wall time of one IPOPT solve, s (IPOPT's ``max_wall_time``). It decides no
+    #: converged result: a solve stopped by it is reported as its own status, ``timeout`` (machine
+    #: dependent, unlike ``dnc``). On the densest D-OCP corridors (170+ circles) one iteration at
+    #: N_cr >= 60 costs several seconds (IPOPT's KKT factorisation), so 200 iterations would take 15-30
+    #: minutes per solve; those solves end here and their rows read ``timeout``.
+    max_solve_wall_s: float = 120.0
 
     def ocp_options(self):
         from uamlit.ocp import OcpOptions
