@@ -31,10 +31,12 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
-buildings = None  # path of the building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
+buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 workdir = "../_out/book"
 
 # %% tags=[]
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -46,7 +48,10 @@ from uamlit.pipeline import prepare, run_bl1
 from uamlit.scenarios import Scenario, load_paper_table3, table3_scenarios
 
 pd.set_option("display.precision", 2)
-scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
+scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
+                    dest_lat, dest_lon, dest_elev_m)
+p = replace(params.Params(),
+            corridor=replace(params.CorridorOptions(), half_width_m=half_width_m))
 
 # %% [markdown] tags=[]
 # ## The building data
@@ -59,7 +64,8 @@ scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat,
 # %% tags=[]
 data = load_buildings(buildings)
 print(data.report())
-data.buildings.groupby("source")["top_amsl_m"].describe()[["count", "50%", "max"]].round(1)
+tops = data.buildings.groupby("source")["top_amsl_m"].describe()
+tops[["count", "50%", "max"]].round(1)
 
 # %% [markdown] tags=[]
 # ## The vehicle, its limits and the wind
@@ -67,7 +73,8 @@ data.buildings.groupby("source")["top_amsl_m"].describe()[["count", "50%", "max"
 # The paper's Table II; every value below is a default of `uamlit.params`, written once there.
 
 # %% tags=[]
-pd.DataFrame(params.parameter_table(), columns=["group", "parameter", "value", "unit"]).set_index(["group", "parameter"])
+pd.DataFrame(params.parameter_table(), columns=["group", "parameter", "value", "unit"]
+             ).set_index(["group", "parameter"])
 
 # %% [markdown] tags=[]
 # The wind is constant (the paper's Open-Meteo estimate for NYC); `uamlit.wind` can derive another
@@ -75,15 +82,17 @@ pd.DataFrame(params.parameter_table(), columns=["group", "parameter", "value", "
 
 # %% tags=[]
 wind = params.Wind()
-print(f"W_E = {wind.east_ms} m/s, W_N = {wind.north_ms} m/s, speed {wind.speed_ms:.2f} m/s")
+print(f"W_E = {wind.east_ms} m/s, W_N = {wind.north_ms} m/s, "
+      f"speed {wind.speed_ms:.2f} m/s")
 
 # %% [markdown] tags=[]
 # ## The corridor and its obstacles
 
 # %% tags=[]
-prepared = prepare(scenario, data)
+prepared = prepare(scenario, data, p)
 obs = prepared.obstacles
-print(f"{scenario.distance_m / 1000:.2f} km to the destination; {obs.count} obstacles at {altitude_m:g} m "
+print(f"{scenario.distance_m / 1000:.2f} km to the destination; "
+      f"{obs.count} obstacles at {altitude_m:g} m "
       f"in a corridor of half-width {prepared.corridor.half_width_m:g} m")
 obs.gdf[["id", "top_amsl_m", "source"]].head(10)
 
@@ -116,7 +125,8 @@ table
 
 # %% tags=[]
 print(f"largest BL1 difference from the paper: {table['bl1_diff_pct'].abs().max():.2f} %")
-print(f"obstacle counts: ours {table['n_obstacles'].sum()} in total, the paper's {table['paper_n_obstacles'].sum()}")
+print(f"obstacle counts: ours {table['n_obstacles'].sum()} in total, "
+      f"the paper's {table['paper_n_obstacles'].sum()}")
 
 # %% [markdown] tags=[]
 # The BL1 times agree with the paper's to a fraction of a percent, so the distances are right. The

@@ -44,7 +44,7 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
-buildings = None  # path of the building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 workdir = "../_out/book"
 
 # %% tags=[]
@@ -77,17 +77,20 @@ print(f"{len(dec.regions)} regions from {dec.seeds_used} of {dec.seeds_tried} se
 print(f"coverage of the free corridor area: {100 * dec.coverage:.2f} %")
 
 # %% tags=["nbval-ignore-output"]
-print(f"time: {dec.total_s:.2f} s in all; median {1000 * np.median(dec.region_times_s):.1f} ms per region")
+print(f"time: {dec.total_s:.2f} s in all; "
+      f"median {1000 * np.median(dec.region_times_s):.1f} ms per region")
 pd.Series(dec.timings, name="seconds").round(3)
 
 # %% tags=[]
-ax = plots.regions_axes(dec.regions, obstacles)
+ax = plots.along_track_axes(obstacles, dec.regions)
 ax.set_title(f"{len(dec.regions)} IRIS regions at {obstacles.altitude_m:g} m")
 plt.show()
 
 # %% [markdown] tags=[]
 # *Figure 2.1: the obstacle-free corridor covered by intersecting convex regions (green) around the
-# buffered obstacles (red).*
+# buffered obstacles (red), drawn along the route: distance along the straight origin-destination line
+# against the offset across it. The cross axis is exaggerated (by the factor on its label), so round
+# obstacles appear as tall ellipses.*
 
 # %% tags=["nbval-ignore-output"]
 maps.regions_map(dec.regions, obstacles)
@@ -109,9 +112,11 @@ grid = obstacles.corridor.seed_grid(141.0)
 clearance = shapely.distance(shapely.points(grid), obstacles.union)
 seed = grid[np.argmin(np.where(clearance > 0, clearance, np.inf))]
 final = iris.grow_region(seed, pieces, A, b)
-steps = [iris.grow_region(seed, pieces, A, b, replace(iris.IrisOptions(), max_iterations=k))
+steps = [iris.grow_region(seed, pieces, A, b,
+                          replace(iris.IrisOptions(), max_iterations=k))
          for k in range(1, final.iterations + 1)]
-pd.DataFrame({"iteration": [r.iterations for r in steps], "polygon sides": [len(r.b) for r in steps],
+pd.DataFrame({"iteration": [r.iterations for r in steps],
+              "polygon sides": [len(r.b) for r in steps],
               "ellipse area, m²": [np.pi * abs(np.linalg.det(r.C)) for r in steps],
               "polygon area, m²": [r.area_m2 for r in steps]}).round(0)
 
@@ -132,11 +137,14 @@ rows = []
 for s in table3_scenarios():
     p = prepare(s, data)
     d = iris.decompose(p.obstacles.polygons, p.corridor)
-    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "obstacles": p.obstacles.count,
-                 "convex pieces": d.n_pieces, "regions": len(d.regions), "coverage_pct": 100 * d.coverage,
-                 "time_s": d.total_s, "median_ms_per_region": 1000 * np.median(d.region_times_s)})
+    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
+                 "obstacles": p.obstacles.count, "convex pieces": d.n_pieces,
+                 "regions": len(d.regions), "coverage_pct": 100 * d.coverage,
+                 "time_s": d.total_s,
+                 "median_ms_per_region": 1000 * np.median(d.region_times_s)})
 table = pd.DataFrame(rows)
-table[["origin", "altitude_m", "obstacles", "convex pieces", "regions", "coverage_pct"]].round(2)
+table[["origin", "altitude_m", "obstacles", "convex pieces", "regions",
+       "coverage_pct"]].round(2)
 
 # %% tags=["nbval-ignore-output"]
 table[["origin", "altitude_m", "regions", "time_s", "median_ms_per_region"]].round(3)

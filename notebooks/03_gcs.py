@@ -45,7 +45,7 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
-buildings = None  # path of the building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 workdir = "../_out/book"
 
 # %% tags=[]
@@ -76,7 +76,8 @@ wind, limits = Wind(), Limits()
 options = gcs.GcsOptions()
 graph = gcs.build_graph(dec.regions, start, goal, wind, limits, options)
 relax = gcs.solve_relaxation(graph, options)
-print(f"{graph.n_regions} regions, {graph.n_region_edges} region-to-region edges; relaxation {relax.status}, "
+print(f"{graph.n_regions} regions, {graph.n_region_edges} region-to-region edges; "
+      f"relaxation {relax.status}, "
       f"value {relax.value_s:.2f} s")
 
 # %% tags=[]
@@ -97,15 +98,18 @@ plt.show()
 
 # %% tags=[]
 result = gcs.plan(dec.regions, start, goal, wind, limits, options)
-pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s, "length_m": c.length_m,
-               "sum of edge weights_s": c.weight_sum_s, "min flow": c.min_flow} for c in result.candidates]).round(3)
+pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s,
+               "length_m": c.length_m, "sum of edge weights_s": c.weight_sum_s,
+               "min flow": c.min_flow} for c in result.candidates]).round(3)
 
 # %% tags=[]
-plots.candidates_axes(result, dec.regions, obstacles)
+plots.candidates_along_track(result, dec.regions, obstacles)
 plt.show()
 
 # %% [markdown] tags=[]
-# *Figure 3.2: the candidate paths; the regions of the best one in blue.*
+# *Figure 3.2: the candidate paths; the regions of the best one in blue, drawn along the route
+# (distance along the origin-destination line against the offset across it; the cross axis is
+# exaggerated by the factor on its label).*
 
 # %% tags=["nbval-ignore-output"]
 maps.regions_map(dec.regions, obstacles, highlight=result.best.region_ids)
@@ -118,8 +122,9 @@ maps.regions_map(dec.regions, obstacles, highlight=result.best.region_ids)
 # clearly the relaxation chose it.
 
 # %% tags=[]
-print(f"relaxation {result.relaxation_value_s:.2f} s, best candidate {result.best_time_s:.2f} s, "
-      f"ratio {result.tightness:.4f}; smallest flow along the best candidate {result.best_min_flow:.3f}, "
+print(f"relaxation {result.relaxation_value_s:.2f} s, "
+      f"best candidate {result.best_time_s:.2f} s, ratio {result.tightness:.4f}; "
+      f"smallest flow along the best candidate {result.best_min_flow:.3f}, "
       f"{result.n_unique_sequences} distinct sequences from the walks")
 
 # %% [markdown] tags=[]
@@ -132,13 +137,16 @@ print(f"relaxation {result.relaxation_value_s:.2f} s, best candidate {result.bes
 
 # %% tags=[]
 variants = {"uamlit default": options,
-            "no pruning": replace(options, prune_contained=False, min_overlap_fraction=0.0),
+            "no pruning": replace(options, prune_contained=False,
+                                  min_overlap_fraction=0.0),
             "paper's edge cost (Eq. 18)": replace(options, cost_model="constant")}
 rows = []
 for name, o in variants.items():
     r = gcs.plan(dec.regions, start, goal, wind, limits, o)
-    rows.append({"variant": name, "edges": r.n_edges, "relaxation_s": r.relaxation_value_s,
-                 "best_s": r.best_time_s, "relaxation / best": r.tightness, "min flow on best": r.best_min_flow})
+    rows.append({"variant": name, "edges": r.n_edges,
+                 "relaxation_s": r.relaxation_value_s, "best_s": r.best_time_s,
+                 "relaxation / best": r.tightness,
+                 "min flow on best": r.best_min_flow})
 pd.DataFrame(rows).round(3)
 
 # %% [markdown] tags=[]
@@ -151,8 +159,10 @@ for s in table3_scenarios():
     p = prepare(s, data)
     d = iris.decompose(p.obstacles.polygons, p.corridor)
     r = gcs.plan(d.regions, p.start_xy, p.goal_xy, wind, limits, options)
-    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "regions": len(d.regions), "edges": r.n_edges,
-                 "relaxation_s": r.relaxation_value_s, "best_s": r.best_time_s, "tightness": r.tightness,
+    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
+                 "regions": len(d.regions), "edges": r.n_edges,
+                 "relaxation_s": r.relaxation_value_s,
+                 "best_s": r.best_time_s, "tightness": r.tightness,
                  "candidates": len(r.candidates), "gcs_time_s": r.timings.total_s})
 table = pd.DataFrame(rows)
 table.drop(columns="gcs_time_s").round(3)

@@ -67,7 +67,9 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
-buildings = None  # path of the building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
+buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+departure = "2026-01-01T12:00:00.000000Z"  # ISO 8601: epoch of the plan's times
 workdir = "../_out/book"
 
 # %% tags=[]
@@ -80,22 +82,25 @@ import pandas as pd
 from uamlit import gcs, iris, maps, ocp, plots
 from uamlit.buildings import load_buildings
 from uamlit.outputs import write_plan
-from uamlit.params import Params
+from uamlit.exports import parse_departure
+from uamlit.params import CorridorOptions, Params
 from uamlit.pipeline import ocp_problem, prepare, trajectory_stage
 from uamlit.scenarios import Scenario
 from uamlit.verify import verify
 
 out = Path(workdir)
-scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
-p = Params()
-prepared = prepare(scenario, load_buildings(buildings).buildings, p)   # chapter 1's stage, validated
+scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
+                    dest_lat, dest_lon, dest_elev_m)
+p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))
+# chapter 1's stage, validated
+prepared = prepare(scenario, load_buildings(buildings).buildings, p)
 obstacles = prepared.obstacles
 dec = iris.Decomposition.load(out / "regions.json")      # chapter 2
 cands = gcs.load_result(out / "candidates.json")         # chapter 3
 
 
 def check(trajectory):
-    """Verification of a flight as it would be flown (the true wind; the exact footprints)."""
+    """Verification of a flight as it would be flown (true wind, exact footprints)."""
     return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
 
 # %% [markdown] tags=[]
@@ -104,13 +109,17 @@ def check(trajectory):
 # %% tags=[]
 result = trajectory_stage(prepared, dec, cands)
 traj = result.trajectory
-print(f"status {result.status}: flight time {result.flight_time_s:.1f} s, energy {traj.energy_MJ[-1]:.1f} MJ "
-      f"({100 * traj.energy_MJ[-1] / Params().vehicle.max_energy_mj:.1f} % of the usable battery)")
-print(f"lower bound {result.lower_bound_s:.1f} s: gap {result.summary()['gap_pct']:.2f} %")
+print(f"status {result.status}: flight time {result.flight_time_s:.1f} s, "
+      f"energy {traj.energy_MJ[-1]:.1f} MJ "
+      f"({100 * traj.energy_MJ[-1] / Params().vehicle.max_energy_mj:.1f} % "
+      "of the usable battery)")
+print(f"lower bound {result.lower_bound_s:.1f} s: "
+      f"gap {result.summary()['gap_pct']:.2f} %")
 
 # %% tags=[]
 records = pd.DataFrame([r.__dict__ for r in result.ocp.records])
-records[["label", "n_cruise", "status", "iterations", "n_variables", "n_constraints", "flight_time_s", "accepted"]].round(2)
+records[["label", "n_cruise", "status", "iterations", "n_variables", "n_constraints",
+         "flight_time_s", "accepted"]].round(2)
 
 # %% tags=["nbval-ignore-output"]
 records[["label", "ipopt_time_s", "build_time_s"]].round(3)
@@ -128,12 +137,16 @@ plt.show()
 
 # %% tags=[]
 best = result.chosen_candidate or cands.best
-plots.cruise_axes(traj, dec.regions, obstacles, highlight=best.region_ids)
+plots.cruise_along_track(traj, dec.regions, obstacles, highlight=best.region_ids)
 plt.show()
 
 # %% [markdown] tags=[]
-# *Figure 4.2: the cruise (orange) through the regions of the chosen candidate (blue), the other regions
-# (green) and the obstacles (red), seen from above.*
+# *Figure 4.2: the cruise (orange) through the regions of the chosen candidate (blue), the other
+# regions (green) and the buffered obstacles (red). Top: along the route, distance along the straight
+# origin-destination line against the offset across it; the cross axis is exaggerated (by the factor
+# on its label), so round obstacles appear as tall ellipses. Below, to scale: the numbered places (if any) where
+# the cruise passes within 100 m of an obstacle's 25 m buffer, closest first (the map of Figure 4.3
+# shows the same flight from above).*
 
 # %% tags=["nbval-ignore-output"]
 maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
@@ -155,11 +168,15 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 
 # %% tags=[]
 v = result.verification
-print(f"passed: {v.passed}; clearance of the planned curve {v.planned_clearance_m:.1f} m, of the flown "
-      f"flight {v.flown_clearance_m:.1f} m; integration drift {v.integration_drift_m:.2f} m, frame error "
-      f"{v.frame_error_m:.2f} m, altitude drift {v.max_alt_drift_m:.3f} m")
+print(f"passed: {v.passed}; "
+      f"clearance of the planned curve {v.planned_clearance_m:.1f} m, "
+      f"of the flown flight {v.flown_clearance_m:.1f} m; "
+      f"integration drift {v.integration_drift_m:.2f} m, "
+      f"frame error {v.frame_error_m:.2f} m, "
+      f"altitude drift {v.max_alt_drift_m:.3f} m")
 pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
-               "largest violation, % of tolerance": round(100 * b.ratio), "ok": b.ok} for b in v.bounds])
+               "largest violation, % of tolerance": round(100 * b.ratio), "ok": b.ok}
+              for b in v.bounds])
 
 # %% [markdown] tags=[]
 # *Table 4.1: the verification of the book's flight, bound by bound.*
@@ -178,12 +195,16 @@ problem = ocp_problem(prepared)
 regs = {r.id: r for r in dec.regions}
 seq = [regs[i] for i in best.region_ids]
 rows = []
-for name, o in {"bounds at the points only": replace(ocp.OcpOptions(), continuous_bounds=False),
-                "uamlit default": ocp.OcpOptions()}.items():
+variants = {"bounds at the points only":
+            replace(ocp.OcpOptions(), continuous_bounds=False),
+            "uamlit default": ocp.OcpOptions()}
+for name, o in variants.items():
     r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
     vr = check(r.trajectory)
-    rows.append({"transcription": name, "flight_time_s": r.flight_time_s, "verified": vr.passed,
-                 **{b.name.removesuffix("_between_points"): b.max_violation for b in vr.bounds if "between" in b.name}})
+    between = {b.name.removesuffix("_between_points"): b.max_violation
+               for b in vr.bounds if "between" in b.name}
+    rows.append({"transcription": name, "flight_time_s": r.flight_time_s,
+                 "verified": vr.passed, **between})
 pd.DataFrame(rows).round(3)
 
 # %% [markdown] tags=[]
@@ -200,13 +221,16 @@ pd.DataFrame(rows).round(3)
 # %% tags=[]
 rows = []
 for scheme in ("euler", "trapezoid", "hermite-simpson"):
-    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, replace(ocp.OcpOptions(), scheme=scheme))
+    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40,
+                          replace(ocp.OcpOptions(), scheme=scheme))
     vv = check(r.trajectory) if r.trajectory is not None else None
     rec = r.records[-1]
-    rows.append({"scheme": scheme, "status": r.status, "flight_time_s": r.flight_time_s, "variables": rec.n_variables,
-                 "iterations": rec.iterations, "integration_drift_m": vv.integration_drift_m if vv else None,
+    rows.append({"scheme": scheme, "status": r.status, "flight_time_s": r.flight_time_s,
+                 "variables": rec.n_variables, "iterations": rec.iterations,
+                 "integration_drift_m": vv.integration_drift_m if vv else None,
                  "frame_error_m": vv.frame_error_m if vv else None,
-                 "alt_drift_m": vv.max_alt_drift_m if vv else None, "ipopt_s": rec.ipopt_time_s})
+                 "alt_drift_m": vv.max_alt_drift_m if vv else None,
+                 "ipopt_s": rec.ipopt_time_s})
 schemes = pd.DataFrame(rows)
 schemes.drop(columns="ipopt_s").round(2)
 
@@ -222,8 +246,11 @@ schemes[["scheme", "ipopt_s"]].round(3)
 
 # %% tags=[]
 rows = []
-for name, o in {"paper: equal nodes, one step": replace(ocp.OcpOptions(), node_allocation="equal", segment_durations="shared"),
-                "uamlit default": ocp.OcpOptions()}.items():
+variants = {"paper: equal nodes, one step":
+            replace(ocp.OcpOptions(), node_allocation="equal",
+                    segment_durations="shared"),
+            "uamlit default": ocp.OcpOptions()}
+for name, o in variants.items():
     r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
     rows.append({"allocation": name, "status": r.status, "flight_time_s": r.flight_time_s,
                  "iterations": r.records[-1].iterations})
@@ -246,20 +273,25 @@ pd.DataFrame(rows).round(2)
 # %% tags=[]
 from uamlit.bounds import vertical_phase_bounds_s
 
-b_as, b_de = vertical_phase_bounds_s(scenario.origin_elev_m, scenario.dest_elev_m, altitude_m, p.limits)
+b_as, b_de = vertical_phase_bounds_s(scenario.origin_elev_m, scenario.dest_elev_m,
+                                     altitude_m, p.limits)
 n_chosen = int(result.ocp.best_label.split("/N")[1])   # the chosen solve's N_cr
 rows = []
-for name, o in {"10 x 3 s end blocks, 10 equal vertical steps (before)":
-                replace(ocp.OcpOptions(), end_refinement=10, end_step_max_s=3.0, vertical_end_refinement=0),
-                "20 x 1 s end blocks": replace(ocp.OcpOptions(), end_refinement=20),
-                "uamlit default (30 x 1 s, 2 short vertical steps at each end)": ocp.OcpOptions()}.items():
+variants = {"10 x 3 s end blocks, 10 equal vertical steps (before)":
+            replace(ocp.OcpOptions(), end_refinement=10, end_step_max_s=3.0,
+                    vertical_end_refinement=0),
+            "20 x 1 s end blocks": replace(ocp.OcpOptions(), end_refinement=20),
+            "uamlit default (30 x 1 s, 2 short vertical steps at each end)":
+            ocp.OcpOptions()}
+for name, o in variants.items():
     r = ocp.solve_gcs_ocp(problem, seq, best.path, n_chosen, o)
     tr = r.trajectory
     t_as = tr.t_s[tr.phase == "cruise"][0] - tr.t_s[0]
     t_de = tr.t_s[-1] - tr.t_s[tr.phase == "descent"][0]
     vr = check(tr)
-    rows.append({"transcription": name, "flight_time_s": r.flight_time_s, "ascent_s": t_as,
-                 "ascent / bound": t_as / b_as, "descent_s": t_de, "descent / bound": t_de / b_de,
+    rows.append({"transcription": name, "flight_time_s": r.flight_time_s,
+                 "ascent_s": t_as, "ascent / bound": t_as / b_as,
+                 "descent_s": t_de, "descent / bound": t_de / b_de,
                  "integration_drift_m": vr.integration_drift_m, "verified": vr.passed})
 pd.DataFrame(rows).round(3)
 
@@ -269,4 +301,4 @@ pd.DataFrame(rows).round(3)
 # the solved points; the verification accepts at most 5 m.*
 
 # %% tags=[]
-_ = write_plan(result, out / "gcs-ocp")
+_ = write_plan(result, out / "gcs-ocp", departure=parse_departure(departure))

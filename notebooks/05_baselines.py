@@ -53,23 +53,31 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
-buildings = None  # path of the building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
+buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
+departure = "2026-01-01T12:00:00.000000Z"  # ISO 8601: epoch of the plans' times
 workdir = "../_out/book"
 results_csv = "../data/results/table3.csv"
 
 # %% tags=[]
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
 
 from uamlit.buildings import load_buildings
-from uamlit.pipeline import plan
+from uamlit.exports import parse_departure
+from uamlit.outputs import write_plan
+from uamlit.params import CorridorOptions, Params
+from uamlit.pipeline import PlanConfig, plan
 from uamlit.scenarios import Scenario
 
 out = Path(workdir)
-scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
+scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
+                    dest_lat, dest_lon, dest_elev_m)
+p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))
 data = load_buildings(buildings)
 gcs_ocp = json.loads((out / "gcs-ocp" / "summary.json").read_text())   # chapter 4
 
@@ -77,15 +85,21 @@ gcs_ocp = json.loads((out / "gcs-ocp" / "summary.json").read_text())   # chapter
 # ## The three methods on the book's flight
 
 # %% tags=[]
-results = {m: plan(scenario, data, m).summary() for m in ("bl1", "d-ocp")}
+plans = {m: plan(scenario, data, m, PlanConfig(params=p)) for m in ("bl1", "d-ocp")}
+for m, r in plans.items():   # beside chapter 4's gcs-ocp/ (chapter 6 reads the summaries)
+    _ = write_plan(r, out / m, departure=parse_departure(departure))
+results = {m: r.summary() for m, r in plans.items()}
 results["gcs-ocp"] = gcs_ocp
-keys = ["status", "flight_time_s", "n_obstacles", "lower_bound_s", "gap_pct", "energy_MJ", "n_solves"]
+keys = ["status", "flight_time_s", "n_obstacles", "lower_bound_s", "gap_pct", "energy_MJ",
+        "n_solves"]
 side = pd.DataFrame({m: {k: r.get(k) for k in keys} for m, r in results.items()})
-side.loc["verified"] = [r.get("verification", {}).get("passed") if m != "bl1" else None for m, r in results.items()]
+side.loc["verified"] = [r.get("verification", {}).get("passed") if m != "bl1" else None
+                        for m, r in results.items()]
 side
 
 # %% tags=["nbval-ignore-output"]
-pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_time_s")} for m, r in results.items()})
+pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_time_s")}
+              for m, r in results.items()})
 
 # %% [markdown] tags=[]
 # ## Scaling with the number of obstacles (the paper's Fig. 4)
@@ -98,7 +112,8 @@ pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_
 # %% tags=[]
 table = pd.read_csv(results_csv, dtype={"origin": str})
 scaling = table[table["method"].isin(["gcs-ocp", "d-ocp"])]
-scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "nlp_variables", "nlp_constraints", "nlp_iterations"]]
+scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "nlp_variables",
+         "nlp_constraints", "nlp_iterations"]]
 
 # %% tags=["nbval-ignore-output"]
 fig, axs = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)

@@ -29,6 +29,16 @@
 # %% tags=["parameters"]
 results_csv = "../data/results/table3.csv"
 workdir = "../_out/book"
+# the book's flight (chapters 1-5); shown beside Table III when it is not one of its rows
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
+half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
+buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 
 # %% tags=[]
 import matplotlib.pyplot as plt
@@ -43,21 +53,96 @@ from uamlit.scenarios import load_paper_table3, table3_scenarios
 results = pd.read_csv(results_csv, dtype={"origin": str})
 paper = load_paper_table3()
 side = tables.table3_side_by_side(results, paper)
-print(f"{len(results)} results: " + ", ".join(f"{n} {s}" for s, n in results["status"].value_counts().items()))
+counts = results["status"].value_counts()
+print(f"{len(results)} results: " + ", ".join(f"{n} {s}" for s, n in counts.items()))
 
 # %% [markdown] tags=[]
 # ## Flight times, ours and the paper's
 
 # %% tags=[]
-cols = ["origin", "altitude_m", "obs", "paper obs", "BL1", "paper BL1", "D-OCP", "paper D-OCP", "GCS-OCP",
-        "paper GCS-OCP", "GCS-OCP vs paper %"]
-num = lambda x: f"{x:.0f}" if isinstance(x, (int, float, np.floating)) and pd.notna(x) else ("–" if x is None or (isinstance(x, float) and np.isnan(x)) else str(x))  # noqa: E731
-side[cols].style.set_uuid("table3").format(num, subset=cols[2:]).format("{:g}", subset=["altitude_m"]).hide(axis="index")
+cols = ["origin", "altitude_m", "obs", "paper obs", "BL1", "paper BL1", "D-OCP",
+        "paper D-OCP", "GCS-OCP", "paper GCS-OCP", "GCS-OCP vs paper %"]
+
+
+def num(x):
+    """A flight time in whole seconds; a status as it is; "–" for nothing."""
+    if isinstance(x, (int, float, np.floating)) and pd.notna(x):
+        return f"{x:.0f}"
+    if x is None or (isinstance(x, float) and np.isnan(x)):
+        return "–"
+    return str(x)
+
+
+(side[cols].style.set_uuid("table3").format(num, subset=cols[2:])
+ .format("{:g}", subset=["altitude_m"]).hide(axis="index"))
 
 # %% [markdown] tags=[]
 # *Table 6.1: total flight times (s). "dnc": no $N_{cr}$ gave a converged solve within the iteration limit of
 # chapter 5 (a count, so the same on any machine); "timeout": the wall-time safety net stopped a solve;
 # "failed_verification": converged, but no solve passed the verification of chapter 4.*
+
+# %% [markdown] tags=[]
+# ## Your flight
+#
+# `uamlit book --origin ... --dest ... --altitude ...` builds this book for another flight. When that
+# flight is not a row of Table III, its three methods appear here in the columns of Table 6.1: GCS-OCP
+# as chapter 4 planned it, BL1 and D-OCP as chapter 5 did (read from the summaries they saved).
+
+# %% tags=[]
+import json
+from dataclasses import replace
+from pathlib import Path
+
+from IPython.display import Markdown, display
+
+from uamlit.params import CorridorOptions, Params
+from uamlit.scenarios import Scenario
+
+flight = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
+                  dest_lat, dest_lon, dest_elev_m)
+fields = ("origin_lat", "origin_lon", "origin_elev_m", "dest_lat", "dest_lon",
+          "dest_elev_m", "altitude_m")
+ours = [getattr(flight, f) for f in fields]
+row3 = next((s for s in table3_scenarios()
+             if np.allclose([getattr(s, f) for f in fields], ours, rtol=0, atol=1e-7)),
+            None)
+
+
+def same_flight(summary: dict) -> bool:
+    """Whether a saved summary.json is of this book's flight."""
+    o, d = summary.get("origin", {}), summary.get("dest", {})
+    saved = [o.get("lat"), o.get("lon"), o.get("elev_m"), d.get("lat"), d.get("lon"),
+             d.get("elev_m"), summary.get("altitude_m"), summary.get("half_width_m")]
+    return None not in saved and np.allclose(saved, [*ours, half_width_m],
+                                             rtol=0, atol=1e-7)
+
+
+def flight_summary(method: str) -> dict:
+    """Chapter 4's or 5's saved summary of this flight; planned anew if missing."""
+    f = Path(workdir) / method / "summary.json"
+    saved = json.loads(f.read_text()) if f.exists() else None
+    if saved is not None and same_flight(saved):
+        return saved
+    from uamlit.buildings import load_buildings
+    from uamlit.pipeline import PlanConfig, plan
+
+    p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))
+    return plan(flight, load_buildings(buildings), method, PlanConfig(params=p)).summary()
+
+
+if row3 is not None and half_width_m == CorridorOptions().half_width_m:
+    display(Markdown(f"This book's flight is Table III's row origin {row3.origin_id} at "
+                     f"{row3.altitude_m:g} m: its three methods are in Table 6.1."))
+    mine = None
+else:
+    summaries = {m: flight_summary(m) for m in ("bl1", "d-ocp", "gcs-ocp")}
+    mine = tables.flight_side_by_side(summaries)
+    display(Markdown(f"*This book's flight ({flight.distance_m / 1000:.2f} km "
+                     f"at {altitude_m:g} m, "
+                     f"corridor half-width {half_width_m:g} m): total flight times (s), "
+                     "in the columns of Table 6.1; the paper has no such row.*"))
+    display(mine[cols].style.set_uuid("your_flight").format(num, subset=cols[2:])
+            .format("{:g}", subset=["altitude_m"]).hide(axis="index"))
 
 # %% [markdown] tags=[]
 # ## The paper's four findings, on our numbers
@@ -66,9 +151,10 @@ side[cols].style.set_uuid("table3").format(num, subset=cols[2:]).format("{:g}", 
 
 # %% tags=[]
 ok = side[side["BL1 vs GCS-OCP %"].notna()]
-print(f"BL1 is below GCS-OCP on {int((ok['BL1 vs GCS-OCP %'] < 0).sum())} of {len(ok)} rows, by "
-      f"{-ok['BL1 vs GCS-OCP %'].max():.1f} to {-ok['BL1 vs GCS-OCP %'].min():.1f} % "
-      f"(the paper: {-paper['diff_bl1_pct'].max():.0f} to {-paper['diff_bl1_pct'].min():.0f} %)")
+diff, paper_diff = ok["BL1 vs GCS-OCP %"], paper["diff_bl1_pct"]
+print(f"BL1 is below GCS-OCP on {int((diff < 0).sum())} of {len(ok)} rows, by "
+      f"{-diff.max():.1f} to {-diff.min():.1f} % "
+      f"(the paper: {-paper_diff.max():.0f} to {-paper_diff.min():.0f} %)")
 side[["origin", "altitude_m", "BL1 vs GCS-OCP %", "paper BL1 vs GCS-OCP %"]]
 
 # %% [markdown] tags=[]
@@ -77,25 +163,29 @@ side[["origin", "altitude_m", "BL1 vs GCS-OCP %", "paper BL1 vs GCS-OCP %"]]
 
 # %% tags=[]
 both = side[side["D-OCP vs GCS-OCP %"].notna()]
-print(f"where both converged and verified ({len(both)} rows), D-OCP is longer than GCS-OCP on "
-      f"{int((both['D-OCP vs GCS-OCP %'] > 0).sum())}, by up to {both['D-OCP vs GCS-OCP %'].max():.1f} %")
+longer = both["D-OCP vs GCS-OCP %"]
+print(f"where both converged and verified ({len(both)} rows), "
+      f"D-OCP is longer than GCS-OCP on {int((longer > 0).sum())}, "
+      f"by up to {longer.max():.1f} %")
 d = results[results["method"] == "d-ocp"]
 g = results[results["method"] == "gcs-ocp"]
 for name, r in (("D-OCP", d), ("GCS-OCP", g)):
     bad = r[r["status"] != "ok"]
-    print(f"{name}: {len(bad)} rows not ok" + (f", with {bad['n_obstacles'].min()}-{bad['n_obstacles'].max()} obstacles"
-                                                 if len(bad) else "") +
-          f"; ok up to {r[r['status'] == 'ok']['n_obstacles'].max()} obstacles")
-side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %", "paper D-OCP vs GCS-OCP %"]]
+    where = (f", with {bad['n_obstacles'].min()}-{bad['n_obstacles'].max()} obstacles"
+             if len(bad) else "")
+    print(f"{name}: {len(bad)} rows not ok{where}; "
+          f"ok up to {r[r['status'] == 'ok']['n_obstacles'].max()} obstacles")
+side[["origin", "altitude_m", "obs", "D-OCP", "GCS-OCP", "D-OCP vs GCS-OCP %",
+      "paper D-OCP vs GCS-OCP %"]]
 
 # %% tags=["remove-cell"]
 d_bad = d[d["status"] != "ok"].sort_values(["origin", "altitude_m"])
 glue("n_both", len(both), display=False)
 glue("n_docp_longer", int((both["D-OCP vs GCS-OCP %"] > 0).sum()), display=False)
 glue("docp_max_longer", f"{both['D-OCP vs GCS-OCP %'].max():.1f}", display=False)
-glue("docp_not_ok", ", ".join(f"origin {o} at {a:g} m ({n} obstacles, {st})" for o, a, n, st in
-                              zip(d_bad["origin"], d_bad["altitude_m"], d_bad["n_obstacles"], d_bad["status"]))
-     or "no row", display=False)
+not_ok = zip(d_bad["origin"], d_bad["altitude_m"], d_bad["n_obstacles"], d_bad["status"])
+glue("docp_not_ok", ", ".join(f"origin {o} at {a:g} m ({n} obstacles, {st})"
+                              for o, a, n, st in not_ok) or "no row", display=False)
 glue("gcs_ok", f"{int((g['status'] == 'ok').sum())} of {len(g)}", display=False)
 glue("gcs_max_obs", int(g[g["status"] == "ok"]["n_obstacles"].max()), display=False)
 
@@ -158,10 +248,11 @@ print("flight time increasing with altitude:", mono)
 
 # %% tags=[]
 few = side[side["paper obs"] <= 1].copy()
-few["ours vs lower bound %"] = [float(g.set_index(["origin", "altitude_m"]).loc[(o, a), "gap_pct"])
+gap = g.set_index(["origin", "altitude_m"])["gap_pct"]
+few["ours vs lower bound %"] = [float(gap.loc[(o, a)])
                                 for o, a in zip(few["origin"], few["altitude_m"])]
-few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP", "paper D-OCP", "GCS-OCP vs paper %",
-     "ours vs lower bound %"]]
+few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP",
+     "paper D-OCP", "GCS-OCP vs paper %", "ours vs lower bound %"]]
 
 # %% tags=["remove-cell"]
 glue("few_lo", f"{-few['GCS-OCP vs paper %'].max():.0f}", display=False)
@@ -185,7 +276,8 @@ glue("few_gap_hi", f"{few['ours vs lower bound %'].max():.1f}", display=False)
 # ## The lower bound and the gap
 
 # %% tags=[]
-lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct", "energy_MJ"]]
+lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct",
+        "energy_MJ"]]
 lb.style.set_uuid("bound").format(precision=1).hide(axis="index")
 
 # %% [markdown] tags=[]
@@ -201,13 +293,17 @@ lb.style.set_uuid("bound").format(precision=1).hide(axis="index")
 # error). The vertical phases are shown against their rest-to-rest time bounds.
 
 # %% tags=[]
-flown = results[results["method"].isin(["gcs-ocp", "d-ocp"]) & results["integration_drift_m"].notna()].copy()
+flown = results[results["method"].isin(["gcs-ocp", "d-ocp"])
+                & results["integration_drift_m"].notna()].copy()
 flown["ascent / bound"] = flown["ascent_s"] / flown["ascent_bound_s"]
 flown["descent / bound"] = flown["descent_s"] / flown["descent_bound_s"]
-cols = ["origin", "altitude_m", "method", "status", "planned_clearance_m", "flown_clearance_m", "integration_drift_m",
-        "frame_error_m", "max_bound_violation_ratio", "ascent_s", "ascent / bound", "descent_s", "descent / bound"]
+cols = ["origin", "altitude_m", "method", "status", "planned_clearance_m",
+        "flown_clearance_m", "integration_drift_m", "frame_error_m",
+        "max_bound_violation_ratio", "ascent_s", "ascent / bound", "descent_s",
+        "descent / bound"]
 (flown.sort_values(["origin", "altitude_m", "method"])[cols].style.set_uuid("flown")
- .format(precision=2).format("{:g}", subset=["altitude_m"]).format("{:.4f}", subset=["ascent / bound", "descent / bound"])
+ .format(precision=2).format("{:g}", subset=["altitude_m"])
+ .format("{:.4f}", subset=["ascent / bound", "descent / bound"])
  .hide(axis="index"))
 
 # %% tags=["remove-cell"]
@@ -215,8 +311,8 @@ gf = flown[flown["method"] == "gcs-ocp"]
 glue("max_drift", f"{flown['integration_drift_m'].max():.2f}", display=False)
 glue("max_frame", f"{flown['frame_error_m'].max():.2f}", display=False)
 glue("min_flown_clear", f"{flown['flown_clearance_m'].min():.1f}", display=False)
-glue("max_vert_excess", f"{100 * (max(flown['ascent / bound'].max(), flown['descent / bound'].max()) - 1):.2f}",
-     display=False)
+worst = max(flown["ascent / bound"].max(), flown["descent / bound"].max())
+glue("max_vert_excess", f"{100 * (worst - 1):.2f}", display=False)
 
 # %% [markdown] tags=[]
 # *Table 6.4: the verification of every converged row as flown: clearances (m) of the planned curve and of
@@ -231,11 +327,12 @@ glue("max_vert_excess", f"{100 * (max(flown['ascent / bound'].max(), flown['desc
 # ## Run times
 
 # %% tags=["nbval-ignore-output"]
-side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP IPOPT s", "paper GCS-OCP IPOPT s",
-      "D-OCP run s", "paper D-OCP run s"]].round(1)
+side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP IPOPT s",
+      "paper GCS-OCP IPOPT s", "D-OCP run s", "paper D-OCP run s"]].round(1)
 
 # %% tags=["nbval-ignore-output"]
-print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, the paper's {paper['gcsocp_runtime_s'].sum():.0f} s; "
+print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, "
+      f"the paper's {paper['gcsocp_runtime_s'].sum():.0f} s; "
       f"all three methods: {results['runtime_s'].sum():.0f} s of worker time "
       f"(the whole table on 2 Dask workers: benchmarks/bench_table3.py)")
 
@@ -247,9 +344,10 @@ import folium
 
 m = folium.Map(location=[40.72, -73.87], zoom_start=11)
 for s in {s.origin_id: s for s in table3_scenarios()}.values():
-    folium.PolyLine([(s.origin_lat, s.origin_lon), (s.dest_lat, s.dest_lon)], tooltip=f"origin {s.origin_id}: {s.name}",
+    tip = f"origin {s.origin_id}: {s.name}"
+    folium.PolyLine([(s.origin_lat, s.origin_lon), (s.dest_lat, s.dest_lon)], tooltip=tip,
                     weight=3).add_to(m)
-    folium.Marker((s.origin_lat, s.origin_lon), tooltip=f"origin {s.origin_id}: {s.name}").add_to(m)
+    folium.Marker((s.origin_lat, s.origin_lon), tooltip=tip).add_to(m)
 m
 
 # %% [markdown] tags=[]

@@ -80,3 +80,25 @@ def test_book_options_other_than_the_default_go_out_of_tree() -> None:
                    {"departure": "2027-01-01T00:00:00.000000Z"}, {"dest": (40.77725, -73.87261)}):
         assert not replace(BookOptions(), **change).is_default(), change
     assert BookOptions().slug() == "40.82540_-73.92008-40.63972_-73.77889-136m"
+
+
+def test_half_width_and_departure_reach_the_chapters_that_use_them(tmp_path) -> None:
+    """Read from the chapters' .py sources (as an out-of-tree book copies them): a default run injects
+    nothing, a new half-width reaches every chapter that builds the corridor or shows the flight, and
+    a new departure every chapter that writes time-stamped plans."""
+    from uamlit.book import _copy_chapter
+
+    copies = {name: _copy_chapter(name, tmp_path) for name in CHAPTERS}
+    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv"}
+    for name, nb in copies.items():
+        assert _changed_parameters(nb, wanted) == {}, name
+    other = replace(BookOptions(), half_width_m=800.0, departure="2026-05-01T12:30:00.000000Z",
+                    altitude_m=150.0)
+    wanted = {**other.parameters(), "results_csv": "../data/results/table3.csv"}
+    got = {name: _changed_parameters(nb, wanted) for name, nb in copies.items()}
+    with_width = {n for n, g in got.items() if g.get("half_width_m") == 800.0}
+    assert with_width == {"01_data", "04_ocp", "05_baselines", "06_results"}
+    with_departure = {n for n, g in got.items() if g.get("departure") == "2026-05-01T12:30:00.000000Z"}
+    assert with_departure == {"04_ocp", "05_baselines"}
+    assert all(g.get("altitude_m") == 150.0 for g in got.values() if "altitude_m" in g)
+    assert "altitude_m" in got["06_results"]   # chapter 6 knows the flight, to show it beside Table III

@@ -197,3 +197,171 @@ def cruise_axes(traj, regions, obstacles: ObstacleSet, highlight: Sequence[int] 
     ax.plot(xy[:, 0], xy[:, 1], color="tab:orange", lw=1.5, marker=".", ms=3, label="cruise", zorder=6)
     ax.legend(fontsize=7, loc="best")
     return ax
+
+
+# --------------------------------------------------------------------------------------------------
+# The along-track frame: distance along the route against the cross-track offset
+# --------------------------------------------------------------------------------------------------
+# A corridor is 16-23 km long and 2 km wide: drawn to scale, the path and the obstacles beside it are
+# specks. In the corridor's own frame (``CorridorGeometry.to_local``: along the start-goal line, and
+# across it to the left) the cross axis can be stretched, and the close passes shown to scale beside.
+
+
+def _to_frame(corridor, xy) -> np.ndarray:
+    """Planar points (..., 2) to (along km, across m)."""
+    return corridor.to_local(xy) * np.array([1 / KM, 1.0])
+
+
+def _local_geoms(corridor, geoms) -> list:
+    """Shapely geometries in the (along km, across m) frame."""
+    return [shapely.transform(g, lambda xy: _to_frame(corridor, xy)) for g in geoms]
+
+
+def _local_patches(geoms, **kw) -> PatchCollection:
+    patches = [MplPolygon(np.asarray(p.exterior.coords), closed=True)
+               for g in geoms for p in getattr(g, "geoms", [g])]
+    return PatchCollection(patches, **kw)
+
+
+def _auto_exaggeration(corridor, box_ratio: float = 2.5) -> float:
+    """Cross-axis stretch that draws the corridor about ``box_ratio`` times as long as it is wide."""
+    span = corridor.length_m + 2 * corridor.end_margin_m
+    return float(max(1, round(span / (2 * corridor.half_width_m * box_ratio))))
+
+
+def along_track_axes(obstacles: ObstacleSet, regions=None, ax: Axes | None = None, *,
+                     highlight: Sequence[int] = (), corridor=None,
+                     exaggeration: float | None = None) -> Axes:
+    """The corridor in its along-track frame: distance along the start-goal line (km) against the
+    cross-track offset (m, to the left of the line positive), the cross axis stretched ``exaggeration``
+    times (default: so the strip is about 2.5 times as long as it is high), with the obstacles (red),
+    the IRIS regions (green; ``highlight`` ids blue) and the end points."""
+    c = corridor or obstacles.corridor
+    if ax is None:
+        _, ax = plt.subplots(figsize=(11, 4.2), constrained_layout=True)
+    k = _auto_exaggeration(c) if exaggeration is None else float(exaggeration)
+    if regions is not None:
+        hl = {int(i) for i in highlight}
+        other = [r.polygon for r in regions if int(r.id) not in hl]
+        ax.add_collection(_local_patches(_local_geoms(c, other), facecolor="tab:green", alpha=0.08,
+                                         edgecolor="tab:green", linewidth=0.4))
+        if hl:
+            chosen = [r.polygon for r in regions if int(r.id) in hl]
+            ax.add_collection(_local_patches(_local_geoms(c, chosen), facecolor="tab:blue", alpha=0.25,
+                                             edgecolor="tab:blue", linewidth=0.8))
+    if obstacles.count:
+        ax.add_collection(_local_patches(_local_geoms(c, obstacles.gdf.geometry.values),
+                                         facecolor="tab:red", edgecolor="darkred", linewidth=0.4,
+                                         alpha=0.8, zorder=3))
+    lo, hi = -c.end_margin_m / KM, (c.length_m + c.end_margin_m) / KM
+    w = c.half_width_m
+    ax.plot([lo, hi, hi, lo, lo], [-w, -w, w, w, -w], color="0.3", lw=1, ls="--", label="corridor")
+    ax.axhline(0.0, color="0.5", lw=0.6, ls=":", zorder=1)
+    ax.plot(0.0, 0.0, "o", color="green", ms=8, label="origin", zorder=7)
+    ax.plot(c.length_m / KM, 0.0, "*", color="red", ms=12, label="destination", zorder=7)
+    pad = 0.02 * (hi - lo)
+    ax.set_xlim(lo - pad, hi + pad)
+    ax.set_ylim(-1.08 * w, 1.08 * w)
+    ax.set_aspect(k / KM)   # 1 m across is drawn k times as long as 1 m along
+    ax.set_xlabel("distance along the start-destination line, km")
+    ax.set_ylabel(f"cross-track offset, m\n(axis exaggerated {k:g}×)")
+    return ax
+
+
+def _close_passes(path_local_m: np.ndarray, obstacles_local, near_m: float, n: int,
+                  step_m: float = 5.0) -> list[tuple[np.ndarray, float]]:
+    """Up to ``n`` closest approaches (point in metres, distance) of the path to the obstacles, one per
+    stretch of the path within ``near_m`` of them, the closest first."""
+    if not obstacles_local:
+        return []
+    line = shapely.LineString(path_local_m)
+    s = np.linspace(0.0, line.length, max(2, int(line.length / step_m) + 1))
+    pts = shapely.line_interpolate_point(line, s)
+    d = shapely.distance(pts, shapely.union_all(obstacles_local))
+    close = d < near_m
+    passes = []
+    i = 0
+    while i < len(d):
+        if not close[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(d) and close[j + 1]:
+            j += 1
+        k = i + int(np.argmin(d[i:j + 1]))
+        passes.append((shapely.get_coordinates(pts[k])[0], float(d[k])))
+        i = j + 1
+    passes.sort(key=lambda p: p[1])
+    return passes[:n]
+
+
+def cruise_along_track(traj, regions, obstacles: ObstacleSet, corridor=None, *,
+                       highlight: Sequence[int] = (), exaggeration: float | None = None,
+                       near_m: float = 100.0, zooms: int = 3, zoom_half_m: float = 250.0,
+                       ax: Axes | None = None) -> Axes:
+    """The cruise in the along-track frame (see :func:`along_track_axes`), and, when ``ax`` is None,
+    up to ``zooms`` panels *to scale* (metres on both axes, no exaggeration) around the places where
+    the cruise passes within ``near_m`` of a (buffered) obstacle, closest first, numbered on the strip.
+    Returns the strip's axes (``ax.figure`` is the figure)."""
+    c = corridor or obstacles.corridor
+    local = c.to_local(traj.cruise_xy())                 # metres, (along, across)
+    obst = ([shapely.transform(g, c.to_local) for g in obstacles.gdf.geometry.values]
+            if obstacles.count else [])
+    passes = _close_passes(local, obst, near_m, zooms) if ax is None and zooms > 0 else []
+    zoom_axes = []
+    if ax is None:
+        if passes:
+            fig = plt.figure(figsize=(11, 7.4), constrained_layout=True)
+            grid = fig.add_gridspec(2, max(len(passes), 1), height_ratios=[1.0, 1.05])
+            ax = fig.add_subplot(grid[0, :])
+            zoom_axes = [fig.add_subplot(grid[1, i]) for i in range(len(passes))]
+        else:
+            _, ax = plt.subplots(figsize=(11, 4.2), constrained_layout=True)
+    along_track_axes(obstacles, regions, ax, highlight=highlight, corridor=c, exaggeration=exaggeration)
+    ax.plot(local[:, 0] / KM, local[:, 1], color="tab:orange", lw=1.5, marker=".", ms=3,
+            label="cruise", zorder=6)
+    for n, ((s, t), dist) in enumerate(passes, 1):
+        ax.annotate(str(n), (s / KM, t), xytext=(0, 10), textcoords="offset points", ha="center",
+                    fontsize=9, fontweight="bold", zorder=8)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    regs = _local_regions(c, regions, highlight)
+    for n, (zax, ((s, t), dist)) in enumerate(zip(zoom_axes, passes), 1):
+        for geoms, kw in regs:
+            zax.add_collection(_local_patches(geoms, **kw))
+        zax.add_collection(_local_patches(obst, facecolor="tab:red", edgecolor="darkred",
+                                          linewidth=0.5, alpha=0.8, zorder=3))
+        zax.plot(local[:, 0], local[:, 1], color="tab:orange", lw=1.5, marker=".", ms=4, zorder=6)
+        zax.set_xlim(s - zoom_half_m, s + zoom_half_m)
+        zax.set_ylim(t - zoom_half_m, t + zoom_half_m)
+        zax.set_aspect("equal")
+        zax.set_title(f"{n}: km {s / KM:.2f}, {dist:.0f} m from the buffer", fontsize=9)
+        zax.set_xlabel("along, m")
+        zax.set_ylabel("across, m (to scale)")
+        zax.tick_params(labelsize=7)
+    return ax
+
+
+def _local_regions(corridor, regions, highlight):
+    """Region polygons in the (along m, across m) frame, with their patch styles."""
+    if regions is None:
+        return []
+    hl = {int(i) for i in highlight}
+    out = [([shapely.transform(r.polygon, corridor.to_local) for r in regions if int(r.id) not in hl],
+            dict(facecolor="tab:green", alpha=0.12, edgecolor="tab:green", linewidth=0.4))]
+    if hl:
+        out.append(([shapely.transform(r.polygon, corridor.to_local) for r in regions if int(r.id) in hl],
+                    dict(facecolor="tab:blue", alpha=0.25, edgecolor="tab:blue", linewidth=0.8)))
+    return out
+
+
+def candidates_along_track(gcs_result, regions, obstacles: ObstacleSet, ax: Axes | None = None, *,
+                           exaggeration: float | None = None) -> Axes:
+    """The GCS candidate paths (best first) in the along-track frame, over the best one's regions."""
+    best = gcs_result.candidates[0]
+    ax = along_track_axes(obstacles, regions, ax, highlight=best.region_ids, exaggeration=exaggeration)
+    for cand in gcs_result.candidates[::-1]:
+        p = _to_frame(obstacles.corridor, np.asarray(cand.path))
+        ax.plot(p[:, 0], p[:, 1], lw=1.8 if cand.rank == 0 else 0.9,
+                label=f"#{cand.rank}: {cand.time_s:.1f} s", zorder=5 if cand.rank == 0 else 4)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return ax

@@ -80,3 +80,34 @@ def _pct(a, b):
     if a is None or b is None or pd.isna(a) or pd.isna(b):
         return None
     return round(100.0 * (float(a) - float(b)) / float(b), 1)
+
+
+def flight_side_by_side(summaries: dict[str, dict], label: str = "your flight") -> pd.DataFrame:
+    """One flight's ``summary.json`` of each method (``bl1``, ``d-ocp``, ``gcs-ocp``; any may be
+    missing) as one row with the columns of :func:`table3_side_by_side` (the paper's left empty)."""
+    def ft(m):
+        return summaries.get(m, {}).get("flight_time_s")
+
+    def st(m):
+        return summaries.get(m, {}).get("status")
+
+    any_summary = next(iter(summaries.values()), {})
+    ours_gcs, ours_d = ft("gcs-ocp"), ft("d-ocp")
+    gcs_ok, d_ok = st("gcs-ocp") == "ok", st("d-ocp") == "ok"
+    n_obs = next((s.get("n_obstacles") for s in summaries.values() if "n_obstacles" in s), None)
+    row = {
+        "origin": label, "altitude_m": any_summary.get("altitude_m"),
+        "obs": n_obs, "paper obs": None,
+        "BL1": ft("bl1"), "paper BL1": None,
+        "D-OCP": ours_d if d_ok else st("d-ocp"), "paper D-OCP": None,
+        "GCS-OCP": ours_gcs if gcs_ok else st("gcs-ocp"), "paper GCS-OCP": None,
+        "GCS-OCP vs paper %": None,
+        "BL1 vs GCS-OCP %": _pct(ft("bl1"), ours_gcs) if gcs_ok else None,
+        "paper BL1 vs GCS-OCP %": None,
+        "D-OCP vs GCS-OCP %": _pct(ours_d, ours_gcs) if d_ok and gcs_ok else None,
+        "paper D-OCP vs GCS-OCP %": None,
+        "GCS-OCP run s": summaries.get("gcs-ocp", {}).get("runtime_s"),
+        "GCS-OCP IPOPT s": summaries.get("gcs-ocp", {}).get("ipopt_time_s"),
+        "D-OCP run s": summaries.get("d-ocp", {}).get("runtime_s"),
+    }
+    return pd.DataFrame([row])
