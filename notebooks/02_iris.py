@@ -59,7 +59,7 @@ import shapely
 from uamlit import iris, maps, plots
 from uamlit.buildings import load_buildings
 from uamlit.obstacles import ObstacleSet
-from uamlit.pipeline import prepare
+from uamlit.pipeline import decompose_regions, prepare
 from uamlit.scenarios import table3_scenarios
 
 out = Path(workdir)
@@ -70,7 +70,9 @@ print(f"{obstacles.count} obstacles at {obstacles.altitude_m:g} m")
 # ## The regions of the book's corridor
 
 # %% tags=[]
-dec = iris.decompose(obstacles.polygons, obstacles.corridor)
+# the pipeline's stage: the grid seeds, after seeds at the start and the goal of cruise
+dec = iris.decompose(obstacles.polygons, obstacles.corridor,
+                     priority_seeds=[obstacles.corridor.start, obstacles.corridor.goal])
 print(f"{len(dec.regions)} regions from {dec.seeds_used} of {dec.seeds_tried} seeds "
       f"({dec.seeds_in_obstacle} in obstacles, {dec.seeds_covered} already covered, "
       f"{dec.regions_discarded} regions discarded as contained or near-duplicate)")
@@ -136,7 +138,7 @@ data = load_buildings(buildings)
 rows = []
 for s in table3_scenarios():
     p = prepare(s, data)
-    d = iris.decompose(p.obstacles.polygons, p.corridor)
+    d = decompose_regions(p)
     rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
                  "obstacles": p.obstacles.count, "convex pieces": d.n_pieces,
                  "regions": len(d.regions), "coverage_pct": 100 * d.coverage,

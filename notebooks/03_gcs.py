@@ -59,15 +59,17 @@ import pandas as pd
 from uamlit import gcs, iris, maps, plots
 from uamlit.buildings import load_buildings
 from uamlit.obstacles import ObstacleSet
+from uamlit.geo import grid_wind
 from uamlit.params import Limits, Wind
-from uamlit.pipeline import prepare
+from uamlit.pipeline import decompose_regions, prepare
 from uamlit.scenarios import table3_scenarios
 
 out = Path(workdir)
 obstacles = ObstacleSet.load(out / "obstacles.json")   # chapter 1
 dec = iris.Decomposition.load(out / "regions.json")     # chapter 2
 start, goal = np.asarray(obstacles.corridor.start), np.asarray(obstacles.corridor.goal)
-wind, limits = Wind(), Limits()
+# the wind of the paper (true east/north) turned into the grid axes of EPSG:32118
+wind, limits = grid_wind(Wind(), start, goal), Limits()
 
 # %% [markdown] tags=[]
 # ## The graph and its relaxation
@@ -157,8 +159,8 @@ data = load_buildings(buildings)
 rows = []
 for s in table3_scenarios():
     p = prepare(s, data)
-    d = iris.decompose(p.obstacles.polygons, p.corridor)
-    r = gcs.plan(d.regions, p.start_xy, p.goal_xy, wind, limits, options)
+    d = decompose_regions(p)
+    r = gcs.plan(d.regions, p.start_xy, p.goal_xy, p.wind_grid, limits, options)
     rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
                  "regions": len(d.regions), "edges": r.n_edges,
                  "relaxation_s": r.relaxation_value_s,
