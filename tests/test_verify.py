@@ -293,7 +293,9 @@ def test_bounds_are_ratios_and_constants_are_not_checked(solved) -> None:
     v = _verify(solved)
     names = {b.name for b in v.bounds}
     assert not names & {"hover_ground_speed", "cruise_altitude"}
-    assert v.max_bound_violation_ratio == pytest.approx(max(b.max_violation / b.tolerance for b in v.bounds))
+    # every ratio is violation / tolerance (0 for a zero-tolerance bound that holds, e.g. time_monotone)
+    assert all(b.ratio == (b.max_violation / b.tolerance if b.tolerance > 0 else 0.0) for b in v.bounds)
+    assert v.max_bound_violation_ratio == pytest.approx(max(b.ratio for b in v.bounds))
     assert 0.0 <= v.max_bound_violation_ratio <= 1.0
     # the cruise's vertical speed is written as 0 by the assembler: not part of the vertical-speed check
     vv = solved.airspeed_v_ms.copy()

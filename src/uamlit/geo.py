@@ -221,25 +221,26 @@ def reference_point(start_xy: ArrayLike, goal_xy: ArrayLike) -> tuple[float, flo
     return float(lat), float(lon)
 
 
+def _rotated_wind(wind: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike, sign: float) -> "Wind":
+    """``wind`` turned by ``sign`` times the convergence at :func:`reference_point` (-1: true to grid)."""
+    from uamlit.params import Wind
+
+    lat, lon = reference_point(start_xy, goal_xy)
+    e, n = true_to_grid_components(wind.east_ms, wind.north_ms, -sign * meridian_convergence_deg(lat, lon))
+    return Wind(float(e), float(n))
+
+
 def grid_wind(wind: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike) -> "Wind":
     """The wind (given in true east/north components, as the paper and Open-Meteo give it) in the grid
     axes of EPSG:32118, rotated by the convergence at :func:`reference_point`. The OCP, the GCS edge
     costs and the planar re-simulation use this; the latitude/longitude re-simulation uses ``wind``."""
-    from uamlit.params import Wind
-
-    lat, lon = reference_point(start_xy, goal_xy)
-    e, n = true_to_grid_components(wind.east_ms, wind.north_ms, meridian_convergence_deg(lat, lon))
-    return Wind(float(e), float(n))
+    return _rotated_wind(wind, start_xy, goal_xy, -1.0)
 
 
 def true_wind(wind_grid: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike) -> "Wind":
     """The inverse of :func:`grid_wind`: a wind given in grid axes turned back into true east/north
     components (rotation by +gamma at :func:`reference_point`)."""
-    from uamlit.params import Wind
-
-    lat, lon = reference_point(start_xy, goal_xy)
-    e, n = true_to_grid_components(wind_grid.east_ms, wind_grid.north_ms, -meridian_convergence_deg(lat, lon))
-    return Wind(float(e), float(n))
+    return _rotated_wind(wind_grid, start_xy, goal_xy, +1.0)
 
 
 # --------------------------------------------------------------------------------------------------

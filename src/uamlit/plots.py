@@ -16,12 +16,23 @@ from uamlit.obstacles import ObstacleSet
 KM = 1000.0
 
 
-def _patches(geoms, **kw) -> PatchCollection:
-    patches = []
-    for g in geoms:
-        for p in getattr(g, "geoms", [g]):
-            patches.append(MplPolygon(np.asarray(p.exterior.coords) / KM, closed=True))
+def _patches(geoms, scale: float = KM, **kw) -> PatchCollection:
+    """Shapely polygons (multi-parts exploded) as patches, coordinates divided by ``scale``."""
+    patches = [MplPolygon(np.asarray(p.exterior.coords) / scale, closed=True)
+               for g in geoms for p in getattr(g, "geoms", [g])]
     return PatchCollection(patches, **kw)
+
+
+def _region_groups(regions, highlight: Sequence[int], other_alpha: float = 0.12) -> list:
+    """The regions as ``[(polygons, patch style), ...]``: the others translucent green, the ``highlight``
+    ids blue (planar metres)."""
+    hl = {int(i) for i in highlight}
+    groups = [([r.polygon for r in regions if int(r.id) not in hl],
+               dict(facecolor="tab:green", alpha=other_alpha, edgecolor="tab:green", linewidth=0.4))]
+    if hl:
+        groups.append(([r.polygon for r in regions if int(r.id) in hl],
+                       dict(facecolor="tab:blue", alpha=0.25, edgecolor="tab:blue", linewidth=0.8)))
+    return groups
 
 
 def corridor_axes(obstacles: ObstacleSet, ax: Axes | None = None, *, colour_by_height: bool = True) -> Axes:
@@ -63,12 +74,8 @@ def regions_axes(regions, obstacles: ObstacleSet, ax: Axes | None = None, *, hig
     if ax is None:
         _, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
     corridor_axes(obstacles, ax, colour_by_height=False)
-    hl = set(int(i) for i in highlight)
-    polygons_axes([r.polygon for r in regions if int(r.id) not in hl], ax, facecolor="tab:green", alpha=0.12,
-                  edgecolor="tab:green", linewidth=0.4)
-    if hl:
-        polygons_axes([r.polygon for r in regions if int(r.id) in hl], ax, facecolor="tab:blue", alpha=0.25,
-                      edgecolor="tab:blue", linewidth=0.8)
+    for geoms, style in _region_groups(regions, highlight):
+        polygons_axes(geoms, ax, **style)
     return ax
 
 
@@ -218,9 +225,8 @@ def _local_geoms(corridor, geoms) -> list:
 
 
 def _local_patches(geoms, **kw) -> PatchCollection:
-    patches = [MplPolygon(np.asarray(p.exterior.coords), closed=True)
-               for g in geoms for p in getattr(g, "geoms", [g])]
-    return PatchCollection(patches, **kw)
+    """Patches of geometries already in a local frame (no km scaling)."""
+    return _patches(geoms, scale=1.0, **kw)
 
 
 def _auto_exaggeration(corridor, box_ratio: float = 2.5) -> float:
@@ -241,14 +247,8 @@ def along_track_axes(obstacles: ObstacleSet, regions=None, ax: Axes | None = Non
         _, ax = plt.subplots(figsize=(11, 4.2), constrained_layout=True)
     k = _auto_exaggeration(c) if exaggeration is None else float(exaggeration)
     if regions is not None:
-        hl = {int(i) for i in highlight}
-        other = [r.polygon for r in regions if int(r.id) not in hl]
-        ax.add_collection(_local_patches(_local_geoms(c, other), facecolor="tab:green", alpha=0.08,
-                                         edgecolor="tab:green", linewidth=0.4))
-        if hl:
-            chosen = [r.polygon for r in regions if int(r.id) in hl]
-            ax.add_collection(_local_patches(_local_geoms(c, chosen), facecolor="tab:blue", alpha=0.25,
-                                             edgecolor="tab:blue", linewidth=0.8))
+        for geoms, style in _region_groups(regions, highlight, other_alpha=0.08):
+            ax.add_collection(_local_patches(_local_geoms(c, geoms), **style))
     if obstacles.count:
         ax.add_collection(_local_patches(_local_geoms(c, obstacles.gdf.geometry.values),
                                          facecolor="tab:red", edgecolor="darkred", linewidth=0.4,
@@ -345,13 +345,8 @@ def _local_regions(corridor, regions, highlight):
     """Region polygons in the (along m, across m) frame, with their patch styles."""
     if regions is None:
         return []
-    hl = {int(i) for i in highlight}
-    out = [([shapely.transform(r.polygon, corridor.to_local) for r in regions if int(r.id) not in hl],
-            dict(facecolor="tab:green", alpha=0.12, edgecolor="tab:green", linewidth=0.4))]
-    if hl:
-        out.append(([shapely.transform(r.polygon, corridor.to_local) for r in regions if int(r.id) in hl],
-                    dict(facecolor="tab:blue", alpha=0.25, edgecolor="tab:blue", linewidth=0.8)))
-    return out
+    return [([shapely.transform(g, corridor.to_local) for g in geoms], style)
+            for geoms, style in _region_groups(regions, highlight)]
 
 
 def candidates_along_track(gcs_result, regions, obstacles: ObstacleSet, ax: Axes | None = None, *,

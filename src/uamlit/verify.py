@@ -216,7 +216,7 @@ def check_bounds(traj: Trajectory, vehicle: Vehicle, limits: Limits,
         BoundCheck("hover_force_balance", float(np.max(np.abs(dyn.hover_balance_residual(T, th, vl, vv, vehicle))[vert],
                                                        initial=0.0)), o.force_tol_n, "N"),
         BoundCheck("hover_roll", math.degrees(float(np.max(np.abs(phi[vert]), initial=0.0))), rt * limits.max_roll_deg, "deg"),
-        BoundCheck("time_monotone", float(np.max(np.maximum(-dt, 0.0), initial=0.0)), 1e-9, "s"),
+        BoundCheck("time_monotone", float(np.max(np.maximum(-dt, 0.0), initial=0.0)), 0.0, "s"),
     ]
     return tuple(checks)
 
