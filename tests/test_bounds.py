@@ -1,16 +1,22 @@
-"""The flight-time lower bound (uamlit.bounds)."""
+"""The flight-time lower bound (uamlit.bounds): hand cases, properties, and below every solved flight."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+from scipy.integrate import solve_ivp
 
-from uamlit.bounds import lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2, rest_to_rest_time_s
-from uamlit.ocp import OcpProblem
+from uamlit import dynamics as dyn
+from uamlit.bounds import (lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2,
+                           rest_to_rest_time_s, speed_envelope, wind_cruise_time_s)
+from uamlit.ocp import OcpProblem, solve_gcs_ocp
 from uamlit.params import G_MS2, RHO_KGM3, Limits, Vehicle, Wind
+from uamlit.regions import Region
+
+CALM = Wind(0.0, 0.0)
 
 
 def test_rest_to_rest_trapezoid_and_triangle() -> None:
@@ -18,68 +24,121 @@ def test_rest_to_rest_trapezoid_and_triangle() -> None:
     assert rest_to_rest_time_s(1000.0, 10.0, 1.0) == pytest.approx(110.0)
     # triangular profile: 50 m < v^2/a = 100 m: 2 sqrt(50)
     assert rest_to_rest_time_s(50.0, 10.0, 1.0) == pytest.approx(2 * math.sqrt(50.0))
-    # continuous at the switch d = v^2/a
     assert rest_to_rest_time_s(100.0, 10.0, 1.0) == pytest.approx(20.0)
     assert rest_to_rest_time_s(0.0, 10.0, 1.0) == 0.0
     with pytest.raises(ValueError):
         rest_to_rest_time_s(10.0, 0.0, 1.0)
 
 
-def test_horizontal_accel_bound_by_hand() -> None:
+def test_point_mass_accel_bound_by_hand() -> None:
     veh, lim = Vehicle(), Limits()
     th, ph = math.radians(lim.max_pitch_deg), math.radians(lim.max_roll_deg)
     d_max = 0.5 * RHO_KGM3 * lim.max_horizontal_speed_ms**2 * veh.ref_area_m2 * veh.drag_coeff
     along = min(lim.max_accel_ms2, G_MS2 * math.tan(th) + d_max / veh.mass_kg)
-    normal = G_MS2 * math.tan(ph) / math.cos(th)
-    assert max_horizontal_accel_ms2(veh, lim) == pytest.approx(math.hypot(along, normal))
-    # ~ sqrt(2.36^2 + 1.75^2) ~ 2.94 m/s^2, well below a_max = g / sqrt(2)
+    assert max_horizontal_accel_ms2(veh, lim) == pytest.approx(math.hypot(along, G_MS2 * math.tan(ph) / math.cos(th)))
     assert max_horizontal_accel_ms2(veh, lim) == pytest.approx(2.94, abs=0.01)
-    assert max_horizontal_accel_ms2(veh, lim) < lim.max_accel_ms2
 
 
-def test_lower_bound_terms() -> None:
-    lim, wind = Limits(), Wind()
+def _hand_envelope(v0: float, theta0: float, sign: float) -> tuple[float, float]:
+    """Time to reach V_l,max and the area under V_l,max - v, by scipy's adaptive integrator."""
+    veh, lim = Vehicle(), Limits()
+    k_m = 0.5 * RHO_KGM3 * veh.ref_area_m2 * veh.drag_coeff / veh.mass_kg
+    th_max, r, vmax = math.radians(lim.max_pitch_deg), math.radians(lim.max_pitch_rate_degs), lim.max_horizontal_speed_ms
+
+    def f(t, y):
+        return [G_MS2 * math.tan(min(th_max, theta0 + r * t)) + sign * k_m * y[0] ** 2, vmax - y[0]]
+
+    hit = lambda t, y: y[0] - vmax  # noqa: E731
+    hit.terminal = True
+    sol = solve_ivp(f, (0, 200), [v0, 0.0], events=hit, rtol=1e-11, atol=1e-11, max_step=0.05)
+    return float(sol.t_events[0][0]), float(sol.y_events[0][0][1])
+
+
+def test_envelope_against_hand_integration() -> None:
+    env = speed_envelope(wind=CALM)
+    t_acc, area_acc = _hand_envelope(0.0, 0.0, -1.0)
+    t_dec, area_dec = _hand_envelope(0.0, 0.0, +1.0)
+    # drag slows the speed-up (about 32 s from hover) and helps the slow-down (about 24 s)
+    assert env.accel_time_s == pytest.approx(t_acc, abs=0.011) and 30 < t_acc < 35
+    assert env.decel_time_s == pytest.approx(t_dec, abs=0.011) and t_dec < t_acc
+    # at rest the speed-up is at most g tan(10 deg) = 1.73 m/s^2, at 50.4 m/s about 1.09 m/s^2
+    slope = np.diff(env.accel_ms) / env.step_s
+    assert slope.max() == pytest.approx(G_MS2 * math.tan(math.radians(10.0)), rel=1e-3)
+    assert slope[-2] == pytest.approx(1.09, abs=0.01)
+    # the straight, obstacle-free, windless flight: cruise = (d + both deficits) / V_l,max
+    d, v = 20000.0, Limits().max_horizontal_speed_ms
+    lb = lower_bound_terms(d, 30.0, 4.0, 136.0, wind=CALM, displacement_m=(d, 0.0))
+    # (the upper Riemann sum of the reach keeps the computed bound at most one step's area below it)
+    exact = (d + area_acc + area_dec) / v
+    assert exact - 0.02 <= lb.cruise_s <= exact
+    assert lb.cruise_wind_s == pytest.approx(lb.cruise_path_s, abs=1e-4)   # same thing without wind
+
+
+def test_reach_is_an_upper_bound_and_monotone() -> None:
+    env = speed_envelope()
+    ts = np.linspace(0.0, 120.0, 241)
+    reach = np.array([env.reach_m(t) for t in ts])
+    assert np.all(np.diff(reach) >= -1e-9)
+    assert np.all(reach <= env.v_max_ms * ts + 1e-9)
+    # the hover speed is the least the envelope allows: reach >= |W| T
+    assert np.all(reach >= env.hover_ms * ts - 1e-9)
+
+
+def test_lower_bound_terms_and_problem_form() -> None:
+    lim = Limits()
     lb = lower_bound_terms(20000.0, 30.0, 4.0, 136.0)
     vv, a = lim.max_vertical_speed_ms, lim.max_accel_ms2
     assert lb.ascent_s == pytest.approx(106.0 / vv + vv / a)
     assert lb.descent_s == pytest.approx(132.0 / vv + vv / a)
-    assert lb.ground_speed_ms == pytest.approx(lim.max_horizontal_speed_ms + wind.speed_ms)
-    assert lb.cruise_s == pytest.approx(20000.0 / lb.ground_speed_ms + lb.ground_speed_ms / lb.accel_h_ms2)
     prob = OcpProblem((0.0, 0.0), (20000.0, 0.0), 30.0, 4.0, 136.0)
-    # With the displacement known, the wind-direction bound (a cross wind here) is the tighter one.
     with_wind = lower_bound_terms(20000.0, 30.0, 4.0, 136.0, displacement_m=(20000.0, 0.0))
-    assert with_wind.cruise_wind_s > lb.cruise_s
-    assert lower_bound_s(prob, 20000.0) == pytest.approx(with_wind.total_s)
+    assert with_wind.cruise_wind_s > lb.cruise_s      # the cross wind's direction is known: tighter
     assert lower_bound(prob, 20000.0) == with_wind
-    # longer paths and higher cruise altitudes can only increase the bound; stronger wind lowers it
-    assert lower_bound_terms(21000.0, 30.0, 4.0, 136.0).total_s > lb.total_s
-    assert lower_bound_terms(20000.0, 30.0, 4.0, 200.0).total_s > lb.total_s
-    assert lower_bound_terms(20000.0, 30.0, 4.0, 136.0, wind=Wind(0.0, 10.0)).total_s < lb.total_s
+    assert lower_bound_s(prob, 20000.0) == pytest.approx(with_wind.total_s)
+    # tighter than the point-mass bound it replaces, by the drag-aware, rate-limited speed-up
+    old = rest_to_rest_time_s(20000.0, lim.max_horizontal_speed_ms + Wind().speed_ms,
+                              max_horizontal_accel_ms2(Vehicle(), lim))
+    assert lb.cruise_s > old + 4.0
 
 
-def test_bound_below_paper_bl1_style_estimate() -> None:
-    # BL1 (constant speeds, no wind, no acceleration) is not a bound, but with zero wind the bound must
-    # be at least BL1's time (accelerations only add time)
-    lim = Limits()
-    d, h0, hf, hc = 16000.0, 30.0, 4.0, 136.0
-    bl1 = (hc - h0) / lim.max_vertical_speed_ms + d / lim.max_horizontal_speed_ms + (hc - hf) / lim.max_vertical_speed_ms
-    assert lower_bound_terms(d, h0, hf, hc, wind=Wind(0.0, 0.0)).total_s > bl1
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(d=st.floats(0.0, 40000.0), extra=st.floats(0.0, 5000.0), h=st.floats(136.0, 1225.0),
+       we=st.floats(-15.0, 15.0), wn=st.floats(-15.0, 15.0), ang=st.floats(0.0, 2 * math.pi))
+def test_bound_properties(d: float, extra: float, h: float, we: float, wn: float, ang: float) -> None:
+    wind = Wind(we, wn)
+    disp = (d * math.cos(ang), d * math.sin(ang))
+    lb = lower_bound_terms(d, 10.0, 5.0, h, wind=wind, displacement_m=disp)
+    # a longer path or a higher cruise can only increase the bound
+    assert lower_bound_terms(d + extra, 10.0, 5.0, h, wind=wind, displacement_m=disp).total_s >= lb.total_s - 1e-5
+    assert lower_bound_terms(d, 10.0, 5.0, min(h + extra / 10, 1225.0), wind=wind,
+                             displacement_m=disp).total_s >= lb.total_s - 1e-5
+    # never below the trivial bounds: the displacement at the best ground speed, the climb at 1.5 m/s
+    vg = Limits().max_horizontal_speed_ms + wind.speed_ms
+    assert lb.cruise_s >= d / vg - 1e-5
+    assert lb.ascent_s >= (h - 10.0) / Limits().max_vertical_speed_ms - 1e-9
 
 
-def test_wind_cruise_bound_hand_cases() -> None:
-    from uamlit.bounds import rest_to_rest_time_s, wind_cruise_time_s
+def _box(rid: int, x0: float, x1: float, y0: float, y1: float) -> Region:
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+    return Region(rid, A, np.array([x1, -x0, y1, -y0]), v.mean(0), np.eye(2), v.mean(0), 1, v)
 
-    # No wind: the same as rest to rest along the straight line.
-    assert wind_cruise_time_s((30000.0, 0.0), Wind(0.0, 0.0), 50.0, 2.0) == pytest.approx(
-        rest_to_rest_time_s(30000.0, 50.0, 2.0), abs=1e-5)
-    # A tail wind of 5 m/s: hover at air speed 5 backwards (u = -W); ramp 10 -> ... ground speed 55 at most.
-    tail = wind_cruise_time_s((30000.0, 0.0), Wind(5.0, 0.0), 50.0, 2.0)
-    head = wind_cruise_time_s((30000.0, 0.0), Wind(-5.0, 0.0), 50.0, 2.0)
-    assert 30000.0 / 55.0 < tail < 30000.0 / 50.0 < 30000.0 / 45.0 < head
-    # Brute force over T: the bound is the first T at which the reachable air distance covers |Delta - W T|.
-    t = np.linspace(0, 1000, 200001)
-    v, a, w = 50.0, 2.0, np.array([5.0, 0.0])
-    r = np.hypot(30000.0 - w[0] * t, -w[1] * t)
-    c = -(w[0] * (30000.0 - w[0] * t)) / r
-    reach = np.where(t >= 2 * (v - c) / a, v * t - (v - c) ** 2 / a, c * t + a * t * t / 4)
-    assert tail == pytest.approx(t[np.argmax(reach >= r)], abs=0.01)
+
+@settings(max_examples=6, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(d=st.floats(600.0, 8000.0), ang=st.floats(0.0, 2 * math.pi), h=st.floats(136.0, 400.0),
+       w=st.floats(0.0, 12.0), wdir=st.floats(0.0, 2 * math.pi))
+def test_bound_below_solved_flights(d: float, ang: float, h: float, w: float, wdir: float) -> None:
+    """Over random distances, directions, altitudes and winds the bound never exceeds a solved
+    trajectory's time (one straight region, so the solve is the true minimum up to discretisation)."""
+    goal = (d * math.cos(ang), d * math.sin(ang))
+    wind = Wind(w * math.sin(wdir), w * math.cos(wdir))
+    prob = OcpProblem((0.0, 0.0), goal, 10.0, 5.0, h, wind=wind)
+    lo = np.minimum((0.0, 0.0), goal) - 300.0
+    hi = np.maximum((0.0, 0.0), goal) + 300.0
+    region = _box(1, lo[0], hi[0], lo[1], hi[1])
+    r = solve_gcs_ocp(prob, [region], np.array([(0.0, 0.0), goal]), 20)
+    assert r.ok, r.records[-1].status
+    lb = lower_bound_s(prob, d)
+    assert lb <= r.flight_time_s
+    assert r.flight_time_s <= 1.05 * lb    # and not far below it

@@ -143,3 +143,18 @@ def test_real_file_heights_are_all_known(buildings):
     fp = footprints_at_altitude(buildings, 136)
     assert fp.n_unknown_height == 0 and fp.n_unknown_obstacles == 0
     assert len(fp) == int((buildings["top_amsl_m"] + 50 > 136).sum())
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(st.floats(5, 80), st.floats(5, 80), st.integers(1, 8))
+def test_inscribed_buffers_lie_inside_the_exact_buffer(w, h, q):
+    """What the lower bound avoids is never larger than the true obstacle: every point of the inscribed
+    buffer's boundary (densely sampled, not only its vertices) is within L_l of the footprint."""
+    from uamlit.obstacles import FootprintSet
+
+    fp = shapely.box(301_000, 60_000, 301_000 + w, 60_000 + h)
+    poly = FootprintSet.from_polygons([fp]).inscribed_buffers(quad_segs=q)[0]
+    ring = np.asarray(shapely.segmentize(poly.exterior, 0.05).coords)
+    d = shapely.distance(shapely.points(ring), fp)
+    assert d.max() <= Limits().lateral_buffer_m + 1e-6
+    assert d.min() >= Limits().lateral_buffer_m * math.cos(math.pi / (4 * q)) - 1e-6

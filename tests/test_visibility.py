@@ -64,3 +64,34 @@ def test_straight_line_when_free_and_detour_when_blocked():
     assert sp.length_m == pytest.approx(2 * np.hypot(4, 3) + 2)
     with pytest.raises(ValueError, match="inside obstacle"):
         shortest_path([wall], (5, 0), (10, 0))
+
+
+def _brute_force_cost(polys, start, goal, cost):
+    """Full directed visibility graph over every vertex with edge weights ``cost(displacement)``."""
+    nodes = np.asarray([start, goal] + [v for p in polys for v in np.asarray(p.exterior.coords)[:-1]], float)
+    shrunk = shapely.union_all([p.buffer(-1e-6) for p in polys])
+    n = len(nodes)
+    w = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            if i != j and not shapely.LineString([nodes[i], nodes[j]]).intersects(shrunk):
+                w[i, j] = cost((nodes[j] - nodes[i])[None])[0]
+    return dijkstra(w, indices=0)[1]
+
+
+@settings(max_examples=15, deadline=None, derandomize=True)
+@given(fields(), st.floats(-20.0, 20.0), st.floats(-20.0, 20.0))
+def test_travel_time_in_wind_matches_brute_force(polys, we, wn):
+    """With travel-time weights (a gauge, directed: up- and down-wind differ) the lazy tangent graph
+    still finds the least-time path among the obstacles."""
+    from uamlit.gcs import segment_time
+
+    start, goal = np.array([0.0, 1.0]), np.array([1000.0, -1.0])
+    if any(p.buffer(-1e-6).contains(shapely.Point(x)) for p in polys for x in (start, goal)):
+        return
+    wind = np.array([we, wn])
+    cost = lambda d: segment_time(d, wind, 50.4)  # noqa: E731
+    sp = shortest_path(polys, start, goal, edge_cost=cost)
+    assert sp.cost == pytest.approx(_brute_force_cost(polys, start, goal, cost), rel=1e-9)
+    assert sp.cost >= float(segment_time(goal - start, wind, 50.4)) - 1e-9
+    assert shortest_path(polys, start, goal).cost == pytest.approx(shortest_path(polys, start, goal).length_m)

@@ -30,6 +30,11 @@ from uamlit.scenarios import Scenario
 SRC = Path(__file__).resolve().parent
 
 
+#: The methods of Table III: the three of the paper, and GCS-OCP under the paper's exhaustive Algorithm 1
+#: and with the paper's transcription (each run once, for chapters 4 and 6).
+TABLE3_METHODS = ("bl1", "d-ocp", "gcs-ocp", "gcs-ocp-exhaustive", "gcs-ocp-paper")
+
+
 @dataclass(frozen=True)
 class BatchOptions:
     methods: tuple[str, ...] = ("bl1", "d-ocp", "gcs-ocp")
@@ -45,8 +50,8 @@ class BatchOptions:
 def code_version() -> str:
     """Hash of every uamlit source file: a change of code invalidates cached results."""
     h = hashlib.sha256()
-    for p in sorted(SRC.glob("*.py")):
-        h.update(p.name.encode())
+    for p in sorted(SRC.rglob("*.py")):
+        h.update(p.relative_to(SRC).as_posix().encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
@@ -115,7 +120,7 @@ def run_task(scenario: Scenario, method: str, config: PlanConfig, buildings_path
 
 
 #: Dask priorities by method: the expected run time's order (higher runs first).
-_PRIORITY = {"d-ocp": 2, "gcs-ocp": 1, "bl1": 0}
+_PRIORITY = {"d-ocp": 3, "gcs-ocp-exhaustive": 2, "gcs-ocp-paper": 1, "gcs-ocp": 1, "bl1": 0}
 
 
 def run_batch(scenarios: Sequence[Scenario], buildings_path: str | Path, options: BatchOptions | None = None,

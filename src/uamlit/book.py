@@ -179,12 +179,14 @@ def _sync(notebook: Path) -> None:
 
 
 def run_table3(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:
-    """Run BL1, D-OCP and GCS-OCP on every Table III row (Dask; cached under ``_out/cache``)."""
-    from uamlit.batch import BatchOptions, run_batch, write_table
+    """Run the methods of Table III (:data:`uamlit.batch.TABLE3_METHODS`) on every row (Dask; cached
+    under ``_out/cache``)."""
+    from uamlit.batch import TABLE3_METHODS, BatchOptions, run_batch, write_table
     from uamlit.buildings import resolve_buildings_path
 
     df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
-                   BatchOptions(workers=workers, cache_dir=REPO / "_out" / "cache"), progress=progress)
+                   BatchOptions(methods=TABLE3_METHODS, workers=workers, cache_dir=REPO / "_out" / "cache"),
+                   progress=progress)
     df = df.drop(columns=["cached", "cache_key"], errors="ignore")
     csv = RESULTS_DIR / "table3.csv"
     if _same_results(df, csv):

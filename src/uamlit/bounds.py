@@ -1,54 +1,101 @@
 """A lower bound on the flight time: no trajectory satisfying the model of Section II can be faster.
 
 The three phases follow each other (vertical ascent, level cruise, vertical descent), so
-``t_F >= t_up + t_h + t_down`` and each term can be bounded on its own.
+``t_F >= t_up + t_h + t_down`` and each term is bounded on its own. Every inequality below holds for
+every trajectory that satisfies the model's dynamics and constraints in continuous time; everything the
+bound leaves out (power, the roll limits, the heading dynamics, the exact geometry of the turns) can only
+make the true optimum slower.
 
-**Rest-to-rest with bounded speed and acceleration.** A point that moves a distance ``d`` along any
-path, starting and ending at rest, with speed ``|v| <= v_max`` and ``|d|v|/dt| <= |dv/dt| <= a``,
-needs at least (bang-bang: full acceleration, coast at ``v_max``, full deceleration)
+**Vertical phases.** ``h' = V_v`` with ``|V_v| <= V_v,max`` (Eq. 9) and ``|dV_v/dt| <= a_max`` (the
+acceleration bound, imposed on the vertical acceleration), and ``V_v = 0`` at both ends (the boundary
+conditions and the level cruise). A point that moves ``d`` from rest to rest with ``|v| <= v_max`` and
+``|v'| <= a`` needs at least (bang-bang: full acceleration, coast, full deceleration)
 
     t*(d, v_max, a) = d / v_max + v_max / a        if d >= v_max^2 / a,
-                    = 2 sqrt(d / a)                  otherwise.
+                    = 2 sqrt(d / a)                  otherwise,
 
-**Vertical phases.** ``|V_v| <= V_v,max`` and ``|dV_v/dt| <= a_max`` (Eq. 9), ``V_v = 0`` at both ends
-(the boundary conditions and the level cruise), distance ``|h_c - h_0|`` (resp. ``|h_c - h_F|``):
-``t_up >= t*(|h_c - h_0|, V_v,max, a_max)``.
+so ``t_up >= t*(|h_c - h_0|, V_v,max, a_max)`` and likewise for the descent. The thrust, pitch, drag
+and hover-in-wind conditions only slow the vertical phases further; with ``a_max = g / sqrt 2`` the
+ramps take 0.2 s, and the solved phases come within 0.1 % of this bound, so nothing is gained by
+modelling them (measured on Table III: ascent and descent within 0.06 s of it).
 
-**Horizontal phase.** The cruise starts and ends hovering in the wind (ground velocity 0). The ground
-velocity is ``V_l e(psi) + W``, so its magnitude is at most ``V_l,max + |W|``; since ``W`` is constant
-the ground acceleration equals the air-velocity acceleration, whose along-track and normal components
-are (Eq. 8 with ``T cos(phi) cos(theta) = m g``)
+**Cruise speed envelope.** In level cruise (``T cos(phi) cos(theta) = m g``, ``V_v = 0``) Eq. 8 reads
 
-    dV_l/dt      = g tan(theta) - D/m,              |.| <= min(a_max, g tan(theta_max) + D_max/m),
-    V_l dpsi/dt  = T sin(phi)/m = g tan(phi)/cos(theta),   |.| <= g tan(phi_max)/cos(theta_max),
+    dV_l/dt = g tan(theta) - k V_l^2 / m,      k = 1/2 rho S C_D,
 
-with ``D_max = 1/2 rho S C_D V_l,max^2`` (``D >= 0``, so drag helps only when decelerating, which the
-bound allows for). Hence ``|a_ground| <= a_h = sqrt(min(a_max, g tan(theta_max) + D_max/m)^2 +
-(g tan(phi_max)/cos(theta_max))^2)`` and, with ``d`` at least the shortest obstacle-free path length,
-``t_h >= t*(d, V_l,max + |W|, a_h)``. Everything ignored (power, rates, the exact wind direction,
-heading changes) can only make the true optimum slower.
+and ``|theta| <= theta_max``, ``|dtheta/dt| <= r`` (the pitch-rate limit; the pitch is continuous across
+the phase changes). The cruise starts hovering in the wind: ``V_l(0) = |W|``, ``phi = 0`` and, from the
+hover balance ``T sin(theta) = D cos(gamma)`` with the level-flight condition, ``tan(theta(0)) = theta_w
+:= k |W|^2 / (m g)``; the same holds at the end ``T``. Hence ``theta(t) <= min(theta_max, theta_0 + r t)``
+and, going backwards from the end, ``-theta(T - s) <= min(theta_max, -theta_0 + r s)``. By the comparison
+theorem for ODEs (the right-hand side is increasing in the pitch bound and Lipschitz in ``V_l``),
 
-**Horizontal phase, with the wind's direction.** The bound above gives the wind every direction at once.
-A second bound uses the actual wind. Let ``u = v_ground - W`` be the air velocity (``|u| = V_l <=
-V_l,max = V``); the cruise starts and ends hovering, ``u(0) = u(T) = -W``, and ``|du/dt| <= a_h``. Over a
-cruise of duration ``T`` the air displacement is ``int u dt = Delta - W T`` (``Delta`` the ground
-displacement, goal minus start, whatever the path). Project on ``e = (Delta - W T)/|Delta - W T|``: the
-scalar ``u.e`` starts and ends at ``c = -W.e``, never exceeds ``V`` and changes at most at rate ``a_h``,
-so its integral is at most ``V T - (V - c)^2 / a_h`` (ramp up, coast, ramp down; ``c T + a_h T^2 / 4``
-if ``T < 2 (V - c) / a_h``). Feasibility needs ``f(T) = max int u.e - |Delta - W T| >= 0``. ``f`` is
-increasing wherever ``|Delta - W T|`` exceeds a few tens of metres (``f' >= V - |W| - O(|W|^2 V /
-(a_h |Delta - W T|))``), so the least feasible ``T``, found by bisection, bounds the cruise time from
-below. The cruise term is the larger of the two bounds.
+    V_l(t) <= v_acc(t),      v_acc' = min(a_max, g tan(min(theta_max, theta_0 + r t)) - k v_acc^2 / m),
+    V_l(t) <= v_dec(T - t),  v_dec' = min(a_max, g tan(min(theta_max, -theta_0 + r s)) + k v_dec^2 / m),
+
+both from ``|W|``, and ``V_l <= V_l,max``. So ``V_l(t) <= e_T(t) := min(V_l,max, v_acc(t), v_dec(T - t))``
+(drag slows the acceleration and helps the deceleration). The reach ``R(T) = int_0^T e_T dt`` is
+non-decreasing in ``T`` with ``R'(T) >= e_T(T) = |W|``. (In numbers: at most 1.73 m/s^2 of speed-up at
+hover, 1.09 m/s^2 at 50.4 m/s, instead of the 2.94 m/s^2 of a point-mass bound.) The envelopes are
+integrated once with RK4 on a 0.01 s step, and ``R`` is taken as an upper Riemann sum (``e_T`` rises then
+falls, so the larger end value of each step bounds the step's integral), so the computed reach is never
+below the true one.
+
+**Cruise bound 1, the wind and the displacement.** Let ``u = v_ground - W`` be the air velocity,
+``|u| = V_l``. Over the cruise the air displacement is ``int u dt = Delta - W T`` (``Delta`` the ground
+displacement, goal minus start, whatever the path), so ``|Delta - W T| <= int |u| dt <= R(T)``. Since
+``d/dT |Delta - W T| <= |W| <= R'(T)``, the function ``R(T) - |Delta - W T|`` is non-decreasing and its
+first zero, found by bisection, bounds the cruise time from below.
+
+**The turn out of the hover.** ``u.e`` starts and ends at ``c = -W.e`` (negative with a tail wind: the
+vehicle hovers facing the wind), not at ``|W|``. In level cruise ``|du/dt|^2 = (dV_l/dt)^2 + (V_l
+dpsi/dt)^2 <= A(t)^2 = (g tan(theta_b) + k V_l^2 / m)^2 + (g tan(phi_b) / cos(theta_b))^2`` with the
+rate-limited attitude bounds ``theta_b = min(theta_max, theta_0 + r t)`` and ``phi_b = min(phi_max,
+r_phi t)`` (the roll is zero in the hover), so ``u.e <= c + Lambda(t)`` and ``<= c + Lambda(T - t)``
+with ``Lambda = int A``. Bound 1 is then applied with ``u.e <= min(e_T(t), c + Lambda(t), c + Lambda(T -
+t))`` (:func:`wind_cruise_time_s` says how the dependence of ``c`` on ``T`` is handled soundly). It adds
+about 0.5 s with a cross wind and 2-4 s with a tail wind on short routes.
+
+**Cruise bound 2, the obstacles.** With the wind, the least time to fly a path at airspeed ``V`` is its
+length in the gauge ``F(x) = min{lambda > 0 : x / lambda in W + V B}`` (``B`` the unit disc; along a
+straight piece ``F`` gives the travel time of Eq. 18). ``F`` is convex and positively homogeneous, so the
+least ``F``-length ``tau_W`` among the obstacles is attained by a polyline bending at obstacle vertices,
+the shortest path of a visibility graph weighted by the straight pieces' times
+(:mod:`uamlit.visibility`; the buffered planforms used there have their vertices on the exact buffer, so
+they lie inside the true obstacles and the path can only be shorter). A ground velocity ``x = u + W``
+with ``|u| = s`` has ``F(x) <= (s + |W|) / (V + |W|)`` (the worst case is ``u`` along ``W``), hence
+
+    tau_W <= int_0^T F(v_ground) dt <= int_0^T (e_T(t) + |W|) dt / (V + |W|) = (R(T) + |W| T) / (V + |W|),
+
+and the least ``T`` with ``R(T) + |W| T >= tau_W (V + |W|)`` is a second bound. The cruise term is the
+larger of the two. (Without a visibility path, ``tau_W >= L / (V + |W|)`` for any lower bound ``L`` on
+the path length, e.g. the straight line.)
+
+The bound of the paper-era point-mass model (``|a_ground| <= a_h`` with ``a_h = hypot(2.36, 1.75) m/s^2``)
+stays as :func:`max_horizontal_accel_ms2` and :func:`rest_to_rest_time_s` for comparison; it is valid but
+2-5 % below the optimum on every Table III row, where the bound above is within 0.5 %.
+
+**Where it is loose.** With a tail wind on a short route the vehicle must turn the air velocity from
+``-W`` (hovering nose into the wind) to the route's direction; ``A`` allows the pitch and the roll to
+act together in any direction, which a heading that turns at a finite rate cannot, so the bound stays
+1.8-2.4 % below the solved flights there (600 m to 5 km, 5 m/s tail wind; measured in chapter 4).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
 
 from uamlit import dynamics as dyn
 from uamlit.params import G_MS2, Limits, Vehicle, Wind
+
+#: Step of the envelope integration and of the reach's Riemann sum, s.
+ENVELOPE_STEP_S = 0.01
 
 
 def rest_to_rest_time_s(distance_m: float, v_max_ms: float, a_max_ms2: float) -> float:
@@ -60,36 +107,9 @@ def rest_to_rest_time_s(distance_m: float, v_max_ms: float, a_max_ms2: float) ->
     return 2.0 * math.sqrt(distance_m / a_max_ms2)
 
 
-def wind_cruise_time_s(delta_m: tuple[float, float], wind: Wind, v_max_ms: float, a_max_ms2: float,
-                       tol_s: float = 1e-6) -> float:
-    """Least cruise time for ground displacement ``delta_m`` in a constant wind, hover to hover, with
-    ``|air velocity| <= v_max`` and ``|acceleration| <= a_max`` (see the module docstring)."""
-    dx, dy = float(delta_m[0]), float(delta_m[1])
-    wx, wy = wind.east_ms, wind.north_ms
-    if math.hypot(wx, wy) >= v_max_ms:
-        raise ValueError("wind speed is not below the maximum airspeed")
-
-    def f(t: float) -> float:
-        ax, ay = dx - wx * t, dy - wy * t
-        r = math.hypot(ax, ay)
-        if r == 0.0:
-            return 0.0
-        c = -(wx * ax + wy * ay) / r
-        t_ramp = 2.0 * (v_max_ms - c) / a_max_ms2
-        reach = v_max_ms * t - (v_max_ms - c) ** 2 / a_max_ms2 if t >= t_ramp else c * t + a_max_ms2 * t * t / 4
-        return reach - r
-
-    lo, hi = 0.0, 1.0
-    while f(hi) < 0.0:
-        lo, hi = hi, 2.0 * hi
-    while hi - lo > tol_s:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(mid) < 0.0 else (lo, mid)
-    return lo
-
-
 def max_horizontal_accel_ms2(vehicle: Vehicle, limits: Limits) -> float:
-    """``a_h``: an upper bound on the magnitude of the horizontal ground acceleration in cruise, m/s^2."""
+    """``a_h``: the point-mass bound on the horizontal ground acceleration in cruise, m/s^2 (valid but
+    loose; the speed envelope below replaces it in the bound)."""
     th, ph = math.radians(limits.max_pitch_deg), math.radians(limits.max_roll_deg)
     d_max = float(dyn.drag(limits.max_horizontal_speed_ms, 0.0, vehicle))
     along = min(limits.max_accel_ms2, G_MS2 * math.tan(th) + d_max / vehicle.mass_kg)
@@ -97,18 +117,213 @@ def max_horizontal_accel_ms2(vehicle: Vehicle, limits: Limits) -> float:
     return math.hypot(along, normal)
 
 
+# --------------------------------------------------------------------------------------------------
+# The cruise speed envelope
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class SpeedEnvelope:
+    """Upper envelopes of the cruise's air velocity (see the module docstring), sampled every
+    ``step_s``: ``accel_ms[i]`` bounds ``V_l(i dt)`` after the start and ``decel_ms[i]`` bounds
+    ``V_l(T - i dt)`` before the end (each until it reaches ``v_max_ms``, its last entry);
+    ``turn_start_ms[i]`` and ``turn_end_ms[i]`` bound how much the air velocity can have changed by
+    ``i dt`` after the start and before the end (the integral of the acceleration bound ``A``)."""
+
+    step_s: float
+    v_max_ms: float
+    hover_ms: float
+    accel_ms: NDArray[np.float64]
+    decel_ms: NDArray[np.float64]
+    turn_start_ms: NDArray[np.float64]
+    turn_end_ms: NDArray[np.float64]
+
+    @property
+    def accel_time_s(self) -> float:
+        """Least time from hover to ``V_l,max``, s."""
+        return self.step_s * (len(self.accel_ms) - 1)
+
+    @property
+    def decel_time_s(self) -> float:
+        """Least time from ``V_l,max`` to hover, s."""
+        return self.step_s * (len(self.decel_ms) - 1)
+
+    def _ramps(self, c: float | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The start and end ramps of the bound on ``u.e`` (``V_l`` alone when ``c`` is None), each
+        rising until ``v_max_ms``."""
+        if c is None:
+            return self.accel_ms, self.decel_ms
+        out = []
+        for v, turn in ((self.accel_ms, self.turn_start_ms), (self.decel_ms, self.turn_end_ms)):
+            n = max(len(v), len(turn))
+            r = np.minimum(_pad(v, n), c + _pad(turn, n))
+            top = np.flatnonzero(r >= self.v_max_ms)
+            out.append(np.minimum(r[: top[0] + 1] if top.size else r, self.v_max_ms))
+        return out[0], out[1]
+
+    def reach_m(self, duration_s: float, c_ms: float | None = None) -> float:
+        """An upper bound on ``int_0^T V_l dt`` over a cruise of duration ``T`` (hover to hover), m; with
+        ``c_ms`` (``u.e`` at both ends, at most ``c_ms``), on ``int_0^T u.e dt``."""
+        t = float(duration_s)
+        if t <= 0.0:
+            return 0.0
+        up, down = self._ramps(c_ms)
+        step = self.step_s
+        if t >= step * (len(up) + len(down) - 2):
+            # the ramps rise: the right end of each step bounds its integral from above
+            return self.v_max_ms * t - float(step * (np.sum(self.v_max_ms - up[1:]) + np.sum(self.v_max_ms - down[1:])))
+        n = max(int(math.ceil(t / step)), 1)
+        grid = np.linspace(0.0, t, n + 1)
+        e = np.minimum(_lookup(up, grid, step), _lookup(down, t - grid, step))
+        # e rises then falls: the larger end value of each step bounds the step's integral
+        return float((t / n) * np.sum(np.maximum(e[1:], e[:-1])))
+
+
+def _pad(v: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """``v`` extended to length ``n`` with its last value."""
+    return np.concatenate([v, np.full(n - len(v), v[-1])]) if n > len(v) else v
+
+
+def _lookup(v: NDArray[np.float64], t: NDArray[np.float64], step: float) -> NDArray[np.float64]:
+    """``v`` (rising, sampled every ``step``) at times ``t``, rounded up to the next sample (an upper
+    value), and its last value beyond the end."""
+    i = np.minimum(np.ceil(np.maximum(t, 0.0) / step - 1e-9).astype(int), len(v) - 1)
+    return v[i]
+
+
+def _envelope(v0: float, theta0: float, vehicle: Vehicle, limits: Limits, drag_sign: float,
+              step: float) -> NDArray[np.float64]:
+    """RK4 of ``v' = min(a_max, g tan(min(theta_max, theta0 + r t)) + drag_sign k v^2 / m)`` from ``v0``
+    until ``v`` reaches ``V_l,max``; the last sample is ``V_l,max``."""
+    k_m = dyn.drag_constant(vehicle) / vehicle.mass_kg
+    th_max, rate = math.radians(limits.max_pitch_deg), math.radians(limits.max_pitch_rate_degs)
+    v_max, a_max = limits.max_horizontal_speed_ms, limits.max_accel_ms2
+
+    def f(t: float, v: float) -> float:
+        return min(a_max, G_MS2 * math.tan(min(th_max, theta0 + rate * t)) + drag_sign * k_m * v * v)
+
+    out = [v0]
+    t, v = 0.0, v0
+    while v < v_max:
+        k1 = f(t, v)
+        k2 = f(t + step / 2, v + step * k1 / 2)
+        k3 = f(t + step / 2, v + step * k2 / 2)
+        k4 = f(t + step, v + step * k3)
+        v_new = v + step * (k1 + 2 * k2 + 2 * k3 + k4) / 6
+        if v_new <= v and t > 10.0 * th_max / rate:
+            raise ValueError("the pitch limit cannot overcome the drag below V_l,max")
+        t, v = t + step, v_new
+        out.append(min(v, v_max))
+    return np.asarray(out)
+
+
+def _turn(speed: NDArray[np.float64], theta0: float, vehicle: Vehicle, limits: Limits, step: float,
+          span_ms: float) -> NDArray[np.float64]:
+    """``Lambda(i dt)``, an upper bound on ``|u(i dt) - u(0)|``: the upper Riemann sum of ``A(t) =
+    sqrt((g tan(theta_b) + k v^2/m)^2 + (g tan(phi_b) / cos(theta_b))^2)`` (``theta_b``, ``phi_b`` the
+    rate-limited attitude bounds from ``|theta0|`` and 0, ``v`` the speed envelope), until it spans
+    ``span_ms``."""
+    k_m = dyn.drag_constant(vehicle) / vehicle.mass_kg
+    th_max, ph_max = math.radians(limits.max_pitch_deg), math.radians(limits.max_roll_deg)
+    th_rate, ph_rate = math.radians(limits.max_pitch_rate_degs), math.radians(limits.max_roll_rate_degs)
+    n = int(math.ceil(max(th_max / th_rate, ph_max / ph_rate) / step)) + 1
+    n = max(n, int(math.ceil(span_ms / (G_MS2 * math.tan(th_max) * step))) + 2)
+    t = step * np.arange(1, n + 1)          # right ends: A rises, so A(right end) bounds each step
+    th = np.minimum(th_max, abs(theta0) + th_rate * t)
+    ph = np.minimum(ph_max, ph_rate * t)
+    v = _pad(speed, n + 1)[1:n + 1]
+    a = np.minimum(np.hypot(G_MS2 * np.tan(th) + k_m * v * v, G_MS2 * np.tan(ph) / np.cos(th)),
+                   math.sqrt(2.0) * limits.max_accel_ms2)
+    return np.concatenate([[0.0], np.cumsum(a) * step])
+
+
+@lru_cache(maxsize=64)
+def speed_envelope(vehicle: Vehicle | None = None, limits: Limits | None = None, wind: Wind | None = None,
+                   step_s: float = ENVELOPE_STEP_S) -> SpeedEnvelope:
+    """The cruise speed envelope of the model (see the module docstring), cached per parameter set."""
+    vehicle, limits, wind = vehicle or Vehicle(), limits or Limits(), wind or Wind()
+    vw = dyn.hover_airspeed(wind)
+    if vw >= limits.max_horizontal_speed_ms:
+        raise ValueError("wind speed is not below the maximum horizontal airspeed: cannot hover")
+    theta_w = math.atan(dyn.drag_constant(vehicle) * vw**2 / vehicle.weight_n)
+    # 1e-9 rad and 1e-9 m/s of slack cover the RK4 error (O(step^4) on a smooth right-hand side)
+    acc = _envelope(vw, theta_w + 1e-9, vehicle, limits, -1.0, step_s) + 1e-9
+    dec = _envelope(vw, -theta_w + 1e-9, vehicle, limits, +1.0, step_s) + 1e-9
+    v_max = limits.max_horizontal_speed_ms
+    acc, dec = np.minimum(acc, v_max), np.minimum(dec, v_max)
+    span = v_max + vw
+    return SpeedEnvelope(step_s, v_max, vw, acc, dec, _turn(acc, theta_w, vehicle, limits, step_s, span),
+                         _turn(dec, theta_w, vehicle, limits, step_s, span))
+
+
+def _least_time(short, lo: float = 0.0, hi: float | None = None, tol_s: float = 1e-6) -> float:
+    """The least ``T`` in ``[lo, hi]`` at which the non-increasing predicate ``short`` turns false (``hi``
+    if it never does; unbounded above when ``hi`` is None)."""
+    if hi is None:
+        hi = max(2.0 * lo, 1.0)
+        while short(hi):
+            lo, hi = hi, 2.0 * hi
+    elif short(hi):
+        return hi
+    while hi - lo > tol_s:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if short(mid) else (lo, mid)
+    return lo
+
+
+#: Window of the turn-aware refinement of cruise bound 1, s (see :func:`wind_cruise_time_s`).
+TURN_WINDOW_S = 30.0
+
+
+def wind_cruise_time_s(delta_m: tuple[float, float], wind: Wind, env: SpeedEnvelope,
+                       tol_s: float = 1e-6, turn_windows: int = 20) -> float:
+    """Cruise bound 1: the least ``T`` with ``R(T) >= |Delta - W T|`` (see the module docstring),
+    raised by the turn out of the hover: ``u.e`` starts and ends at ``c(T) = -W.e(T)``, so it is also
+    at most ``c + Lambda(t)`` and ``c + Lambda(T - t)``. ``c(T)`` rises with ``T`` (``Delta - W T`` turns
+    monotonically towards ``-W``), so over a window ``[T_0, T_1]`` the value ``c(T_1)`` bounds it, and
+    the condition with that ``c`` is monotone in ``T``: the least feasible ``T`` in the window, or its
+    end if there is none, is a bound. Windows of ``TURN_WINDOW_S`` are tried up to ``turn_windows``."""
+    dx, dy = float(delta_m[0]), float(delta_m[1])
+    wx, wy = wind.east_ms, wind.north_ms
+
+    def gap(t: float) -> float:
+        return math.hypot(dx - wx * t, dy - wy * t)
+
+    def c_of(t: float) -> float:
+        ax, ay = dx - wx * t, dy - wy * t
+        r = math.hypot(ax, ay)
+        return wind.speed_ms if r == 0.0 else -(wx * ax + wy * ay) / r
+
+    t0 = _least_time(lambda t: env.reach_m(t) < gap(t), tol_s=tol_s)
+    for _ in range(turn_windows):
+        t1 = t0 + TURN_WINDOW_S
+        c = min(c_of(t1), wind.speed_ms)
+        t = _least_time(lambda x: env.reach_m(x, c) < gap(x), t0, t1, tol_s)
+        if t < t1:
+            return t
+        t0 = t1
+    return t0
+
+
+def path_cruise_time_s(path_time_s: float, wind: Wind, env: SpeedEnvelope, tol_s: float = 1e-6) -> float:
+    """Cruise bound 2: least ``T`` with ``R(T) + |W| T >= tau_W (V + |W|)``, ``tau_W`` (``path_time_s``)
+    the least time of the cruise path at ``V_l,max`` in the wind (see the module docstring)."""
+    w = wind.speed_ms
+    need = path_time_s * (env.v_max_ms + w)
+    return _least_time(lambda t: env.reach_m(t) < need - w * t, tol_s=tol_s)
+
+
 @dataclass(frozen=True)
 class LowerBound:
-    """The bound and its three terms, s; the horizontal acceleration and ground-speed limits used."""
+    """The bound and its three terms, s, with the two cruise bounds it takes the larger of."""
 
     ascent_s: float
     cruise_s: float
     descent_s: float
-    accel_h_ms2: float
-    ground_speed_ms: float
-    #: The two cruise bounds: over the path length at V_l,max + |W|, and over the displacement in the wind.
+    #: Cruise bound over the obstacle-aware path (its least time at V_l,max in the wind, stretched by the
+    #: speed envelope) and over the displacement in the wind.
     cruise_path_s: float = 0.0
     cruise_wind_s: float = 0.0
+    #: The least time of the cruise path at V_l,max in the wind, without the envelope, s.
+    path_time_s: float = 0.0
 
     @property
     def total_s(self) -> float:
@@ -136,31 +351,37 @@ def vertical_phase_bounds_s(origin_elevation_m: float, destination_elevation_m: 
 
 def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destination_elevation_m: float,
                       cruise_altitude_m: float, vehicle: Vehicle | None = None, limits: Limits | None = None,
-                      wind: Wind | None = None, displacement_m: tuple[float, float] | None = None) -> LowerBound:
-    """The three-term lower bound (see the module docstring) from plain numbers. ``path_length_m`` must
-    be a lower bound on the horizontal distance flown, e.g. the shortest obstacle-free path or the
-    straight-line distance; ``displacement_m`` (east, north), when given, adds the wind-direction bound."""
+                      wind: Wind | None = None, displacement_m: tuple[float, float] | None = None,
+                      path_time_s: float | None = None) -> LowerBound:
+    """The three-term lower bound (see the module docstring) from plain numbers.
+
+    ``path_time_s``, when given, is the least time of the cruise path at ``V_l,max`` in the wind among
+    the obstacles (:func:`uamlit.visibility.shortest_path` with travel-time weights); otherwise
+    ``path_length_m``, a lower bound on the horizontal distance flown, gives ``L / (V + |W|)``.
+    ``displacement_m`` (east, north), when given, adds the wind-direction bound."""
     vehicle = vehicle or Vehicle()
     limits = limits or Limits()
     wind = wind or Wind()
     up, down = vertical_phase_bounds_s(origin_elevation_m, destination_elevation_m, cruise_altitude_m, limits)
-    a_h = max_horizontal_accel_ms2(vehicle, limits)
-    v_g = limits.max_horizontal_speed_ms + wind.speed_ms
-    by_path = rest_to_rest_time_s(path_length_m, v_g, a_h)
-    by_wind = (wind_cruise_time_s(displacement_m, wind, limits.max_horizontal_speed_ms, a_h)
-               if displacement_m is not None else 0.0)
-    return LowerBound(up, max(by_path, by_wind), down, a_h, v_g, by_path, by_wind)
+    env = speed_envelope(vehicle, limits, wind)
+    tau = (path_time_s if path_time_s is not None
+           else path_length_m / (limits.max_horizontal_speed_ms + wind.speed_ms))
+    by_path = path_cruise_time_s(tau, wind, env)
+    by_wind = wind_cruise_time_s(displacement_m, wind, env) if displacement_m is not None else 0.0
+    return LowerBound(up, max(by_path, by_wind), down, by_path, by_wind, tau)
 
 
-def lower_bound(problem: _ProblemLike, path_length_m: float) -> LowerBound:
+def lower_bound(problem: _ProblemLike, path_length_m: float, path_time_s: float | None = None) -> LowerBound:
     """The bound for an :class:`uamlit.ocp.OcpProblem` (elevations, cruise altitude, vehicle, limits,
-    wind) and a lower bound ``path_length_m`` on the cruise distance."""
+    wind), a lower bound ``path_length_m`` on the cruise distance and, optionally, the least time
+    ``path_time_s`` of the cruise path at ``V_l,max`` in the wind."""
     delta = getattr(problem, "destination_xy", None), getattr(problem, "origin_xy", None)
     disp = None if None in delta else (delta[0][0] - delta[1][0], delta[0][1] - delta[1][1])
     return lower_bound_terms(path_length_m, problem.origin_elevation_m, problem.destination_elevation_m,
-                             problem.cruise_altitude_m, problem.vehicle, problem.limits, problem.wind, disp)
+                             problem.cruise_altitude_m, problem.vehicle, problem.limits, problem.wind, disp,
+                             path_time_s)
 
 
-def lower_bound_s(problem: _ProblemLike, path_length_m: float) -> float:
+def lower_bound_s(problem: _ProblemLike, path_length_m: float, path_time_s: float | None = None) -> float:
     """Flight time (s) that no feasible trajectory of ``problem`` can beat; see :func:`lower_bound`."""
-    return lower_bound(problem, path_length_m).total_s
+    return lower_bound(problem, path_length_m, path_time_s).total_s

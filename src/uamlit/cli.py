@@ -115,6 +115,14 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-solve-wall-s", type=float, default=d.max_solve_wall_s, metavar="S",
                    help="wall-time safety net of one IPOPT solve, s; a solve stopped by it is 'timeout' "
                         "(default %(default)s)")
+    p.add_argument("--exhaustive", action="store_true",
+                   help="the paper's Algorithm 1: every candidate at every N_cr (default: bound-driven, "
+                        "stop once the flight is certified within --tolerance of the lower bound)")
+    p.add_argument("--tolerance", type=float, default=100 * d.certificate_tolerance, metavar="PCT",
+                   help="certificate tolerance of the bound-driven search, %% (default %(default)g)")
+    p.add_argument("--transcription", choices=("ours", "paper"), default=d.transcription,
+                   help="'paper': forward Euler, one shared cruise step, equal node split, no verification "
+                        "in the selection (the ablation of chapter 6; default %(default)s)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -141,7 +149,11 @@ def build_parser() -> argparse.ArgumentParser:
         where = b.add_mutually_exclusive_group()
         where.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
         where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="existing Dask scheduler")
-        b.add_argument("--methods", default="bl1,d-ocp,gcs-ocp", help="comma-separated methods")
+        from uamlit.batch import TABLE3_METHODS
+        from uamlit.pipeline import METHODS
+
+        b.add_argument("--methods", default=",".join(TABLE3_METHODS) if name == "table3" else "bl1,d-ocp,gcs-ocp",
+                       help="comma-separated methods of " + ", ".join(METHODS) + " (default %(default)s)")
         b.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
         b.add_argument("--out", type=Path, required=True, metavar="DIR")
         _add_departure_arg(b)
@@ -239,9 +251,13 @@ def _config_from_args(args: argparse.Namespace):
         raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
     if not args.max_solve_wall_s > 0:
         raise CliError(f"--max-solve-wall-s must be positive, got {args.max_solve_wall_s:g}")
+    if not 0 < args.tolerance < 100:
+        raise CliError(f"--tolerance must be between 0 and 100 %, got {args.tolerance:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
     return PlanConfig(params=params, n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
-                      max_iterations=args.max_iter, max_solve_wall_s=args.max_solve_wall_s)
+                      max_iterations=args.max_iter, max_solve_wall_s=args.max_solve_wall_s,
+                      search="exhaustive" if args.exhaustive else "bound-driven",
+                      certificate_tolerance=args.tolerance / 100.0, transcription=args.transcription)
 
 
 EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "timeout": EXIT_TIMEOUT, "failed_verification": EXIT_VERIFY}

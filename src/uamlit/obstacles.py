@@ -17,7 +17,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, Sequence
 
 import geopandas as gpd
 import numpy as np
@@ -225,6 +225,18 @@ class FootprintSet:
     def exact_clearance(self, geom: shapely.Geometry) -> np.ndarray:
         """``distance(geom, footprint) - lateral_buffer_m`` for every footprint (m; < 0 inside a buffer)."""
         return shapely.distance(geom, self.geometries) - self.lateral_buffer_m
+
+    def inscribed_buffers(self, ids: Sequence[str] | None = None, quad_segs: int = 8) -> list[shapely.Polygon]:
+        """The ``L_l`` buffers of the footprints (all, or those with ``ids``) as polygons *inside* the exact
+        buffers: GEOS puts the vertices of a round buffer on the arcs, so every chord lies within
+        ``L_l`` of the footprint. What a lower bound needs (obstacles never larger than the true ones);
+        the planner's obstacles are the circumscribed ones of :func:`obstacles_in_corridor`."""
+        geoms = self.geometries
+        if ids is not None:
+            keep = set(ids)
+            geoms = geoms[np.fromiter((i in keep for i in self.ids), bool, len(self.ids))]
+        buffered = shapely.buffer(geoms, self.lateral_buffer_m, quad_segs=quad_segs)
+        return [p for g in buffered for p in getattr(g, "geoms", [g]) if not p.is_empty]
 
     def near(self, geom: shapely.Geometry, margin_m: float) -> np.ndarray:
         """Indices of the footprints whose buffered planform lies within ``margin_m`` of ``geom``."""

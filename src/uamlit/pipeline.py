@@ -7,8 +7,8 @@ against the data and hands results from one stage to the next.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Any, Callable
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Callable
 
 import geopandas as gpd
 import numpy as np
@@ -19,6 +19,9 @@ from uamlit.geo import CorridorGeometry, to_planar
 from uamlit.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.params import Params
 from uamlit.scenarios import Scenario
+
+if TYPE_CHECKING:
+    from uamlit.bounds import LowerBound
 
 
 class PlanningError(ValueError):
@@ -138,12 +141,36 @@ class PlanConfig:
     #: N_cr >= 60 costs several seconds (IPOPT's KKT factorisation), so 200 iterations would take 15-30
     #: minutes per solve; those solves end here and their rows read ``timeout``.
     max_solve_wall_s: float = 120.0
+    #: Algorithm 1: ``bound-driven`` (:mod:`uamlit.algorithm1`: the fewest solves that certify the
+    #: answer) or ``exhaustive`` (the paper's: every candidate at every N_cr).
+    search: str = "bound-driven"
+    #: Certificate tolerance of the bound-driven search (a fraction of the lower bound).
+    certificate_tolerance: float = 0.01
+    #: The transcription: ``ours`` (Hermite-Simpson, free durations, refined ends; OcpOptions' defaults)
+    #: or ``paper`` (:data:`PAPER_TRANSCRIPTION`, the ablation of chapter 6).
+    transcription: str = "ours"
+
+    def __post_init__(self) -> None:
+        if self.search not in SEARCHES:
+            raise ValueError(f"unknown search {self.search!r}; choose from {', '.join(SEARCHES)}")
+        if self.transcription not in TRANSCRIPTIONS:
+            raise ValueError(f"unknown transcription {self.transcription!r}; choose from {', '.join(TRANSCRIPTIONS)}")
 
     def ocp_options(self):
         from uamlit.ocp import OcpOptions
 
+        extra = PAPER_TRANSCRIPTION if self.transcription == "paper" else {}
         return OcpOptions(max_iterations=int(self.max_iterations),
-                          ipopt_options=(("max_wall_time", float(self.max_solve_wall_s)),))
+                          ipopt_options=(("max_wall_time", float(self.max_solve_wall_s)),), **extra)
+
+
+SEARCHES = ("bound-driven", "exhaustive")
+TRANSCRIPTIONS = ("ours", "paper")
+#: The paper's transcription (Section IV-B) as OcpOptions: forward Euler, one shared cruise step, the
+#: cruise nodes split equally among the regions, no refined ends, no mesh guard, no obstacle margin.
+PAPER_TRANSCRIPTION: dict[str, Any] = dict(scheme="euler", node_allocation="equal", segment_durations="shared",
+                                           end_refinement=0, vertical_end_refinement=0,
+                                           max_airspeed_ratio=float("inf"), obstacle_margin_m=0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,6 +189,22 @@ class PlanResult:
     verification: Any = None
     lower_bound_s: float | None = None
     stage_times_s: dict = field(default_factory=dict)
+    #: Why Algorithm 1 stopped (:data:`uamlit.algorithm1.STOP_REASONS`; ``all`` for the exhaustive
+    #: search, ``first verified`` for D-OCP), None for BL1.
+    stop_reason: str | None = None
+
+    @property
+    def status_reason(self) -> str:
+        """The status with its reason: ``converged``, ``dnc: iteration limit``, ``dnc: local
+        infeasibility``, ``dnc: restoration failed``, ``timeout`` or ``rejected: <first failure>``."""
+        if self.status == "ok":
+            return "converged"
+        if self.status == "failed_verification":
+            fails = list(getattr(self.verification, "failures", []) or [])
+            return "rejected: " + (fails[0] if fails else "verification")
+        if self.status == "timeout" or self.ocp is None:
+            return self.status
+        return "dnc: " + _dnc_reason(self.ocp.records)
 
     @property
     def trajectory(self):
@@ -199,6 +242,9 @@ class PlanResult:
             out["n_candidates"] = len(self.gcs.candidates)
             out["relaxation_value_s"] = _r(self.gcs.relaxation_value_s)
             out["best_candidate_s"] = _r(self.gcs.best_time_s)
+        out["status_reason"] = self.status_reason
+        if self.stop_reason is not None:
+            out["stop_reason"] = self.stop_reason
         if self.ocp is not None:
             out["ipopt_time_s"] = _r(self.ocp.ipopt_time_s)
             out["build_time_s"] = _r(sum(r.build_time_s for r in self.ocp.records))
@@ -248,7 +294,8 @@ class PlanResult:
         s = self.summary()
         v = s.get("verification", {})
         return {
-            "status": s["status"], "flight_time_s": s["flight_time_s"], "runtime_s": s["runtime_s"],
+            "status": s["status"], "status_reason": s["status_reason"], "stop_reason": s.get("stop_reason"),
+            "flight_time_s": s["flight_time_s"], "runtime_s": s["runtime_s"],
             "ipopt_time_s": s.get("ipopt_time_s"), "build_time_s": s.get("build_time_s"), "n_solves": s.get("n_solves"),
             "n_obstacles": s["n_obstacles"], "n_regions": s.get("n_regions"),
             "lower_bound_s": s.get("lower_bound_s"), "gap_pct": s.get("gap_pct"), "energy_MJ": s.get("energy_MJ"),
@@ -272,6 +319,18 @@ class PlanResult:
                 "ipopt_statuses": ";".join(sorted({r.status for r in recs})),
                 "nlp_n_cruise": first.n_cruise, "nlp_variables": first.n_variables,
                 "nlp_constraints": first.n_constraints, "nlp_iterations": first.iterations}
+
+
+#: IPOPT's return statuses of an unconverged solve, by the reason they name.
+_DNC_REASONS = {"Maximum_Iterations_Exceeded": "iteration limit", "Infeasible_Problem_Detected": "local infeasibility",
+                "Restoration_Failed": "restoration failed", "Error_In_Step_Computation": "step computation failed",
+                "Not_Enough_Degrees_Of_Freedom": "too few degrees of freedom"}
+
+
+def _dnc_reason(records) -> str:
+    """The reason of the last unconverged solve of ``records`` (IPOPT's status in words)."""
+    last = [r.status for r in records if not r.converged] or ["unknown"]
+    return _DNC_REASONS.get(last[-1], last[-1].replace("_", " ").lower())
 
 
 def _r(x, nd: int = 3):
@@ -313,8 +372,6 @@ def decompose_regions(prepared: Prepared):
 
 def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
     """The GCS planner on the regions (chapter 3)."""
-    from dataclasses import replace
-
     from uamlit.gcs import GcsOptions, plan as gcs_plan
 
     opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
@@ -329,14 +386,26 @@ def _verify(prepared: Prepared, trajectory):
     return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
 
 
-def lower_bound(prepared: Prepared) -> float:
-    """The scenario's lower bound on the flight time (:mod:`uamlit.bounds`) over the exact shortest
-    obstacle-free cruise path (:mod:`uamlit.visibility`)."""
-    from uamlit.bounds import lower_bound_s
+def lower_bound_terms(prepared: Prepared) -> "LowerBound":
+    """The scenario's lower bound on the flight time and its terms (:mod:`uamlit.bounds`): the cruise
+    path is the least-time path at ``V_l,max`` in the (grid) wind among the corridor's obstacles
+    (:mod:`uamlit.visibility`), each taken no larger than its exact buffer."""
+    from uamlit.bounds import lower_bound as bound
+    from uamlit.gcs import segment_time
     from uamlit.visibility import shortest_path
 
-    sp = shortest_path(prepared.obstacles.polygons, prepared.start_xy, prepared.goal_xy)
-    return lower_bound_s(ocp_problem(prepared), sp.length_m)
+    problem = ocp_problem(prepared)
+    wind = np.asarray(problem.wind.vector, float)
+    v_max = problem.limits.max_horizontal_speed_ms
+    obstacles = prepared.footprints.inscribed_buffers(prepared.obstacles.gdf["id"].astype(str).tolist())
+    sp = shortest_path(obstacles, prepared.start_xy, prepared.goal_xy,
+                       edge_cost=lambda d: segment_time(d, wind, v_max))
+    return bound(problem, sp.length_m, sp.cost)
+
+
+def lower_bound(prepared: Prepared) -> float:
+    """The scenario's lower bound on the flight time, s (:func:`lower_bound_terms`)."""
+    return lower_bound_terms(prepared).total_s
 
 
 def plan(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, method: str = "gcs-ocp",
@@ -371,7 +440,8 @@ def _acceptor(prepared: Prepared, cache: dict):
     return accept
 
 
-def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, **stages) -> PlanResult:
+def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, lower_bound_s: float | None = None,
+            **stages) -> PlanResult:
     """Status from the OCP outcome: ``ok`` (the least-time verified solve), ``failed_verification`` (solves
     converged but none passed verification; the least-time one is reported with its findings), ``dnc``
     (no solve converged within the iteration limit) or ``timeout`` (the wall-time safety net stopped a
@@ -390,15 +460,19 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, **stag
     if verification is not None:
         say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")
     return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
-                      verification=verification, stage_times_s=times, lower_bound_s=lower_bound(prepared),
-                      **stages)
+                      verification=verification, stage_times_s=times,
+                      lower_bound_s=lower_bound(prepared) if lower_bound_s is None else lower_bound_s, **stages)
 
 
 def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: PlanConfig | None = None,
                      progress: Callable[[str], None] | None = None, t0: float | None = None,
-                     times: dict | None = None) -> PlanResult:
-    """Algorithm 1 on the candidates of chapter 3: every candidate x every N_cr, the least flight time
-    among the solves that pass verification (chapter 4)."""
+                     times: dict | None = None, method: str = "gcs-ocp") -> PlanResult:
+    """Algorithm 1 on the candidates of chapter 3 (chapter 4): bound-driven by default
+    (:mod:`uamlit.algorithm1`), or every candidate x every N_cr (``config.search = "exhaustive"``);
+    either way the least flight time among the solves that pass verification. With the paper's
+    transcription (``config.transcription = "paper"``) the selection is the paper's: every converged
+    solve counts, and verification only reports on the chosen one."""
+    from uamlit.algorithm1 import SearchOptions, run_bound_driven
     from uamlit.ocp import run_gcs_ocp
 
     config = config or PlanConfig()
@@ -408,14 +482,23 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     ts = time.perf_counter()
     verified: dict = {}
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
-    res = run_gcs_ocp(ocp_problem(prepared), decomposition.regions, gcs_result.candidates, n_cr,
-                      config.ocp_options(), accept=_acceptor(prepared, verified))
+    problem = ocp_problem(prepared)
+    accept = None if config.transcription == "paper" else _acceptor(prepared, verified)
+    lb = lower_bound(prepared)
+    if config.search == "bound-driven":
+        sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
+                              config.ocp_options(), accept, SearchOptions(tolerance=config.certificate_tolerance))
+        res, stop = sr.ocp, sr.stop_reason
+    else:
+        res, stop = run_gcs_ocp(problem, decomposition.regions, gcs_result.candidates, n_cr,
+                                config.ocp_options(), accept=accept), "all"
     times["ocp"] = time.perf_counter() - ts
-    say(f"OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
-    return _finish("gcs-ocp", prepared, res, t0, times, say, verified, decomposition=decomposition, gcs=gcs_result)
+    say(f"OCP: {len(res.records)} solves, {res.status}, stopped: {stop} ({times['ocp']:.2f} s)")
+    return _finish(method, prepared, res, t0, times, say, verified, lb, decomposition=decomposition,
+                   gcs=gcs_result, stop_reason=stop)
 
 
-def _plan_gcs_ocp(prepared, config, say, t0, times) -> PlanResult:
+def _plan_gcs_ocp(prepared, config, say, t0, times, method: str = "gcs-ocp") -> PlanResult:
     ts = time.perf_counter()
     dec = decompose_regions(prepared)
     times["iris"] = time.perf_counter() - ts
@@ -424,7 +507,7 @@ def _plan_gcs_ocp(prepared, config, say, t0, times) -> PlanResult:
     g = plan_candidates(prepared, dec, config)
     times["gcs"] = time.perf_counter() - ts
     say(f"GCS: {len(g.candidates)} candidates, best {g.best_time_s:.1f} s ({times['gcs']:.2f} s)")
-    return trajectory_stage(prepared, dec, g, config, say, t0, times)
+    return trajectory_stage(prepared, dec, g, config, say, t0, times, method)
 
 
 def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
@@ -437,7 +520,21 @@ def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
     res = run_d_ocp(ocp_problem(prepared), circles, n_cr, config.ocp_options(), accept=_acceptor(prepared, verified))
     times["ocp"] = time.perf_counter() - ts
     say(f"D-OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
-    return _finish("d-ocp", prepared, res, t0, times, say, verified)
+    return _finish("d-ocp", prepared, res, t0, times, say, verified, stop_reason="first verified")
 
 
-METHODS: dict[str, Callable[..., PlanResult]] = {"bl1": _plan_bl1, "gcs-ocp": _plan_gcs_ocp, "d-ocp": _plan_d_ocp}
+def _plan_gcs_ocp_exhaustive(prepared, config, say, t0, times) -> PlanResult:
+    return _plan_gcs_ocp(prepared, replace(config, search="exhaustive"), say, t0, times, "gcs-ocp-exhaustive")
+
+
+def _plan_gcs_ocp_paper(prepared, config, say, t0, times) -> PlanResult:
+    return _plan_gcs_ocp(prepared, replace(config, search="exhaustive", transcription="paper"), say, t0, times,
+                         "gcs-ocp-paper")
+
+
+#: The methods: BL1, GCS-OCP (Algorithm 1 per ``PlanConfig.search``), D-OCP, and two protocols of
+#: GCS-OCP run once for Table III: the paper's exhaustive Algorithm 1 with our transcription, and the
+#: paper's transcription (the ablation of chapter 6).
+METHODS: dict[str, Callable[..., PlanResult]] = {"bl1": _plan_bl1, "gcs-ocp": _plan_gcs_ocp, "d-ocp": _plan_d_ocp,
+                                                 "gcs-ocp-exhaustive": _plan_gcs_ocp_exhaustive,
+                                                 "gcs-ocp-paper": _plan_gcs_ocp_paper}

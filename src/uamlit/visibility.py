@@ -10,12 +10,18 @@ obstacle the resulting path crosses, repeat. The path avoiding a subset of the o
 than the true one, so each iterate is a lower bound on the true length, and the first iterate that crosses
 no obstacle *is* the true shortest path. Paths may touch obstacle boundaries (they run along edges and
 through vertices); "crossing" means entering the interior, tested against the polygons shrunk by ``tol_m``.
+
+**Travel time in wind.** The same holds for any edge cost that is a convex, positively homogeneous
+function of the edge's displacement (a gauge, such as the least time of a straight piece at a given
+airspeed in a constant wind, Eq. 18): straight pieces are shortest in a gauge too, a taut path bends only
+tangentially at convex vertices, and ignoring obstacles never lengthens the optimum. ``edge_cost`` gives
+that cost; :attr:`ShortestPath.cost` is the path's total in it (the length without one).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import shapely
@@ -32,6 +38,15 @@ class ShortestPath:
     path: NDArray[np.float64]
     iterations: int
     n_active_obstacles: int
+    #: The path's total in ``edge_cost`` (its length without one).
+    cost: float = 0.0
+
+#: An edge cost: displacements (k, 2) -> costs (k,), convex and positively homogeneous.
+EdgeCost = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+def _length(d: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.hypot(d[..., 0], d[..., 1])
 
 
 def _vertices(polys: Sequence[shapely.Polygon]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -67,7 +82,7 @@ def _tangent(d: NDArray, v: NDArray, prev: NDArray, nxt: NDArray, tol: float = 1
 
 
 def _solve(nodes: NDArray[np.float64], prev: NDArray[np.float64], nxt: NDArray[np.float64],
-           shrunk: Sequence[shapely.Geometry]) -> NDArray[np.int64] | None:
+           shrunk: Sequence[shapely.Geometry], edge_cost: EdgeCost = _length) -> NDArray[np.int64] | None:
     """Dijkstra on the tangent visibility graph; nodes 0 and 1 are start and goal (no neighbours)."""
     n = len(nodes)
     i, j = np.triu_indices(n, k=1)
@@ -83,8 +98,8 @@ def _solve(nodes: NDArray[np.float64], prev: NDArray[np.float64], nxt: NDArray[n
         free = np.ones(len(i), bool)
         free[np.unique(hit_line)] = False
         i, j = i[free], j[free]
-    w = np.hypot(*(nodes[j] - nodes[i]).T)
-    g = coo_matrix((np.r_[w, w], (np.r_[i, j], np.r_[j, i])), shape=(n, n)).tocsr()
+    d = nodes[j] - nodes[i]
+    g = coo_matrix((np.r_[edge_cost(d), edge_cost(-d)], (np.r_[i, j], np.r_[j, i])), shape=(n, n)).tocsr()
     dist, pred = dijkstra(g, indices=0, return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
@@ -96,9 +111,11 @@ def _solve(nodes: NDArray[np.float64], prev: NDArray[np.float64], nxt: NDArray[n
 
 def shortest_path(obstacles: Sequence[shapely.Polygon], start: ArrayLike, goal: ArrayLike,
                   bounds: shapely.Polygon | None = None, tol_m: float = 1e-6,
-                  max_iterations: int = 100) -> ShortestPath:
+                  max_iterations: int = 100, edge_cost: EdgeCost | None = None) -> ShortestPath:
     """The shortest path from ``start`` to ``goal`` (planar metres) avoiding the interiors of ``obstacles``
-    and, if ``bounds`` is given, staying inside it (its outside is one more obstacle)."""
+    and, if ``bounds`` is given, staying inside it (its outside is one more obstacle); shortest in
+    ``edge_cost`` (directed: cost of the displacement from one node to the next) if given, else in length."""
+    cost_fn = edge_cost or _length
     polys = [p for g in obstacles for p in getattr(g, "geoms", [g])]
     if bounds is not None:
         frame = shapely.box(*bounds.buffer(max(bounds.length, 1.0)).bounds)
@@ -113,14 +130,15 @@ def shortest_path(obstacles: Sequence[shapely.Polygon], start: ArrayLike, goal: 
         act = sorted(active)
         verts, prev, nxt = _vertices([polys[k] for k in act])
         nodes = np.concatenate([ends, verts])
-        order = _solve(nodes, prev, nxt, shrunk_all[act])
+        order = _solve(nodes, prev, nxt, shrunk_all[act], cost_fn)
         if order is None:
             raise ValueError("start and goal are not connected in the free space")
         path = nodes[order]
         crossing = set(tree_all.query(shapely.linestrings(path), predicate="intersects").tolist())
         new = crossing - active
         if not new:
-            length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
-            return ShortestPath(length, path, it, len(active))
+            steps = np.diff(path, axis=0)
+            return ShortestPath(float(np.sum(_length(steps))), path, it, len(active),
+                                float(np.sum(cost_fn(steps))))
         active |= new
     raise RuntimeError(f"shortest path did not settle in {max_iterations} iterations")

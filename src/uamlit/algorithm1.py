@@ -1,0 +1,133 @@
+"""Algorithm 1, bound-driven: solve the fewest OCPs that certify the answer.
+
+The paper's Algorithm 1 solves every candidate polygon sequence at every N_cr and keeps the fastest
+(:func:`uamlit.ocp.run_gcs_ocp`, our ``exhaustive`` search). On the book's flight its 25 solves agree
+to 0.3 %, while the lower bound of :mod:`uamlit.bounds` is within 0.5 % of the optimum on every row of
+Table III: most of those solves cannot change the answer by more than the certificate can resolve.
+
+The bound-driven search uses two bounds:
+
+* the **global bound** ``LB`` (:func:`uamlit.pipeline.lower_bound_terms`): no flight can be faster;
+* a **candidate bound** ``b_c`` per candidate: its exact convex-restriction time (the GCS stage's least
+  time through the candidate's regions at ``V_l,max`` in the wind, a lower bound on any cruise that stays
+  in them) stretched by the cruise speed envelope (:func:`uamlit.bounds.path_cruise_time_s`), plus the
+  vertical phases' bounds. No solve of candidate ``c`` can be faster than ``b_c``.
+
+Candidates are taken in increasing ``b_c``. Each is solved at a moderate ``N_cr`` first
+(``SearchOptions.n_cruise_first``), moving to the next finer ``N_cr`` while the solve does not pass
+the acceptance test (verification as flown) and, after a verified solve, while refining still pays
+(the last refinement gained more than ``refine_gain``). The search stops
+
+* ``certified``: the incumbent (the fastest verified solve) is within ``tolerance`` of ``LB``;
+* ``bounds``: no remaining candidate's bound can beat the incumbent by more than ``tolerance``
+  (``b_c >= t_inc / (1 + tolerance)``);
+* ``exhausted``: every candidate was tried (no verified solve, or none certified).
+
+The reported flight is therefore within ``tolerance`` of the best that the remaining candidates could
+give, and, when ``certified``, within ``tolerance`` of any flight at all. Everything is deterministic:
+the same inputs give the same solves in the same order on any machine.
+
+Not done: warm-starting a refinement or the next candidate from the incumbent (each solve starts from
+its candidate's time-parametrised polyline, as in the exhaustive search).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from uamlit.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s
+from uamlit.ocp import Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, solve_gcs_ocp
+from uamlit.regions import Region
+
+STOP_REASONS = ("certified", "bounds", "exhausted")
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    """The bound-driven search (defaults as measured on Table III, see the module docstring)."""
+
+    #: Certificate tolerance: stop when the incumbent is within this fraction of the global bound.
+    tolerance: float = 0.01
+    #: The N_cr of a candidate's first solve (the smallest of the set at or above it).
+    n_cruise_first: int = 40
+    #: Refine a verified candidate to the next N_cr only while the last refinement gained more than
+    #: this fraction of the flight time.
+    refine_gain: float = 0.001
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The search's outcome: the selection (every solve recorded), why it stopped, the bounds used."""
+
+    ocp: OcpResult
+    stop_reason: str
+    #: The candidate bounds ``b_c`` in the candidates' order, s.
+    candidate_bounds_s: tuple[float, ...]
+    lower_bound_s: float
+
+
+def candidate_bounds_s(problem: OcpProblem, candidates: Sequence[CandidateLike]) -> tuple[float, ...]:
+    """``b_c`` for every candidate: vertical bounds plus the envelope-stretched convex-restriction time."""
+    env = speed_envelope(problem.vehicle, problem.limits, problem.wind)
+    up, down = vertical_phase_bounds_s(problem.origin_elevation_m, problem.destination_elevation_m,
+                                       problem.cruise_altitude_m, problem.limits)
+    return tuple(up + down + path_cruise_time_s(float(c.time_s), problem.wind, env) for c in candidates)
+
+
+def certified(flight_time_s: float, lower_bound_s: float, tolerance: float) -> bool:
+    """Whether a flight time is within ``tolerance`` (a fraction) of the lower bound."""
+    return flight_time_s <= lower_bound_s * (1.0 + tolerance)
+
+
+def next_candidate_can_improve(bound_s: float, incumbent_s: float, tolerance: float) -> bool:
+    """Whether a candidate with bound ``bound_s`` could beat the incumbent by more than ``tolerance``."""
+    return bound_s * (1.0 + tolerance) < incumbent_s
+
+
+def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates: Sequence[CandidateLike],
+                     lower_bound_s: float, n_cruise_set: Sequence[int] | None = None,
+                     options: OcpOptions | None = None, accept: Accept | None = None,
+                     search: SearchOptions | None = None) -> SearchResult:
+    """Algorithm 1, bound-driven (see the module docstring). ``accept(trajectory)`` is the acceptance
+    test (verification as flown); each trajectory is tested once."""
+    search = search or SearchOptions()
+    by_id = {int(r.id): r for r in regions}
+    n_set = sorted(int(n) for n in (n_cruise_set if n_cruise_set is not None else problem.transcription.n_cruise))
+    first = next((i for i, n in enumerate(n_set) if n >= search.n_cruise_first), len(n_set) - 1)
+    bounds = candidate_bounds_s(problem, candidates)
+    verdicts: dict[int, bool] = {}
+
+    def approved(trajectory) -> bool:
+        if id(trajectory) not in verdicts:
+            verdicts[id(trajectory)] = True if accept is None else bool(accept(trajectory))
+        return verdicts[id(trajectory)]
+
+    results: list[OcpResult] = []
+    incumbent = math.inf
+    reason = "exhausted"
+    for ci in np.argsort(bounds, kind="stable"):
+        if math.isfinite(incumbent) and not next_candidate_can_improve(bounds[ci], incumbent, search.tolerance):
+            reason = "bounds"
+            break
+        cand = candidates[int(ci)]
+        regs = [by_id[int(i)] for i in cand.region_ids]
+        last = math.inf
+        for n_cr in n_set[first:]:
+            res = solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{int(ci)}/N{n_cr}")
+            results.append(res)
+            if not (res.ok and approved(res.trajectory)):
+                continue
+            t = res.flight_time_s
+            incumbent = min(incumbent, t)
+            if certified(incumbent, lower_bound_s, search.tolerance) or last - t <= search.refine_gain * t:
+                break
+            last = t
+        if math.isfinite(incumbent) and certified(incumbent, lower_bound_s, search.tolerance):
+            reason = "certified"
+            break
+    best = _best(results, approved if accept is not None else None, verdicts)
+    return SearchResult(best, reason, bounds, float(lower_bound_s))

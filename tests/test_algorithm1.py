@@ -1,0 +1,85 @@
+"""Algorithm 1, bound-driven (uamlit.algorithm1): the stopping rule and agreement with the exhaustive loop."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from uamlit.algorithm1 import (SearchOptions, candidate_bounds_s, certified, next_candidate_can_improve,
+                               run_bound_driven)
+from uamlit.bounds import lower_bound_s
+from uamlit.ocp import run_gcs_ocp, solve_gcs_ocp
+from uamlit.gcs import segment_time
+
+from test_ocp import PATH, PROBLEM, REGIONS
+
+
+@dataclass(frozen=True)
+class Cand:
+    region_ids: tuple[int, ...]
+    path: np.ndarray
+    time_s: float
+
+
+def _restriction_time(path: np.ndarray) -> float:
+    return float(np.sum(segment_time(np.diff(path, axis=0), np.asarray(PROBLEM.wind.vector),
+                                     PROBLEM.limits.max_horizontal_speed_ms)))
+
+
+CAND = Cand(tuple(int(r.id) for r in REGIONS), PATH, _restriction_time(PATH))
+
+
+def test_stopping_rule() -> None:
+    assert certified(101.0, 100.0, 0.01) and not certified(101.5, 100.0, 0.01)
+    # a candidate whose bound is more than the tolerance below the incumbent may still improve it
+    assert next_candidate_can_improve(95.0, 100.0, 0.01)
+    assert not next_candidate_can_improve(99.5, 100.0, 0.01)
+
+
+def test_candidate_bound_is_below_its_solve() -> None:
+    (b,) = candidate_bounds_s(PROBLEM, [CAND])
+    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40)
+    assert lower_bound_s(PROBLEM, PROBLEM.distance_m) <= b <= r.flight_time_s
+
+
+def test_stops_on_a_certified_incumbent() -> None:
+    # a bound just below the solve certifies the first verified solve: one solve, two candidates untried
+    t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40).flight_time_s
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND, CAND], t * 0.999, (20, 40, 60))
+    assert sr.stop_reason == "certified" and len(sr.ocp.records) == 1
+    assert sr.ocp.records[0].n_cruise == 40 and sr.ocp.flight_time_s == pytest.approx(t)
+
+
+def test_continues_while_a_candidate_bound_is_lower_and_stops_on_bounds() -> None:
+    # uncertifiable (a bound of 1 s): with a tight tolerance the second candidate's bound is still below
+    # the incumbent, so it is solved; with a loose one it cannot beat the incumbent by the tolerance
+    tight = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=SearchOptions(tolerance=1e-6))
+    assert tight.stop_reason == "exhausted" and len(tight.ocp.records) == 2
+    loose = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=SearchOptions(tolerance=0.5))
+    assert loose.stop_reason == "bounds" and len(loose.ocp.records) == 1
+
+
+def test_unverified_solves_move_to_the_next_n_cr() -> None:
+    # an acceptance test that rejects N_cr = 40 makes the search refine to 60
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60),
+                          accept=lambda tr: len(tr.t_s) > 2 * (40 + 60) + 60)
+    labels = [r.label for r in sr.ocp.records]
+    assert labels == ["cand0/N40", "cand0/N60"] and sr.ocp.best_label == "cand0/N60"
+
+
+@pytest.mark.parametrize("row", ["1/136", "2/165"])
+def test_bound_driven_matches_exhaustive_on_real_rows(buildings, row) -> None:
+    """On two real rows the bound-driven answer is within 0.1 % of the exhaustive loop's with a fraction
+    of the solves (measured: 0.011 % and 0.003 %, 1 solve against 25)."""
+    from uamlit.pipeline import plan
+    from uamlit.scenarios import table3_scenarios
+
+    sc = next(s for s in table3_scenarios() if f"{s.origin_id}/{int(s.altitude_m)}" == row)
+    fast, full = plan(sc, buildings, "gcs-ocp"), plan(sc, buildings, "gcs-ocp-exhaustive")
+    assert fast.status == full.status == "ok"
+    assert fast.stop_reason == "certified" and full.stop_reason == "all"
+    assert full.flight_time_s <= fast.flight_time_s <= 1.001 * full.flight_time_s
+    assert len(fast.ocp.records) < len(full.ocp.records) == 25
+    assert fast.summary()["gap_pct"] <= 1.0
