@@ -56,8 +56,15 @@
 # Between the points the Hermite-Simpson position is a cubic; its two inner Bernstein control points,
 # $x_k + h v_k/3$ and $x_{k+1} - h v_{k+1}/3$, are kept in the region too, so the whole continuous curve
 # (inside the convex hull of its control points) stays in the region, 2 m inside its edges
-# (`OcpOptions.obstacle_margin_m`). Algorithm 1 solves the OCP for every
-# candidate and every $N_{cr}$ and keeps the least flight time among the solves that pass verification.
+# (`OcpOptions.obstacle_margin_m`).
+#
+# **Algorithm 1, bound-driven** (`uamlit.algorithm1`). The paper solves the OCP for every candidate and
+# every $N_{cr}$ and keeps the fastest. uamlit ranks the candidates by a bound on what each can give (its
+# exact convex-restriction time from chapter 3, stretched by the speed envelope below, plus the vertical
+# phases' bounds), solves the best first from $N_{cr} = 40$ up to its first solve that passes
+# verification, and stops as soon as the fastest verified flight is within 1 % of the lower bound
+# (*certified*) or no remaining candidate's bound can beat it by more than 1 %. The paper's exhaustive
+# loop stays available (`--exhaustive`) and is compared below.
 
 # %% tags=["parameters"]
 origin_lat = 40.8254
@@ -84,7 +91,10 @@ from uamlit.buildings import load_buildings
 from uamlit.outputs import write_plan
 from uamlit.exports import parse_departure
 from uamlit.params import CorridorOptions, Params
-from uamlit.pipeline import ocp_problem, prepare, trajectory_stage
+from myst_nb import glue
+import numpy as np
+
+from uamlit.pipeline import PlanConfig, ocp_problem, prepare, trajectory_stage
 from uamlit.scenarios import Scenario
 from uamlit.verify import verify
 
@@ -114,7 +124,8 @@ print(f"status {result.status}: flight time {result.flight_time_s:.1f} s, "
       f"({100 * traj.energy_MJ[-1] / Params().vehicle.max_energy_mj:.1f} % "
       "of the usable battery)")
 print(f"lower bound {result.lower_bound_s:.1f} s: "
-      f"gap {result.summary()['gap_pct']:.2f} %")
+      f"gap {result.summary()['gap_pct']:.2f} %; {len(result.ocp.records)} solve(s), "
+      f"stopped: {result.stop_reason}")
 
 # %% tags=[]
 records = pd.DataFrame([r.__dict__ for r in result.ocp.records])
@@ -125,6 +136,122 @@ records[["label", "n_cruise", "status", "iterations", "n_variables", "n_constrai
 records[["label", "ipopt_time_s", "build_time_s"]].round(3)
 
 # %% [markdown] tags=[]
+# ### Bound-driven against exhaustive
+#
+# The paper's loop on the same candidates: every candidate at every $N_{cr}$.
+
+# %% tags=[]
+full = trajectory_stage(prepared, dec, cands, PlanConfig(search="exhaustive"))
+compare = pd.DataFrame([
+    {"search": name, "flight_time_s": r.flight_time_s, "solves": len(r.ocp.records),
+     "best solve": r.ocp.best_label, "stopped": r.stop_reason,
+     "gap_pct": r.summary()["gap_pct"]}
+    for name, r in (("bound-driven", result), ("exhaustive", full))])
+compare.round(3)
+
+# %% tags=["nbval-ignore-output"]
+pd.DataFrame({"search": ["bound-driven", "exhaustive"],
+              "runtime_s": [result.stage_times_s["ocp"], full.stage_times_s["ocp"]]}).round(1)
+
+# %% tags=["remove-cell"]
+glue("bd_diff", f"{100 * (result.flight_time_s / full.flight_time_s - 1):.3f}", display=False)
+glue("bd_n", len(result.ocp.records), display=False)
+glue("ex_n", len(full.ocp.records), display=False)
+
+# %% [markdown] tags=[]
+# *Table 4.1: Algorithm 1 on the book's flight, bound-driven and exhaustive.* The bound-driven answer is
+# {glue:text}`bd_diff` % from the exhaustive one with {glue:text}`bd_n` solve(s) instead of
+# {glue:text}`ex_n` (chapter 6 shows it on every row of Table III).
+#
+# ## The certificate: a lower bound on the flight time
+#
+# `uamlit.bounds` bounds the flight time of *every* trajectory that satisfies the model, so the gap
+# between a solved flight and the bound certifies how far from optimal it can be. The three phases follow
+# each other, $t_F \ge t_{up} + t_h + t_{down}$, and each term is bounded on its own:
+#
+# 1. **Vertical phases.** $|V_v| \le 1.5$ m/s and $|\dot V_v| \le a_{max}$, at rest at both ends: the
+#    rest-to-rest time $d / V_{v,max} + V_{v,max} / a_{max}$ over the height difference $d$ bounds each.
+# 2. **A speed envelope for the cruise.** In level flight $\dot V_l = g\tan\theta - k V_l^2/m$ with
+#    $k = \tfrac12\rho S C_D$, $|\theta| \le 10^\circ$ and $|\dot\theta| \le 5^\circ$/s. The cruise starts
+#    and ends hovering in the wind ($V_l = |W|$, with the pitch of the hover balance), so
+#    $\theta(t) \le \min(\theta_{max}, \theta_0 + r t)$; by ODE comparison $V_l(t) \le v_{acc}(t)$, the solution
+#    of $\dot v = g\tan(\min(\theta_{max}, \theta_0 + rt)) - k v^2/m$ from $|W|$, and, backwards from the end,
+#    $V_l(T - s) \le v_{dec}(s)$ with the drag helping ($+k v^2/m$). So
+#    $V_l(t) \le e_T(t) = \min(V_{l,max}, v_{acc}(t), v_{dec}(T - t))$: about 1.73 m/s² of speed-up at hover,
+#    1.09 m/s² at 50.4 m/s, not the 2.94 m/s² of a point mass.
+# 3. **The displacement in the wind.** The air velocity $u$ ($|u| = V_l$) integrates to
+#    $\Delta - W T$ whatever the path, so $|\Delta - WT| \le \int_0^T e_T\,dt$; the least such $T$ bounds the
+#    cruise. Refined by the turn out of the hover: $u \cdot e$ starts and ends at $-W\cdot e$ and changes at
+#    most at the rate allowed by the rate-limited pitch and roll.
+# 4. **The obstacles.** The least time at $V_{l,max}$ in the wind among the corridor's buffered
+#    footprints (a visibility graph weighted by travel time, with buffers inscribed in the exact ones) is
+#    $\tau_W$; a ground velocity $u + W$ with $|u| = s$ covers that metric at most at the rate
+#    $(s + |W|)/(V_{l,max} + |W|)$, so $\int_0^T (e_T + |W|)\,dt \ge \tau_W (V_{l,max} + |W|)$.
+#
+# The cruise term is the larger of 3 and 4. Everything left out (power, the heading dynamics, the turn
+# radii) can only make the true optimum slower. The module docstring of `uamlit.bounds` gives each
+# step in full; `tests/test_bounds.py` checks the bound below every solved flight over random routes,
+# altitudes and winds.
+
+# %% tags=[]
+from uamlit.bounds import lower_bound_terms as bound_terms, max_horizontal_accel_ms2
+from uamlit.bounds import rest_to_rest_time_s
+from uamlit.pipeline import lower_bound_terms
+
+terms = lower_bound_terms(prepared)
+point_mass = rest_to_rest_time_s(scenario.distance_m, p.limits.max_horizontal_speed_ms
+                                 + p.wind.speed_ms, max_horizontal_accel_ms2(p.vehicle, p.limits))
+cruise = result.flight_time_s - terms.ascent_s - terms.descent_s
+pd.DataFrame([{"term": "ascent", "bound_s": terms.ascent_s},
+              {"term": "cruise: displacement in the wind", "bound_s": terms.cruise_wind_s},
+              {"term": "cruise: least-time path among the obstacles", "bound_s": terms.cruise_path_s},
+              {"term": "cruise: point-mass bound (before)", "bound_s": point_mass},
+              {"term": "descent", "bound_s": terms.descent_s},
+              {"term": "total", "bound_s": terms.total_s},
+              {"term": "solved flight", "bound_s": result.flight_time_s},
+              {"term": "solved cruise", "bound_s": cruise}]).round(2)
+
+# %% [markdown] tags=[]
+# *Table 4.2: the bound's terms on the book's flight, against the solved flight.*
+#
+# **Where the bound is loose.** With a tail wind the vehicle hovers facing backwards and must turn its
+# air velocity through the route's direction; the bound lets pitch and roll act together in any
+# direction, which a heading that turns at a finite rate cannot. On short straight routes:
+
+# %% tags=[]
+import math
+
+from uamlit.bounds import lower_bound as problem_bound
+from uamlit.params import Wind
+from uamlit.regions import Region
+
+rows = []
+for d in (600.0, 1500.0, 5000.0):
+    for wind_name, w in (("cross wind", Wind(0.0, 5.15)), ("tail wind", Wind(5.15, 0.0))):
+        pr = ocp.OcpProblem((0.0, 0.0), (d, 0.0), 10.0, 5.0, 150.0, wind=w)
+        box = Region(0, np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]]),
+                     np.array([d + 300, 300, 300, 300.0]), np.array([d / 2, 0]), np.eye(2),
+                     np.array([d / 2, 0]), 1, np.array([[-300, -300], [d + 300, -300],
+                                                       [d + 300, 300], [-300, 300.0]]))
+        r = ocp.solve_gcs_ocp(pr, [box], np.array([(0.0, 0.0), (d, 0.0)]), 20)
+        lbt = problem_bound(pr, d).total_s
+        rows.append({"distance_m": d, "wind": wind_name, "flight_time_s": r.flight_time_s,
+                     "bound_s": lbt, "gap_pct": 100 * (r.flight_time_s / lbt - 1)})
+short = pd.DataFrame(rows)
+short.round(2)
+
+# %% tags=["remove-cell"]
+cw, tw = short[short["wind"] == "cross wind"], short[short["wind"] == "tail wind"]
+glue("cw_gap", f"{cw['gap_pct'].max():.2f}", display=False)
+glue("tw_lo", f"{tw['gap_pct'].min():.1f}", display=False)
+glue("tw_hi", f"{tw['gap_pct'].max():.1f}", display=False)
+
+# %% [markdown] tags=[]
+# *Table 4.3: the gap on short straight routes, 150 m cruise, 5.15 m/s of wind.* With a cross wind the
+# gap is at most {glue:text}`cw_gap` %; with a tail wind it is {glue:text}`tw_lo`-{glue:text}`tw_hi` %,
+# above the 1 % goal: the bound, not the flight, is loose there (a finer $N_{cr}$ does not shorten these
+# flights), and a bound that follows the heading through the turn is left for later.
+#
 # ## The example flight (the paper's Fig. 3)
 
 # %% tags=[]
@@ -179,7 +306,7 @@ pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
               for b in v.bounds])
 
 # %% [markdown] tags=[]
-# *Table 4.1: the verification of the book's flight, bound by bound.*
+# *Table 4.4: the verification of the book's flight, bound by bound.*
 #
 # ### Bounds between the points
 #
@@ -208,7 +335,7 @@ for name, o in variants.items():
 pd.DataFrame(rows).round(3)
 
 # %% [markdown] tags=[]
-# *Table 4.2: the same candidate at $N_{cr} = 40$ with the bounds at the points only and at every instant:
+# *Table 4.5: the same candidate at $N_{cr} = 40$ with the bounds at the points only and at every instant:
 # the largest violations between the points (m/s, degrees, degrees/s).*
 
 # %% [markdown] tags=[]
@@ -267,7 +394,7 @@ pd.DataFrame(rows).round(2)
 # (`vertical_end_refinement`): the ramps from rest to 1.5 m/s take a fraction of a second, and ten
 # equal steps of about 9 s spread each ramp over a whole step. The table compares the settings on the
 # chosen candidate at the $N_{cr}$ of the chosen solve; the time bounds are the rest-to-rest bounds of
-# chapter 6. (At a coarse $N_{cr}$ the mid-route turns between regions can drift by tens of metres
+# chapter 4's certificate. (At a coarse $N_{cr}$ the mid-route turns between regions can drift by tens of metres
 # whatever the end blocks; verification rejects those solves, as the `accepted` column above shows.)
 
 # %% tags=[]
@@ -296,7 +423,7 @@ for name, o in variants.items():
 pd.DataFrame(rows).round(3)
 
 # %% [markdown] tags=[]
-# *Table 4.3: end blocks and vertical steps on the chosen candidate and $N_{cr}$. The integration
+# *Table 4.6: end blocks and vertical steps on the chosen candidate and $N_{cr}$. The integration
 # drift is the distance between the planar re-simulation of the solved controls (adaptive DOP853) and
 # the solved points; the verification accepts at most 5 m.*
 

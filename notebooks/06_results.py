@@ -17,7 +17,8 @@
 # %% [markdown] tags=[]
 # # 6. Results: Table III, reproduced
 #
-# `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask and
+# `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask (and,
+# once, GCS-OCP under the paper's exhaustive Algorithm 1 and with the paper's transcription) and
 # writes one tidy table (`data/results/table3.csv` and `.parquet`), cached by a hash of every input. This
 # chapter reads that table and puts it next to the paper's Table III (`data/paper_table3.csv`).
 #
@@ -183,7 +184,7 @@ d_bad = d[d["status"] != "ok"].sort_values(["origin", "altitude_m"])
 glue("n_both", len(both), display=False)
 glue("n_docp_longer", int((both["D-OCP vs GCS-OCP %"] > 0).sum()), display=False)
 glue("docp_max_longer", f"{both['D-OCP vs GCS-OCP %'].max():.1f}", display=False)
-not_ok = zip(d_bad["origin"], d_bad["altitude_m"], d_bad["n_obstacles"], d_bad["status"])
+not_ok = zip(d_bad["origin"], d_bad["altitude_m"], d_bad["n_obstacles"], d_bad["status_reason"])
 glue("docp_not_ok", ", ".join(f"origin {o} at {a:g} m ({n} obstacles, {st})"
                               for o, a, n, st in not_ok) or "no row", display=False)
 glue("gcs_ok", f"{int((g['status'] == 'ok').sum())} of {len(g)}", display=False)
@@ -191,10 +192,10 @@ glue("gcs_max_obs", int(g[g["status"] == "ok"]["n_obstacles"].max()), display=Fa
 
 # %% [markdown] tags=[]
 # On our numbers: where both methods converge and verify ({glue:text}`n_both` rows), D-OCP is the longer
-# on {glue:text}`n_docp_longer`, by at most {glue:text}`docp_max_longer` %. D-OCP stops at its first
-# converged $N_{cr}$, as in the paper, while GCS-OCP keeps the fastest verified of its 25 solves, and with
-# few obstacles the two solve nearly the same problem. D-OCP is not ok on: {glue:text}`docp_not_ok`.
-# GCS-OCP is ok and verified on {glue:text}`gcs_ok` rows, up to {glue:text}`gcs_max_obs` obstacles.
+# on {glue:text}`n_docp_longer`, by at most {glue:text}`docp_max_longer` %. Both are run under the same
+# protocol here, "first verified" (see *Like for like* below). D-OCP is not ok on:
+# {glue:text}`docp_not_ok`. GCS-OCP is ok and verified on {glue:text}`gcs_ok` rows, up to
+# {glue:text}`gcs_max_obs` obstacles.
 
 # %% [markdown] tags=[]
 # **(4) The flight time grows with the cruise altitude** (for the same origin).
@@ -211,12 +212,73 @@ ax.set_xlabel("cruise altitude, m AMSL")
 ax.set_ylabel("GCS-OCP flight time, s")
 ax.legend(fontsize=8)
 plt.show()
-mono = {o: bool(np.all(np.diff(r.sort_values("altitude_m")["flight_time_s"]) > 0))
-        for o, r in g[g["status"] == "ok"].groupby("origin")}
-print("flight time increasing with altitude:", mono)
 
 # %% [markdown] tags=[]
 # *Figure 6.1: GCS-OCP flight time against the cruise altitude for each origin; the paper's values in grey.*
+#
+# ### The findings, decided
+#
+# Each finding is a test on the results, decided per origin: **(1)** holds for an origin when BL1 is
+# below GCS-OCP on all its rows; **(2)** when GCS-OCP is not longer than D-OCP (by more than 0.1 %) on
+# every row where both are ok; **(3)** when GCS-OCP is ok on every row and D-OCP fails on at least one;
+# **(4)** when the GCS-OCP flight time is non-decreasing in the cruise altitude.
+
+# %% tags=[]
+verdicts = tables.findings_table(results)
+verdicts.style.set_uuid("findings").hide(axis="index")
+
+# %% tags=["remove-cell"]
+for k, col in enumerate(verdicts.columns[2:], 1):
+    held = verdicts[verdicts[col] == True]["origin"].tolist()  # noqa: E712
+    glue(f"finding{k}", f"{len(held)} of {len(verdicts)} origins"
+         + (f" ({', '.join(held)})" if 0 < len(held) < len(verdicts) else ""), display=False)
+
+# %% [markdown] tags=[]
+# *Table 6.2: the paper's four findings, decided per origin on our results.*
+#
+# Finding 1 holds for {glue:text}`finding1`, finding 2 for {glue:text}`finding2`, finding 3 for
+# {glue:text}`finding3` and finding 4 for {glue:text}`finding4`. Where finding 3 fails, D-OCP converged
+# and verified on every row of the origin: our D-OCP shares the transcription, the refined ends and
+# the exact smooth circle constraints of GCS-OCP, and its rows fail only where the circles are dense.
+#
+# ## Like for like
+#
+# The paper runs D-OCP over its $N_{cr}$ set "till convergence" and GCS-OCP over every candidate and
+# every $N_{cr}$. Here both stop at their first verified solve: D-OCP from the smallest $N_{cr}$ up,
+# GCS-OCP (bound-driven Algorithm 1, chapter 4) candidate by candidate in the order of their bounds, each
+# from $N_{cr} = 40$ up, until its flight is certified within 1 % of the lower bound. GCS-OCP's exhaustive
+# protocol (all 25 solves) is run once more for comparison; D-OCP's exhaustive protocol is not run (its
+# dense rows cost minutes per solve).
+
+# %% tags=[]
+proto = tables.protocol_table(results)
+cols = ["origin", "altitude_m", "obs", "GCS-OCP (bound-driven)", "solves",
+        "GCS-OCP (exhaustive)", "exhaustive solves", "bound-driven vs exhaustive %",
+        "D-OCP (first verified)", "D-OCP solves", "D-OCP vs GCS-OCP, first verified %",
+        "D-OCP vs GCS-OCP exhaustive %"]
+proto[cols].style.set_uuid("protocol").format(precision=2, na_rep="").hide(axis="index")
+
+# %% tags=["nbval-ignore-output"]
+proto[["origin", "altitude_m", "run s", "exhaustive run s"]].round(1)
+
+# %% tags=["remove-cell"]
+bd_ex = proto["bound-driven vs exhaustive %"].dropna()
+glue("bd_max", f"{bd_ex.max():.3f}", display=False)
+glue("bd_solves", int(proto["solves"].sum()), display=False)
+glue("ex_solves", int(proto["exhaustive solves"].sum()), display=False)
+fv = proto["D-OCP vs GCS-OCP, first verified %"].dropna()
+glue("fv_n", len(fv), display=False)
+glue("fv_lo", f"{fv.min():.1f}", display=False)
+glue("fv_hi", f"{fv.max():.1f}", display=False)
+
+# %% [markdown] tags=[]
+# *Table 6.3: the two protocols. Flight times in s; the differences are of the first method against
+# the second.*
+#
+# The bound-driven search is at most {glue:text}`bd_max` % slower than the exhaustive one on any row,
+# with {glue:text}`bd_solves` solves against {glue:text}`ex_solves`. Under the same "first verified"
+# protocol, D-OCP against GCS-OCP ranges from {glue:text}`fv_lo` to {glue:text}`fv_hi` % over the
+# {glue:text}`fv_n` rows where both are ok.
 
 # %% [markdown] tags=[]
 # ## Where we differ from the paper, and why
@@ -234,11 +296,12 @@ print("flight time increasing with altitude:", mono)
 #   distance can take a few per cent more or less time.
 # * **Transcription** (chapter 4). The paper integrates with forward Euler over 20-100 cruise intervals
 #   of 16-24 km; re-simulating such a solution with the same controls misses the destination by
-#   kilometres (chapter 4), so the paper's flight times carry a discretisation error of either sign. Ours
-#   use Hermite-Simpson, and every reported trajectory is re-simulated and verified.
+#   kilometres, so the paper's flight times carry a discretisation error of either sign. Ours use
+#   Hermite-Simpson, and every reported trajectory is re-simulated and verified. The ablation below runs
+#   the paper's transcription on every row.
 # * **Node allocation** (chapter 4). The paper splits $N_{cr}$ equally between the polygons of a candidate,
-#   with one time step; on the book's flight that costs 50 % of flight time against our allocation by
-#   guessed time with a free duration per segment.
+#   with one time step for the whole cruise; a shared step forces equal time in every region, which
+#   costs time wherever the regions differ in length (chapter 4's node-allocation table).
 # * **D-OCP.** Ours shares the transcription, the end refinement and the verification of GCS-OCP, and
 #   keeps the whole continuous cruise curve (every interval's cubic, by its control points), not only
 #   its nodes, outside every circle.
@@ -255,34 +318,92 @@ few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP",
      "paper D-OCP", "GCS-OCP vs paper %", "ours vs lower bound %"]]
 
 # %% tags=["remove-cell"]
+pf = paper[paper["n_obstacles"] <= 1]
+pd_gcs = 100 * (pf["docp_flight_s"] - pf["gcsocp_flight_s"]).abs() / pf["gcsocp_flight_s"]
+glue("paper_few_agree", f"{pd_gcs.max():.0f}", display=False)
+glue("paper_docp_max", f"{paper['diff_docp_pct'].max():.0f}", display=False)
 glue("few_lo", f"{-few['GCS-OCP vs paper %'].max():.0f}", display=False)
 glue("few_hi", f"{-few['GCS-OCP vs paper %'].min():.0f}", display=False)
 glue("few_gap_lo", f"{few['ours vs lower bound %'].min():.1f}", display=False)
 glue("few_gap_hi", f"{few['ours vs lower bound %'].max():.1f}", display=False)
 
 # %% [markdown] tags=[]
-# *Table 6.2: the rows with at most one obstacle in the paper's data (flight times in s).*
+# *Table 6.4: the rows with at most one obstacle in the paper's data (flight times in s).*
 #
-# On these rows the paper's GCS-OCP and D-OCP agree with each other to within 2 %, yet lie
+# On these rows the paper's GCS-OCP and D-OCP agree with each other to within
+# {glue:text}`paper_few_agree` %, yet lie
 # {glue:text}`few_lo`-{glue:text}`few_hi` % above ours, while ours are within {glue:text}`few_gap_lo`-{glue:text}`few_gap_hi` % of the
 # lower bound that no feasible trajectory can beat (last column). The difference therefore comes from the
 # transcription and the solutions, not from obstacles or the planner. With obstacles, the paper's D-OCP is
-# up to 22 % slower than its GCS-OCP; ours, where it converges, is within {glue:text}`docp_max_longer` %
+# up to {glue:text}`paper_docp_max` % slower than its GCS-OCP; ours, where it converges, is within
+# {glue:text}`docp_max_longer` %
 # (finding 2). A D-OCP started on the straight line through the circles can end in a poorer local
 # optimum, which our exact, smooth segment-circle constraint and the shared refinement seem to avoid on
 # these corridors; D-OCP's weakness shows as DNC instead (finding 3).
 
 # %% [markdown] tags=[]
+# ### The paper's transcription, as an ablation
+#
+# `uamlit table3` also runs GCS-OCP with the paper's transcription (`--transcription paper`: forward
+# Euler, one shared cruise step, the cruise nodes split equally among the regions, no refined ends) and
+# the paper's selection (the fastest converged solve of every candidate and $N_{cr}$; verification only
+# reports on it). The miss is the largest distance between the re-simulated flight and the solved one.
+
+# %% tags=[]
+abl = tables.ablation_table(results, paper)
+cols = ["origin", "altitude_m", "ours", "paper's transcription", "the paper", "miss km",
+        "paper's transcription vs ours %", "the paper vs ours %",
+        "the paper vs paper's transcription %"]
+abl[cols].style.set_uuid("ablation").format(precision=1, na_rep="").hide(axis="index")
+
+# %% tags=["nbval-ignore-output"]
+abl[["origin", "altitude_m", "paper's transcription IPOPT s", "ours IPOPT s"]].round(2)
+
+# %% tags=["remove-cell"]
+a_ok = abl.dropna(subset=["paper's transcription vs ours %"])
+moved = a_ok["paper's transcription vs ours %"]
+glue("abl_n", len(a_ok), display=False)
+glue("abl_lo", f"{moved.min():.1f}", display=False)
+glue("abl_hi", f"{moved.max():.1f}", display=False)
+glue("abl_miss_lo", f"{a_ok['miss km'].min():.1f}", display=False)
+glue("abl_miss_hi", f"{a_ok['miss km'].max():.1f}", display=False)
+glue("paper_vs_ours_lo", f"{abl['the paper vs ours %'].min():.1f}", display=False)
+glue("paper_vs_ours_hi", f"{abl['the paper vs ours %'].max():.1f}", display=False)
+closer = a_ok["the paper vs paper's transcription %"].abs() < a_ok["the paper vs ours %"].abs()
+glue("abl_closer", f"{int(closer.sum())} of {len(a_ok)}", display=False)
+
+# %% [markdown] tags=[]
+# *Table 6.5: GCS-OCP with the paper's transcription against ours and against the paper's Table III
+# (flight times in s; the miss of the re-simulated flight in km).*
+#
+# With the paper's transcription the flight times move by {glue:text}`abl_lo` to {glue:text}`abl_hi` %
+# from ours on the {glue:text}`abl_n` rows where it converged, and its re-simulated flights miss their
+# own solutions by {glue:text}`abl_miss_lo` to {glue:text}`abl_miss_hi` km: those times describe no flight
+# that the model can fly. The paper's numbers lie {glue:text}`paper_vs_ours_lo` to
+# {glue:text}`paper_vs_ours_hi` % from ours, and closer to the paper's transcription than to ours on
+# {glue:text}`abl_closer` rows: that share of the difference is discretisation, the rest is data,
+# origins and solutions.
+#
 # ## The lower bound and the gap
 
 # %% tags=[]
-lb = g[["origin", "altitude_m", "status", "flight_time_s", "lower_bound_s", "gap_pct",
-        "energy_MJ"]]
-lb.style.set_uuid("bound").format(precision=1).hide(axis="index")
+cert = tables.certificate_table(results)
+(cert.style.set_uuid("bound").format(precision=2, na_rep="")
+ .format("{:g}", subset=["altitude_m"]).hide(axis="index"))
+
+# %% tags=["remove-cell"]
+cg = cert[cert["method"] == "gcs-ocp"].dropna(subset=["gap_pct"])
+glue("gap_lo", f"{cg['gap_pct'].min():.2f}", display=False)
+glue("gap_hi", f"{cg['gap_pct'].max():.2f}", display=False)
+glue("gap_met", f"{int(cg['gap <= tol'].sum())} of {len(g)}", display=False)
 
 # %% [markdown] tags=[]
-# *Table 6.3: GCS-OCP flight time against the lower bound of chapter 4 (no feasible trajectory can be
+# *Table 6.6: every GCS-OCP and D-OCP row with its status and reason, its solves, why the search
+# stopped, and the flight time against the lower bound of chapter 4 (no feasible trajectory can be
 # faster).*
+#
+# The GCS-OCP flights are within {glue:text}`gap_lo`-{glue:text}`gap_hi` % of the lower bound: the 1 %
+# certificate is met on {glue:text}`gap_met` rows.
 #
 # ## Verified as flown
 #
@@ -315,7 +436,7 @@ worst = max(flown["ascent / bound"].max(), flown["descent / bound"].max())
 glue("max_vert_excess", f"{100 * (worst - 1):.2f}", display=False)
 
 # %% [markdown] tags=[]
-# *Table 6.4: the verification of every converged row as flown: clearances (m) of the planned curve and of
+# *Table 6.7: the verification of every converged row as flown: clearances (m) of the planned curve and of
 # the re-simulated flight from the exact buffered footprints, the integration drift and the frame error
 # (m), the worst bound as a fraction of its tolerance, and the vertical phases against their bounds.*
 #

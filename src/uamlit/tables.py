@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import numpy as np
 import pandas as pd
 
 from uamlit.buildings import BuildingData
@@ -111,3 +112,107 @@ def flight_side_by_side(summaries: dict[str, dict], label: str = "your flight") 
         "D-OCP run s": summaries.get("d-ocp", {}).get("runtime_s"),
     }
     return pd.DataFrame([row])
+
+
+def _method_rows(results: pd.DataFrame, method: str) -> pd.DataFrame:
+    r = results[results["method"] == method].copy()
+    r["origin"] = r["origin"].astype(str)
+    return r.set_index(["origin", "altitude_m"])
+
+
+def certificate_table(results: pd.DataFrame, methods: Sequence[str] = ("gcs-ocp", "d-ocp"),
+                      tolerance_pct: float = 1.0) -> pd.DataFrame:
+    """Per row and method: the status with its reason, the solves, why the search stopped, the flight
+    time against the lower bound and the gap, and whether the gap meets ``tolerance_pct``."""
+    cols = ["origin", "altitude_m", "method", "status_reason", "n_solves", "stop_reason", "flight_time_s",
+            "lower_bound_s", "gap_pct"]
+    r = results[results["method"].isin(methods)].copy()
+    for c in cols:
+        if c not in r.columns:
+            r[c] = None
+    r = r[cols].sort_values(["origin", "altitude_m", "method"]).reset_index(drop=True)
+    r["gap <= tol"] = [None if pd.isna(g) else bool(g <= tolerance_pct) for g in r["gap_pct"]]
+    return r
+
+
+def protocol_table(results: pd.DataFrame) -> pd.DataFrame:
+    """Like-for-like: per row, GCS-OCP bound-driven (each candidate from the smallest N_cr of the search
+    up to its first verified solve, stopped by the certificate) and D-OCP (its first verified N_cr), both
+    "first verified"; and GCS-OCP exhaustive (the fastest verified of every candidate x N_cr)."""
+    bd, ex, d = (_method_rows(results, m) for m in ("gcs-ocp", "gcs-ocp-exhaustive", "d-ocp"))
+    rows = []
+    for key in bd.index:
+        b = bd.loc[key]
+        e = ex.loc[key] if key in ex.index else None
+        dd = d.loc[key] if key in d.index else None
+        ok = lambda x: x is not None and x["status"] == "ok"  # noqa: E731
+        ft = lambda x: float(x["flight_time_s"]) if ok(x) else None  # noqa: E731
+        rows.append({
+            "origin": key[0], "altitude_m": key[1], "obs": b["n_obstacles"],
+            "GCS-OCP (bound-driven)": ft(b), "solves": b["n_solves"], "run s": b["runtime_s"],
+            "GCS-OCP (exhaustive)": ft(e), "exhaustive solves": None if e is None else e["n_solves"],
+            "exhaustive run s": None if e is None else e["runtime_s"],
+            "bound-driven vs exhaustive %": _pct3(ft(b), ft(e)),
+            "D-OCP (first verified)": ft(dd) if ok(dd) else (None if dd is None else dd["status_reason"]),
+            "D-OCP solves": None if dd is None else dd["n_solves"],
+            "D-OCP vs GCS-OCP, first verified %": _pct(ft(dd), ft(b)) if ok(dd) and ok(b) else None,
+            "D-OCP vs GCS-OCP exhaustive %": _pct(ft(dd), ft(e)) if ok(dd) and ok(e) else None,
+        })
+    return pd.DataFrame(rows)
+
+
+def _pct3(a, b):
+    if a is None or b is None:
+        return None
+    return round(100.0 * (float(a) - float(b)) / float(b), 3)
+
+
+def ablation_table(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The paper's transcription (forward Euler, one shared step, equal node split; the paper's
+    selection, verification only reported) against ours and the paper's numbers, per row: flight times,
+    the re-simulation's miss (km), IPOPT time, and how far each is from ours."""
+    paper = load_paper_table3() if paper is None else paper
+    ours, abl = _method_rows(results, "gcs-ocp"), _method_rows(results, "gcs-ocp-paper")
+    rows = []
+    for _, p in paper.iterrows():
+        key = (str(int(p["origin"])), float(p["altitude_m"]))
+        o = ours.loc[key] if key in ours.index else None
+        a = abl.loc[key] if key in abl.index else None
+        t_o = float(o["flight_time_s"]) if o is not None and o["status"] == "ok" else None
+        t_a = float(a["flight_time_s"]) if a is not None and pd.notna(a["flight_time_s"]) else None
+        rows.append({
+            "origin": key[0], "altitude_m": key[1],
+            "ours": t_o, "paper's transcription": t_a, "the paper": float(p["gcsocp_flight_s"]),
+            "miss km": None if a is None or pd.isna(a.get("integration_drift_m")) else
+            round(float(a["integration_drift_m"]) / 1000.0, 2),
+            "paper's transcription IPOPT s": None if a is None else a["ipopt_time_s"],
+            "ours IPOPT s": None if o is None else o["ipopt_time_s"],
+            "paper's transcription vs ours %": _pct(t_a, t_o),
+            "the paper vs ours %": _pct(float(p["gcsocp_flight_s"]), t_o),
+            "the paper vs paper's transcription %": _pct(float(p["gcsocp_flight_s"]), t_a),
+        })
+    return pd.DataFrame(rows)
+
+
+def findings_table(results: pd.DataFrame) -> pd.DataFrame:
+    """The paper's four findings, each with the test that decides it, per origin, on our results:
+    (1) BL1 is below GCS-OCP on every row of the origin; (2) GCS-OCP is not longer than D-OCP (by more
+    than 0.1 %) on every row where both are ok; (3) GCS-OCP is ok on every row of the origin, and D-OCP
+    is not ok on at least one (D-OCP fails with many obstacles while GCS-OCP does not); (4) the GCS-OCP
+    flight time is non-decreasing in the cruise altitude."""
+    bl1, g, d = (_method_rows(results, m) for m in ("bl1", "gcs-ocp", "d-ocp"))
+    rows = []
+    for origin in sorted(g.index.get_level_values(0).unique()):
+        gg, bb, dd = g.loc[origin], bl1.loc[origin], d.loc[origin]
+        ok_g = gg[gg["status"] == "ok"]
+        both = ok_g.index.intersection(dd[dd["status"] == "ok"].index)
+        times = ok_g.sort_index()["flight_time_s"].to_numpy(float)
+        rows.append({
+            "origin": origin, "rows": len(gg),
+            "(1) BL1 < GCS-OCP": bool((bb.loc[ok_g.index, "flight_time_s"] < ok_g["flight_time_s"]).all()),
+            "(2) GCS-OCP <= D-OCP": (bool((ok_g.loc[both, "flight_time_s"]
+                                           <= 1.001 * dd.loc[both, "flight_time_s"]).all()) if len(both) else None),
+            "(3) GCS-OCP ok, D-OCP not": bool(len(ok_g) == len(gg) and (dd["status"] != "ok").any()),
+            "(4) time non-decreasing in altitude": bool(len(times) == len(gg) and (np.diff(times) >= 0).all()),
+        })
+    return pd.DataFrame(rows)
