@@ -19,6 +19,12 @@ Prints
 
 Timings on a shared machine are noisy; the medians are what to quote.
 
+With ``--dense ORIGIN:ALT`` (e.g. ``--dense 3:152``) it instead solves D-OCP on that Table III row's real
+corridor (its buffered buildings as circles) with every (piece, circle) pair
+(``circle_active_set=False``) and with the active set (the default), at N_cr = 20 and 40 (``--dense-n``),
+with the pipeline's budget (200 iterations, 120 s wall-time safety net), printing status, iterations,
+IPOPT time, flight time, active-set solves and pairs kept of all pairs.
+
 With ``--real ROWS`` (e.g. ``--real 0,7,15``; the embedded buildings or ``UAMLIT_BUILDINGS``) it instead runs the pipeline's
 IRIS and GCS stages on those rows of Table III (:func:`uamlit.scenarios.table3_scenarios`, 0-based) and
 then every candidate x N_cr with the default options and with ``--variant`` (keyword arguments of
@@ -149,12 +155,44 @@ def real_rows(rows: list[int], n_set: tuple[int, ...], variants: dict[str, OcpOp
                   f"{best.n_rejected}/{best.n_converged} rejected, {time.perf_counter() - t0:.0f} s", flush=True)
 
 
+def dense_d_ocp(origin: str, altitude_m: float, n_set: tuple[int, ...] = (20, 40)) -> None:
+    """D-OCP on a dense real corridor: every (piece, circle) pair against the active set (see the module
+    docstring). Prints the figures; asserts nothing."""
+    from uamlit.buildings import load_buildings
+    from uamlit.pipeline import ocp_problem, prepare
+    from uamlit.scenarios import table3_scenarios
+
+    sc = [s for s in table3_scenarios() if str(s.origin_id) == origin and s.altitude_m == altitude_m][0]
+    prep = prepare(sc, load_buildings())
+    prob = ocp_problem(prep)
+    circles = circles_from_polygons(list(prep.obstacles.gdf.geometry.values))
+    print(f"== D-OCP, origin {origin} at {altitude_m:g} m: {len(circles)} circles, "
+          f"{prob.distance_m / 1000:.1f} km ==", flush=True)
+    budget = dict(ipopt_options=(("max_wall_time", 120.0),), max_iterations=200)
+    for n in n_set:
+        for name, opt in (("all circles", OcpOptions(**budget, circle_active_set=False)),
+                          ("active set", OcpOptions(**budget))):
+            t0 = time.perf_counter()
+            r = solve_d_ocp(prob, circles, n, opt)
+            rec = r.records[0]
+            print(f"N={n:3d} {name:11s} {r.status:7s} {rec.status[:26]:26s} it={rec.iterations:4d} "
+                  f"ipopt={rec.ipopt_time_s:7.2f}s tF={r.flight_time_s:8.2f}s solves={rec.circle_rounds} "
+                  f"pairs={rec.circle_pairs}/{rec.circle_pairs_all} nx={rec.n_variables} ng={rec.n_constraints} "
+                  f"wall={time.perf_counter() - t0:6.1f}s", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N_cr in (20, 60) only")
     ap.add_argument("--real", default="", help="comma-separated Table III rows (0-based): real-data mode")
     ap.add_argument("--variant", default="", help='OcpOptions keyword arguments compared in real-data mode')
+    ap.add_argument("--dense", default="", help="ORIGIN:ALT of a Table III row: D-OCP all circles vs active set")
+    ap.add_argument("--dense-n", default="20,40", help="N_cr values of --dense")
     args = ap.parse_args(argv)
+    if args.dense:
+        origin, alt = args.dense.split(":")
+        dense_d_ocp(origin, float(alt), tuple(int(x) for x in args.dense_n.split(",")))
+        return 0
     n_set = (20, 60) if args.quick else (20, 40, 60, 80, 100)
     if args.real:
         variants = {"default": OcpOptions()}

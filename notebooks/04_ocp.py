@@ -194,18 +194,13 @@ glue("ex_n", len(full.ocp.records), display=False)
 # altitudes and winds.
 
 # %% tags=[]
-from uamlit.bounds import lower_bound_terms as bound_terms, max_horizontal_accel_ms2
-from uamlit.bounds import rest_to_rest_time_s
 from uamlit.pipeline import lower_bound_terms
 
 terms = lower_bound_terms(prepared)
-point_mass = rest_to_rest_time_s(scenario.distance_m, p.limits.max_horizontal_speed_ms
-                                 + p.wind.speed_ms, max_horizontal_accel_ms2(p.vehicle, p.limits))
 cruise = result.flight_time_s - terms.ascent_s - terms.descent_s
 pd.DataFrame([{"term": "ascent", "bound_s": terms.ascent_s},
               {"term": "cruise: displacement in the wind", "bound_s": terms.cruise_wind_s},
               {"term": "cruise: least-time path among the obstacles", "bound_s": terms.cruise_path_s},
-              {"term": "cruise: point-mass bound (before)", "bound_s": point_mass},
               {"term": "descent", "bound_s": terms.descent_s},
               {"term": "total", "bound_s": terms.total_s},
               {"term": "solved flight", "bound_s": result.flight_time_s},

@@ -102,3 +102,19 @@ def test_half_width_and_departure_reach_the_chapters_that_use_them(tmp_path) -> 
     assert with_departure == {"04_ocp", "05_baselines"}
     assert all(g.get("altitude_m") == 150.0 for g in got.values() if "altitude_m" in g)
     assert "altitude_m" in got["06_results"]   # chapter 6 knows the flight, to show it beside Table III
+
+
+def test_run_time_outputs_do_not_count_as_a_change(tmp_path) -> None:
+    """Outputs of cells tagged nbval-ignore-output (run times, maps) are machine-dependent: a chapter
+    whose only changes are there is not rewritten; a change anywhere else is one."""
+    from uamlit.book import _normalised
+
+    a = _notebook(tmp_path / "a.ipynb", ("print(1)", ["nbval-ignore-output"]), ("print(2)", []))
+    nb = nbformat.read(a, as_version=4)
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="run 1.23 s\n")]
+    b = tmp_path / "b.ipynb"
+    nbformat.write(nb, b)
+    assert _normalised(a) == _normalised(b)
+    nb.cells[1].outputs = [nbformat.v4.new_output("stream", name="stdout", text="2\n")]
+    nbformat.write(nb, b)
+    assert _normalised(a) != _normalised(b)

@@ -347,3 +347,95 @@ def test_dnc_is_decided_by_iterations_not_wall_time() -> None:
     # the wall-time safety net, when it stops a solve, is its own status
     t = run_d_ocp(prob, circles, n_cruise_set=(20,), options=OcpOptions(ipopt_options=(("max_wall_time", 1e-3),)))
     assert t.status == "timeout" and t.trajectory is None
+
+
+# --------------------------------------------------------------------------------------------------
+# D-OCP: each cruise piece constrained against the circles near it (the active-set loop)
+# --------------------------------------------------------------------------------------------------
+def _hull_clearance_m(traj: Trajectory, circles: np.ndarray, wind: Wind) -> np.ndarray:
+    """Per circle, the least distance from its centre to the convex hull of any cruise interval's four
+    Bernstein control points, minus its radius (what D-OCP's separating half-planes guarantee)."""
+    s = traj.cruise_slice()
+    idx = np.arange(s.start, s.stop)[::2]
+    xy = np.column_stack([traj.east_m, traj.north_m])
+    inner = _bernstein_points(traj, wind).reshape(2, -1, 2)
+    hulls = [shapely.MultiPoint([xy[a], b1, b2, xy[b]]).convex_hull
+             for a, b, b1, b2 in zip(idx[:-1], idx[1:], inner[0], inner[1])]
+    return np.array([min(shapely.distance(h, shapely.Point(c[0], c[1])) for h in hulls) - c[2] for c in circles])
+
+
+# the three obstacles of test_d_ocp_avoids_circles and three far from the route
+_ACTIVE_PROBLEM = OcpProblem((_E, _N), (_E + 5000, _N + 1000), 10.0, 5.0, 150.0)
+_ACTIVE_CIRCLES = np.vstack([
+    circles_from_polygons([shapely.Point(_E + 1500, _N + 300).buffer(150),
+                           shapely.box(_E + 2800, _N + 400, _E + 3200, _N + 900),
+                           shapely.Point(_E + 3800, _N + 900).buffer(100)]),
+    [[_E + 1000, _N + 1500, 120.0], [_E + 2500, _N - 1200, 200.0], [_E + 4500, _N - 600, 90.0]]])
+
+
+def test_d_ocp_reduced_circles_match_all_circles() -> None:
+    prob, circles = _ACTIVE_PROBLEM, _ACTIVE_CIRCLES
+    margin = OcpOptions().obstacle_margin_m
+    full = solve_d_ocp(prob, circles, 20, OcpOptions(circle_active_set=False))
+    red = solve_d_ocp(prob, circles, 20)
+    rf, rr = full.records[0], red.records[0]
+    assert full.status == red.status == "ok"
+    assert rf.circle_rounds == 1 and rf.circle_pairs == rf.circle_pairs_all == 80 * len(circles)
+    assert rr.circle_rounds == 1 and rr.circle_pairs_all == rf.circle_pairs_all
+    assert rr.circle_pairs < rf.circle_pairs_all / 10 and rr.n_constraints < rf.n_constraints
+    # the reduced optimum is feasible for the full problem: every piece's hull clears every grown circle
+    assert np.all(_hull_clearance_m(red.trajectory, circles, prob.wind) >= margin - 0.1)
+    # IPOPT's tol = 1e-4 leaves ~1e-3 of t_F between two runs from the same guess (measured 7e-4 here:
+    # the far circles' inactive rows change IPOPT's path, not the optimum)
+    assert red.flight_time_s == pytest.approx(full.flight_time_s, rel=2e-3)
+    # ... and it is a local optimum of the full problem: the full NLP (every pair; each new pair's
+    # direction towards the closest point of its piece), started at it with a negligible barrier, stays
+    # there. (IPOPT's adaptive barrier would restart from mu ~ 0.1 and may follow the central path to a
+    # neighbouring optimum: the minimum time is nearly flat in the free durations.)
+    from dataclasses import replace
+
+    from uamlit import ocp
+
+    tight = OcpOptions(energy_weight=0.0, ipopt_options=(("tol", 1e-8),))
+    red_t = solve_d_ocp(prob, circles, 20, tight)
+    spec = ocp._cruise_spec(prob, np.array([prob.origin_xy, prob.destination_xy]), 20, tight, None, circles)
+    rec, _, values = ocp._solve(prob, replace(spec, circle_pairs=ocp._pairs_of(
+        ocp._initial_circle_mask(spec, circles, tight))), tight, "reduced")
+    assert rec.flight_time_s == pytest.approx(red_t.flight_time_s, rel=1e-12)   # the same solve
+    pairs = ocp._pairs_of(np.ones((80, len(circles)), bool))
+    pieces = ocp._solution_pieces(values, 2, True)
+    warm = {**values, "cr_beta": ocp._hull_proximity(pieces[pairs[:, 0]], circles[pairs[:, 1], :2])[1]}
+    still = OcpOptions(energy_weight=0.0, mu_strategy="monotone", ipopt_options=(
+        ("tol", 1e-8), ("mu_init", 1e-9), ("bound_push", 1e-12), ("bound_frac", 1e-12),
+        ("slack_bound_push", 1e-12), ("slack_bound_frac", 1e-12)))
+    rec_full, _, _ = ocp._solve(prob, replace(spec, circle_pairs=pairs), still, "full", warm)
+    assert rec_full.converged and rec_full.n_constraints == rf.n_constraints
+    assert rec_full.iterations < 30
+    assert rec_full.flight_time_s == pytest.approx(red_t.flight_time_s, rel=1e-6)
+
+
+def test_d_ocp_active_set_adds_a_circle_the_guess_missed() -> None:
+    # a large circle just south of the straight line pushes the route north, into a small circle that
+    # is beyond the first solve's reach of the straight guess (188 m > 100 m)
+    prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
+    circles = np.array([[_E + 1500, _N - 60, 300.0], [_E + 1000, _N + 200, 60.0]])
+    margin = OcpOptions().obstacle_margin_m
+    r = solve_d_ocp(prob, circles, 20, OcpOptions(circle_reach_m=100.0))
+    assert r.ok
+    rec = r.records[0]
+    assert rec.circle_rounds >= 2 and rec.circle_pairs < rec.circle_pairs_all
+    clearance = _hull_clearance_m(r.trajectory, circles, prob.wind)
+    assert np.all(clearance >= margin - 0.1)
+    assert clearance[1] < margin + 5.0            # the added circle is active
+    # the flown (re-simulated) flight clears the circles too
+    circle_polys = [shapely.Point(c[0], c[1]).buffer(c[2] * (1 - 1e-4), 256) for c in circles]
+    assert not verify(r.trajectory, circle_polys, prob.vehicle, prob.limits, prob.wind).enters_obstacle
+
+
+def test_d_ocp_active_set_shares_the_wall_time_budget() -> None:
+    from uamlit.ocp import _spend_wall_time
+
+    o = OcpOptions(ipopt_options=(("max_wall_time", 120.0), ("tol", 1e-6)))
+    assert dict(_spend_wall_time(o, 20.0).ipopt_options) == {"max_wall_time": 100.0, "tol": 1e-6}
+    assert dict(_spend_wall_time(o, 500.0).ipopt_options)["max_wall_time"] == pytest.approx(1e-3)
+    assert _spend_wall_time(OcpOptions(), 20.0) == OcpOptions()

@@ -163,13 +163,16 @@ def _copy_chapter(name: str, folder: Path) -> Path:
 
 
 def _normalised(notebook: Path) -> str:
-    """A notebook without what changes from run to run of the same content (papermill's and Jupyter's
-    timings, paths and the ids papermill may add)."""
+    """A notebook without what changes from run to run of the same content: papermill's and Jupyter's
+    timings, paths and the ids papermill may add, and the outputs of the cells tagged
+    ``nbval-ignore-output`` (run times and interactive maps: the cells the notebook tests also skip)."""
     nb = json.loads(notebook.read_text())
     nb.get("metadata", {}).pop("papermill", None)
     for cell in nb.get("cells", []):
         for key in ("papermill", "execution"):
             cell.get("metadata", {}).pop(key, None)
+        if "nbval-ignore-output" in cell.get("metadata", {}).get("tags", []):
+            cell["outputs"] = []
     return json.dumps(nb, sort_keys=True)
 
 

@@ -73,7 +73,10 @@ its points. D-OCP: obstacles are circles (:func:`circles_from_polygons`); for ea
 interval's cubic, by its four control points) and circle ``(c, r)`` a separating direction
 ``n = (cos(beta), sin(beta))`` is a decision variable and ``n.(p - c) >= r + margin`` for every control
 point ``p``: the hull, hence the curve, lies in that half-plane (Eq. 27, conservative by the hull). It
-is smooth, unlike the clipped projection. ``obstacle_margin_m`` (2 m) keeps the flown flight, which
+is smooth, unlike the clipped projection. Only the (piece, circle) pairs near the route get such a
+direction (``OcpOptions.circle_active_set``): a relaxation, re-solved with the pairs its solution comes
+close to until it clears every circle, when it is a local optimum of the all-pairs problem
+(:func:`solve_d_ocp`). ``obstacle_margin_m`` (2 m) keeps the flown flight, which
 differs from the solved curve by the re-simulation's drift, outside the exact 25 m buffer. Distances
 are planar (EPSG:32118) instead of great-circle.
 
@@ -204,6 +207,21 @@ class OcpOptions:
     #: circles grown by it, so that the flown flight -- which differs from the solved curve by the
     #: re-simulation's drift and IPOPT's constraint tolerance -- stays outside the exact 25 m buffer.
     obstacle_margin_m: float = 2.0
+    #: D-OCP: constrain each cruise piece only against the circles near it and grow that set until the
+    #: solution clears every circle (the active-set loop of :func:`solve_d_ocp`); ``False`` gives every
+    #: (piece, circle) pair its separating direction in one solve.
+    circle_active_set: bool = True
+    #: D-OCP active set, first solve: a (piece, circle) pair is kept when the circle, grown by its
+    #: ``obstacle_margin_m``, comes within this distance of the piece's initial guess, m.
+    circle_reach_m: float = 400.0
+    #: D-OCP active set, later solves: a pair not kept is added (with the same circle's pairs of the two
+    #: neighbouring pieces) when the solved piece's control-point hull comes within this distance of the
+    #: grown circle, m (0: only pairs that the solution violates; ``inf``: every pair after the first
+    #: solve, i.e. the full problem re-solved from the reduced optimum). The loop ends when none is added.
+    circle_guard_m: float = 50.0
+    #: D-OCP active set: at most this many solves on a reduced pair set; if the last one still comes
+    #: within ``circle_guard_m`` of a circle it was not constrained against, one more solve with every pair.
+    circle_max_rounds: int = 4
     #: Mesh-accuracy guard: over one cruise interval (node to node) ``V_l + airspeed_ratio_offset_ms``
     #: may change by at most this factor (``inf`` disables it). The turn rate ``T sin(phi) / (m V_l)``
     #: varies like ``1 / V_l``; Simpson's rule on ``1 / V`` over an interval where V grows by a factor
@@ -281,6 +299,13 @@ class SolveRecord:
     #: Whether the selection's ``accept`` test approved the converged solution: ``True`` / ``False``;
     #: ``None`` if the solve did not converge or no test was given.
     accepted: bool | None = None
+    #: D-OCP: solves of the circle active-set loop behind this record (its ``iterations``,
+    #: ``ipopt_time_s`` and ``build_time_s`` are their totals; the NLP size and the status are the
+    #: last solve's); 1 with ``OcpOptions.circle_active_set`` off; 0 for GCS-OCP.
+    circle_rounds: int = 0
+    #: D-OCP: (cruise piece, circle) pairs with a separating direction in the last solve, and all pairs.
+    circle_pairs: int = 0
+    circle_pairs_all: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as a JSON-safe dict: non-finite floats become ``None``."""
@@ -518,9 +543,13 @@ class _Nlp:
     with whole-vector operations, so the expression graph has a few hundred vector nodes instead of
     ~50 000 scalar ones, and building the solver (the symbolic Jacobian and Hessian of the Lagrangian)
     takes 0.1 s instead of 0.3-1 s (GCS-OCP) and 0.3 s instead of 4-5 s (D-OCP, 177 circles). IPOPT's
-    iterates are the same; each function evaluation is slightly slower (``benchmarks/bench_ocp.py``)."""
+    iterates are the same; each function evaluation is slightly slower (``benchmarks/bench_ocp.py``).
 
-    def __init__(self) -> None:
+    ``warm`` maps variable names to (unscaled) values that replace the guesses given to :meth:`var`
+    where the sizes agree: the D-OCP active-set loop re-solves from the previous solution."""
+
+    def __init__(self, warm: dict[str, NDArray[np.float64]] | None = None) -> None:
+        self.warm = warm or {}
         self.syms: list[ca.MX] = []
         self.lbx: list[NDArray] = []
         self.ubx: list[NDArray] = []
@@ -537,6 +566,8 @@ class _Nlp:
         n = shape[0] * shape[1]
         sym = ca.MX.sym(name, *shape)
         self.syms.append(ca.vec(sym))
+        if name in self.warm and np.size(self.warm[name]) == n:
+            guess = np.asarray(self.warm[name], float).reshape(shape, order="F")
         def f(a: ArrayLike) -> NDArray[np.float64]:
             arr = np.asarray(a, float)
             if arr.ndim == 1 and shape[1] == 1:
@@ -640,6 +671,9 @@ class _CruiseSpec:
     block_is_end: tuple[bool, ...] = ()
     #: Intervals added by the end blocks (``2 * end_refinement`` or 0).
     n_extra: int = 0
+    #: D-OCP: the (piece, circle) index pairs that get a separating direction, circle-major (k, 2);
+    #: None: every pair.
+    circle_pairs: NDArray[np.int64] | None = None
 
 
 def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, options: OcpOptions,
@@ -794,8 +828,11 @@ def _vertical_guess(h_from: float, h_to: float, n: int, problem: OcpProblem, opt
 # --------------------------------------------------------------------------------------------------
 # Build and solve one OCP
 # --------------------------------------------------------------------------------------------------
-def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: str
-           ) -> tuple[SolveRecord, Trajectory | None]:
+def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: str,
+           warm: dict[str, NDArray[np.float64]] | None = None
+           ) -> tuple[SolveRecord, Trajectory | None, dict[str, NDArray[np.float64]]]:
+    """Build and solve one NLP; the record, the trajectory (None unless converged) and the value of
+    every decision variable by name (unscaled; a warm start for :class:`_Nlp`)."""
     t_build = time.perf_counter()
     veh, lim, wind, tr = problem.vehicle, problem.limits, problem.wind, problem.transcription
     scheme = options.scheme
@@ -822,7 +859,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     t_ref = max(ga["duration"] + gd["duration"] + float(np.sum(spec.guess_dt)), 1.0)
     h_scale = max(abs(hc - h0), abs(hc - hf), 1.0)
 
-    nlp = _Nlp()
+    nlp = _Nlp(warm)
 
     def rate_limits(u: ca.MX, rate: float, dt_pt: ca.MX, scale: float) -> None:
         """``|du/dt| <= rate``: by differences of consecutive points; for Hermite-Simpson (optionally)
@@ -997,7 +1034,9 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     if spec.regions is not None:
         _region_constraints(nlp, E, N, curve, spec.regions, seg_nodes, m, options.obstacle_margin_m, L)
     if spec.circles is not None and len(spec.circles):
-        _circle_constraints(nlp, E, N, curve, spec.circles, xy0, m, options.obstacle_margin_m, L)
+        pairs = spec.circle_pairs if spec.circle_pairs is not None else \
+            _all_pairs(_guess_pieces(xy0, m, curve is not None).shape[0], len(spec.circles))
+        _circle_constraints(nlp, E, N, curve, spec.circles, pairs, xy0, m, options.obstacle_margin_m, L)
     t_f = A["dur"] + cruise_time + D["dur"]
 
     max_iter = tr.ipopt_max_iter if options.max_iterations is None else int(options.max_iterations)
@@ -1033,9 +1072,10 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     ft = float(sum(np.sum(nlp.value(x, k)) for k in ("as_dur", "cr_dur", "de_dur")))
     record = SolveRecord(label, nc - spec.n_extra, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
                          nlp.nx, nlp.ng, ft if converged else float("nan"), nc)
+    values = {k: nlp.value(x, k) for k in nlp.layout}
     if not converged:
-        return record, None
-    return record, _assemble(nlp, x, problem, spec.block_nodes, options)
+        return record, None, values
+    return record, _assemble(nlp, x, problem, spec.block_nodes, options), values
 
 
 def _unit_rows(A: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -1103,32 +1143,102 @@ def _inside(nlp: _Nlp, e: ca.MX, n: ca.MX, A: NDArray[np.float64], b: NDArray[np
 
 
 def _circle_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve, circles: NDArray[np.float64],
-                        xy0: NDArray[np.float64], m: int, margin_m: float, L: float) -> None:
-    """D-OCP (Eq. 27): every cruise piece clears every circle grown by ``margin_m``. A piece is the
+                        pairs: NDArray[np.int64], xy0: NDArray[np.float64], m: int, margin_m: float,
+                        L: float) -> None:
+    """D-OCP (Eq. 27): cruise piece ``q`` clears circle ``j`` grown by ``margin_m`` for every pair
+    ``(q, j)`` of ``pairs`` (all of them, or the active set of :func:`solve_d_ocp`). A piece is the
     Hermite cubic of one interval (its four Bernstein control points, with ``curve``) or the straight
-    segment between consecutive points. For each piece and circle ``(c, r)`` a separating direction
-    ``n = (cos beta, sin beta)`` is a decision variable and every control point ``p`` has
+    segment between consecutive points. Each pair has a separating direction
+    ``n = (cos beta, sin beta)``, a decision variable, and every control point ``p`` of the piece has
     ``n.(p - c) >= r``: the hull, hence the piece, lies in that half-plane, so the piece is at least ``r``
     from ``c``; conversely the direction from ``c`` to the closest point of a convex piece is such an ``n``
-    (exact for segments, conservative by the hull for cubics). Smooth, unlike the clipped projection."""
+    (exact for segments, conservative by the hull for cubics). Smooth, unlike the clipped projection.
+    The initial ``beta`` points from the centre to the closest point of the guessed piece."""
+    if len(pairs) == 0:
+        return
     circ = np.asarray(circles, float)
-    nci = circ.shape[0]
-    if curve is not None:
-        i0, _, i1 = _hs_indices(E.shape[0])
-        points = [(E[i0], N[i0]), (curve[0], curve[1]), (curve[2], curve[3]), (E[i1], N[i1])]
-        guess = xy0[::m]
-    else:
-        points = [(E[:-1], N[:-1]), (E[1:], N[1:])]
-        guess = xy0
-    npieces = points[0][0].shape[0]
-    beta = nlp.var("cr_beta", (npieces, nci), 1.0, _separating_angles(guess, circ))
-    cx = ca.repmat(ca.DM(circ[:, 0]).T, npieces, 1)
-    cy = ca.repmat(ca.DM(circ[:, 1]).T, npieces, 1)
-    r = ca.repmat(ca.DM(circ[:, 2] + margin_m).T, npieces, 1)
+    q, j = pairs[:, 0], pairs[:, 1]
+    points = _piece_points(E, N, curve)
+    _, beta0 = _hull_proximity(_guess_pieces(xy0, m, curve is not None)[q], circ[j, :2])
+    beta = nlp.var("cr_beta", len(q), 1.0, beta0)
     cb, sb = ca.cos(beta), ca.sin(beta)
+    cx, cy, r = (ca.DM(v) for v in (circ[j, 0], circ[j, 1], circ[j, 2] + margin_m))
+    rows = q.tolist()
     for ee, nn in points:
-        dist = cb * (ca.repmat(ee, 1, nci) - cx) + sb * (ca.repmat(nn, 1, nci) - cy) - r
-        nlp.constrain(dist, 0.0, np.inf, L)
+        nlp.constrain(cb * (ee[rows] - cx) + sb * (nn[rows] - cy) - r, 0.0, np.inf, L)
+
+
+def _piece_points(E: ca.MX, N: ca.MX, curve) -> list[tuple[ca.MX, ca.MX]]:
+    """(east, north) of the control points of every cruise piece, one pair of vectors per control point:
+    node, inner, inner, node of each interval (with ``curve``) or the two ends of each point-to-point
+    segment."""
+    if curve is None:
+        return [(E[:-1], N[:-1]), (E[1:], N[1:])]
+    i0, _, i1 = _hs_indices(E.shape[0])
+    return [(E[i0], N[i0]), (curve[0], curve[1]), (curve[2], curve[3]), (E[i1], N[i1])]
+
+
+def _guess_pieces(xy0: NDArray[np.float64], m: int, curved: bool) -> NDArray[np.float64]:
+    """The guess's cruise pieces as straight segments (pieces, 2, 2): node to node of every interval
+    (``curved``: one piece per interval) or point to point."""
+    p = xy0[::m] if curved else xy0
+    return np.stack([p[:-1], p[1:]], axis=1)
+
+
+def _solution_pieces(values: dict[str, NDArray[np.float64]], m: int, curved: bool) -> NDArray[np.float64]:
+    """The solved cruise pieces' control points (pieces, 4 or 2, 2), as in :func:`_piece_points`."""
+    e, n = values["cr_east"], values["cr_north"]
+    if not curved:
+        return _guess_pieces(np.column_stack([e, n]), 1, False)
+    return np.stack([np.column_stack([e[:-1:m], n[:-1:m]]), np.column_stack([values["cr_b1e"], values["cr_b1n"]]),
+                     np.column_stack([values["cr_b2e"], values["cr_b2n"]]), np.column_stack([e[m::m], n[m::m]])],
+                    axis=1)
+
+
+def _all_pairs(n_pieces: int, n_circles: int) -> NDArray[np.int64]:
+    """Every (piece, circle) index pair, circle-major (the column-major order of a pieces x circles
+    matrix)."""
+    return _pairs_of(np.ones((n_pieces, n_circles), bool))
+
+
+def _pairs_of(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """The (piece, circle) pairs of a pieces x circles mask, circle-major."""
+    return np.argwhere(mask.T)[:, ::-1].astype(np.int64).reshape(-1, 2)
+
+
+def _hull_proximity(points: NDArray[np.float64], centres: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Distance from each centre to the convex hull of its piece's control points (0 if inside), and
+    the angle of the direction from the centre to the closest point of the hull's boundary
+    (perpendicular to the closest edge if the centre is on it). ``points`` (..., K, 2) and ``centres``
+    (..., 2) broadcast against each other. For a point outside, the closest point of the hull lies on
+    an edge, and every edge is a segment between two of the control points, so the minimum over those
+    ``K (K - 1) / 2`` segments is exact; the centre is inside iff it is in one of the triangles of three
+    control points (Caratheodory)."""
+    pts = np.asarray(points, float)
+    c = np.asarray(centres, float)[..., None, :]
+    k = pts.shape[-2]
+    ia, ib = np.triu_indices(k, 1)
+    a, d = pts[..., ia, :], pts[..., ib, :] - pts[..., ia, :]            # (..., S, 2) segments
+    dd = np.maximum(np.sum(d * d, axis=-1), 1e-12)
+    s = np.clip(np.sum((c - a) * d, axis=-1) / dd, 0.0, 1.0)
+    v = a + s[..., None] * d - c                                         # centre to closest point
+    dist = np.hypot(v[..., 0], v[..., 1])
+    best = np.argmin(dist, axis=-1)[..., None]
+    dist = np.take_along_axis(dist, best, axis=-1)[..., 0]
+    v = np.take_along_axis(v, best[..., None], axis=-2)[..., 0, :]
+    d = np.take_along_axis(np.broadcast_to(d, v.shape[:-1] + d.shape[-2:]), best[..., None], axis=-2)[..., 0, :]
+    perp = np.stack([-d[..., 1], d[..., 0]], axis=-1)
+    v = np.where((dist < 1e-6)[..., None], perp, v)
+    inside = np.zeros(dist.shape, bool)
+    for i, j, l in ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)) if k == 4 else ((0, 1, 2),) if k == 3 else ():
+        p0, p1, p2 = pts[..., i, :] - c[..., 0, :], pts[..., j, :] - c[..., 0, :], pts[..., l, :] - c[..., 0, :]
+        s0 = p0[..., 0] * p1[..., 1] - p0[..., 1] * p1[..., 0]
+        s1 = p1[..., 0] * p2[..., 1] - p1[..., 1] * p2[..., 0]
+        s2 = p2[..., 0] * p0[..., 1] - p2[..., 1] * p0[..., 0]
+        same_side = ((s0 >= 0) & (s1 >= 0) & (s2 >= 0)) | ((s0 <= 0) & (s1 <= 0) & (s2 <= 0))
+        inside |= same_side & (s0 + s1 + s2 != 0)       # a collinear triple: its segments decide
+    return np.where(inside, 0.0, dist), np.arctan2(v[..., 1], v[..., 0])
 
 
 def _rows_not_in(A: NDArray[np.float64], b: NDArray[np.float64], A_prev: NDArray[np.float64],
@@ -1139,22 +1249,6 @@ def _rows_not_in(A: NDArray[np.float64], b: NDArray[np.float64], A_prev: NDArray
     da = np.abs(A[:, None, :] - A_prev[None, :, :]).max(axis=-1)
     db = np.abs(b[:, None] - b_prev[None, :]) / np.maximum(1.0, np.abs(b[:, None]))
     return ~np.any((da < tol) & (db < tol), axis=1)
-
-
-def _separating_angles(xy: NDArray[np.float64], circles: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Initial separating directions: from each centre towards the closest point of each guess piece
-    (perpendicular to the piece if it passes through the centre)."""
-    p, q = xy[:-1, None, :], xy[1:, None, :]
-    c = circles[None, :, :2]
-    d = q - p
-    dd = np.maximum(np.sum(d * d, axis=-1), 1e-12)
-    s = np.clip(np.sum((c - p) * d, axis=-1) / dd, 0.0, 1.0)
-    closest = p + s[..., None] * d
-    v = closest - c
-    small = np.hypot(v[..., 0], v[..., 1]) < 1e-6
-    perp = np.stack([-d[..., 1], d[..., 0]], axis=-1) * np.ones_like(v)
-    v = np.where(small[..., None], perp, v)
-    return np.arctan2(v[..., 1], v[..., 0])
 
 
 def cumulative_integral(t: NDArray[np.float64], f: NDArray[np.float64], scheme: str) -> NDArray[np.float64]:
@@ -1255,20 +1349,102 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
             raise ValueError(f"the {name} is not inside region {reg.id}, the first/last of the sequence")
     n_cr = max(int(n_cruise), len(regions_in_order))
     spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
-    record, traj = _solve(problem, spec, options, label)
+    record, traj, _ = _solve(problem, spec, options, label)
     return _result(record, traj, label)
 
 
 def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options: OcpOptions | None = None,
                 label: str = "d-ocp") -> OcpResult:
     """One D-OCP solve: circular obstacles (k, 3) avoided by every cruise piece (Eq. 27); straight-line
-    initial guess (the paper's D-OCP has no planner)."""
+    initial guess (the paper's D-OCP has no planner).
+
+    **Active set** (``options.circle_active_set``). A separating direction and four rows for every
+    (piece, circle) pair make the NLP grow like ``pieces x circles``; on a dense corridor (100-200
+    circles, 100-160 pieces) most pairs are hundreds of metres apart and can never be active. So the
+    first solve keeps only the pairs whose grown circle comes within ``circle_reach_m`` of the piece's
+    initial guess; each solution is then checked against *every* circle by the exact distance from
+    the centre to the piece's control-point hull (:func:`_hull_proximity`), and the pairs that come
+    within ``circle_guard_m`` of their grown circle (with the same circle's pairs of the neighbouring
+    pieces) are added and the problem re-solved, warm-started from the previous solution, until none
+    is added (at most ``circle_max_rounds`` reduced solves, then one with every pair).
+
+    Why the result is the full problem's: the reduced NLP is a *relaxation* of the full one (it drops
+    constraints and the ``beta`` variables that appear only in them; the objective does not depend on
+    ``beta``). When its local optimum ``x*`` clears every circle, setting each dropped pair's ``beta``
+    to the direction from the centre to the closest point of the hull makes it feasible for the full
+    NLP (a disc and a convex hull at positive distance have that separating line). Every full-feasible
+    point near it projects onto a reduced-feasible point near ``x*``, whose objective is at least
+    ``f(x*)``: so ``x*`` is a local optimum of the full NLP too. With ``circle_guard_m > 0`` the
+    dropped rows are inactive by that much, so ``x*`` with zero multipliers on them is a KKT point of
+    the full NLP, and the flight time equals the full solve's up to IPOPT's tolerance whenever both
+    reach the same local optimum. A reduced solve that does not converge ends the loop (its record
+    is the result's: ``dnc`` or ``timeout``).
+
+    The single record totals the iterations, IPOPT and build times of all solves (the wall-time
+    safety net ``max_wall_time`` of ``options.ipopt_options`` bounds their sum: each solve gets what the
+    previous left); ``circle_rounds``, ``circle_pairs`` and ``circle_pairs_all`` say how many solves and
+    pairs it took."""
     options = options or OcpOptions()
     circ = np.asarray(circles, float).reshape(-1, 3)
     path = np.array([problem.origin_xy, problem.destination_xy])
     spec = _cruise_spec(problem, path, int(n_cruise), options, None, circ)
-    record, traj = _solve(problem, spec, options, label)
+    if not len(circ):
+        record, traj, _ = _solve(problem, spec, options, label)
+        return _result(record, traj, label)
+    m = points_per_interval(options.scheme)
+    curved = m == 2 and options.continuous_obstacles
+    grown = circ[:, 2] + options.obstacle_margin_m
+    keep = _initial_circle_mask(spec, circ, options)
+    warm: dict[str, NDArray[np.float64]] | None = None
+    total = dict(iterations=0, ipopt_time_s=0.0, build_time_s=0.0)
+    rounds = 0
+    while True:
+        rounds += 1
+        record, traj, values = _solve(problem, replace(spec, circle_pairs=_pairs_of(keep)),
+                                      _spend_wall_time(options, total["ipopt_time_s"]), label, warm)
+        for k in total:
+            total[k] += getattr(record, k)
+        if traj is None or keep.all():
+            break
+        pieces = _solution_pieces(values, m, curved)
+        clear, _ = _hull_proximity(pieces[:, None], circ[None, :, :2])
+        near = ~keep & (clear - grown[None, :] < options.circle_guard_m)
+        if not near.any():
+            break                                # clears every circle it was not constrained against
+        keep = np.ones_like(keep) if rounds >= options.circle_max_rounds else keep | _with_neighbours(near)
+        # re-solve from this solution, each pair's direction towards the closest point of its piece
+        q, j = _pairs_of(keep).T
+        warm = {**values, "cr_beta": _hull_proximity(pieces[q], circ[j, :2])[1]}
+    record = replace(record, **total, circle_rounds=rounds, circle_pairs=int(keep.sum()), circle_pairs_all=keep.size)
     return _result(record, traj, label)
+
+
+def _initial_circle_mask(spec: _CruiseSpec, circles: NDArray[np.float64], options: OcpOptions
+                         ) -> NDArray[np.bool_]:
+    """The first solve's pieces x circles mask: the grown circle within ``circle_reach_m`` of the
+    piece's guess (every pair with ``circle_active_set`` off)."""
+    m = points_per_interval(options.scheme)
+    pieces = _guess_pieces(spec.guess_xy, m, m == 2 and options.continuous_obstacles)
+    if not options.circle_active_set:
+        return np.ones((len(pieces), len(circles)), bool)
+    clear, _ = _hull_proximity(pieces[:, None], circles[None, :, :2])
+    return clear - (circles[:, 2] + options.obstacle_margin_m)[None, :] <= options.circle_reach_m
+
+
+def _with_neighbours(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """A pieces x circles mask with each marked pair's circle marked on the neighbouring pieces too."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    return out
+
+
+def _spend_wall_time(options: OcpOptions, spent_s: float) -> OcpOptions:
+    """``options`` with IPOPT's ``max_wall_time`` (if set) reduced by ``spent_s`` (at least 1 ms)."""
+    if spent_s <= 0 or not any(k == "max_wall_time" for k, _ in options.ipopt_options):
+        return options
+    opts = tuple((k, max(float(v) - spent_s, 1e-3) if k == "max_wall_time" else v) for k, v in options.ipopt_options)
+    return replace(options, ipopt_options=opts)
 
 
 def _best(results: Sequence[OcpResult], accept: Accept | None = None,
