@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -93,35 +92,169 @@ def run_case(buildings, origin: str | None, altitude_m: float, repeat: int, goal
     drake_comparison(dec, polygons)
 
 
-def drake_comparison(dec, polygons) -> None:
-    try:
-        from pydrake.geometry.optimization import HPolyhedron, Iris, IrisOptions, VPolytope
-    except ImportError:
-        print("Drake comparison: skipped (pydrake is not installed)")
-        return
+#: Drake's Iris is compared on at most this many seeds per corridor (the first kept regions' seeds, in
+#: growth order: the corridor's centre line first) ...
+DRAKE_MAX_SEEDS = 30
+#: ... and is stopped after this many seconds of Drake time per corridor.
+DRAKE_BUDGET_S = 180.0
+#: Drake works in a local frame: metres relative to the corridor's start, divided by this (km).
+DRAKE_UNIT_M = 1000.0
+
+
+def shared_pieces(polygons, corridor):
+    """The convex obstacle pieces exactly as :func:`uamlit.iris.decompose` builds them: local frame at
+    the corridor's start, pieces entirely outside the corridor dropped; and the corridor half-spaces."""
     from uamlit.iris import ConvexPieces
 
-    corridor = dec.corridor
-    pieces = ConvexPieces.from_polygons(polygons, origin=np.asarray(corridor.start))
-    obstacles = [VPolytope(pieces.piece(k).T) for k in range(pieces.n)]
-    A, b = corridor.halfspaces
-    domain = HPolyhedron(A, b)
+    polys = [p for g in polygons for p in shapely.get_parts(g) if not p.is_empty]
+    CA, Cb = corridor.halfspaces
+    origin = np.asarray(corridor.start, float)
+    pieces = ConvexPieces.from_polygons(polys, origin=origin)
+    if pieces.n:
+        vals = np.minimum.reduceat(pieces.vertices @ CA.T, pieces.start[:-1], axis=0)
+        pieces = pieces.subset(~(vals >= Cb - CA @ origin).any(axis=1))
+    return pieces, CA, Cb
+
+
+def _unit_rows(A, b):
+    n = np.linalg.norm(A, axis=1)
+    return A / n[:, None], b / n
+
+
+def max_intrusion_m(A, b, piece_verts, piece_polys, tree) -> float:
+    """Deepest point of the polygon ``A x <= b`` (local metres) inside any obstacle piece, m: for every
+    piece whose polygon meets the region, the LP ``max s : A x <= b, n_k x + s <= c_k`` over the piece's
+    edge lines (unit outward normals ``n_k``), i.e. the largest distance from a region point to the piece
+    boundary among region points inside the piece. <= 0 means interiors disjoint (0: touching)."""
+    from scipy.optimize import linprog
+
+    A, b = _unit_rows(np.asarray(A, float), np.asarray(b, float))
+    verts = halfspace_vertices(A, b)
+    if verts is None:
+        return math.nan
+    region = shapely.Polygon(verts)
+    worst = -math.inf
+    for k in tree.query(region, predicate="intersects"):
+        V = piece_verts[k]
+        E = np.roll(V, -1, axis=0) - V
+        N = np.stack([E[:, 1], -E[:, 0]], axis=1)
+        N /= np.linalg.norm(N, axis=1)[:, None]
+        c = np.einsum("ij,ij->i", N, V)
+        A_ub = np.vstack([np.hstack([A, np.zeros((len(A), 1))]), np.hstack([N, np.ones((len(N), 1))])])
+        res = linprog([0.0, 0.0, -1.0], A_ub=A_ub, b_ub=np.concatenate([b, c]),
+                      bounds=[(None, None), (None, None), (None, None)], method="highs")
+        if res.status == 0:
+            worst = max(worst, -res.fun)
+    return worst if worst > -math.inf else 0.0
+
+
+def halfspace_vertices(A, b):
+    """Vertices (CCW) of the bounded polygon ``A x <= b`` via scipy's half-space intersection."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    A, b = _unit_rows(np.asarray(A, float), np.asarray(b, float))
+    # Chebyshev centre as the interior point
+    res = linprog([0, 0, -1], A_ub=np.hstack([A, np.ones((len(A), 1))]), b_ub=b,
+                  bounds=[(None, None), (None, None), (0, None)], method="highs")
+    if res.status != 0 or res.x[2] <= 0:
+        return None
+    hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), res.x[:2])
+    pts = hs.intersections
+    return pts[ConvexHull(pts).vertices]
+
+
+def drake_comparison(dec, polygons) -> None:
+    """Drake's ``Iris`` against :func:`uamlit.iris.grow_region` on identical inputs.
+
+    Both get the same convex obstacle pieces (:func:`shared_pieces`, i.e. what ``decompose`` used), the
+    same domain (the corridor rectangle) and the same seeds (those of the first kept regions). Ours runs
+    in EPSG:32118 metres as in ``decompose``; Drake gets everything shifted to the corridor's start and
+    scaled to km (raw ~3e5 m coordinates make its Clarabel sub-problems fail), and its regions are mapped
+    back to metres. Options are matched: at most ``max_iterations`` polygons, stop when the ellipse area
+    grows by less than ``termination_threshold`` (Drake's relative threshold; its absolute one is
+    disabled), keep the seed (``require_sample_point_is_contained``), first separating lines from a disc
+    of ``initial_radius_m`` at the seed (``starting_ellipse``).
+    """
+    try:
+        from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Iris, IrisOptions, VPolytope
+    except ImportError:
+        print("Drake comparison: skipped (pydrake is not installed; pip install -e '.[bench]')")
+        return
+    from uamlit.iris import grow_region
+
+    corridor, o = dec.corridor, dec.options
+    U = DRAKE_UNIT_M
+    pieces, CA, Cb = shared_pieces(polygons, corridor)
+    origin = pieces.origin
+    if pieces.n != dec.n_pieces:
+        print(f"warning: {pieces.n} shared pieces but decompose used {dec.n_pieces}")
+    piece_local = [pieces.vertices[pieces.start[k]:pieces.start[k + 1]] for k in range(pieces.n)]
+    piece_polys = [shapely.Polygon(v) for v in piece_local]
+    tree = shapely.STRtree(piece_polys)
+    obstacles = [VPolytope(v.T / U) for v in piece_local]
+    Cbl = Cb - CA @ origin                                   # corridor in local metres
+    domain = HPolyhedron(CA, Cbl / U)
     opts = IrisOptions()
     opts.require_sample_point_is_contained = True
-    opts.termination_threshold = dec.options.termination_threshold
-    opts.iteration_limit = dec.options.max_iterations
-    ratios_t, ratios_a = [], []
-    for reg, t_ours in zip(dec.regions, dec.region_times_s):
+    opts.iteration_limit = o.max_iterations
+    opts.termination_threshold = -1.0                        # Drake's absolute volume threshold: off
+    opts.relative_termination_threshold = o.termination_threshold
+    seeds = [r.seed for r in dec.regions[:DRAKE_MAX_SEEDS]]
+    print(f"Drake {__import__('pydrake').__version__} Iris vs uamlit grow_region: {pieces.n} convex pieces, "
+          f"corridor domain, seeds of the first {len(seeds)} of {len(dec.regions)} kept regions "
+          f"(cap {DRAKE_MAX_SEEDS}, Drake budget {DRAKE_BUDGET_S:g} s); Drake frame: local km")
+    rows, drake_total, failures = [], 0.0, 0
+    for i, seed in enumerate(seeds):
+        if drake_total > DRAKE_BUDGET_S:
+            print(f"  Drake budget of {DRAKE_BUDGET_S:g} s used up after {i} seeds: the rest is skipped")
+            break
         t0 = time.perf_counter()
-        hp = Iris(obstacles, reg.seed, domain, opts)
+        ours = grow_region(seed, pieces, CA, Cb, o)
+        t_ours = time.perf_counter() - t0
+        s_km = (np.asarray(seed, float) - origin) / U
+        opts.starting_ellipse = Hyperellipsoid.MakeHypersphere(o.initial_radius_m / U, s_km)
+        t0 = time.perf_counter()
+        try:
+            hp = Iris(obstacles, s_km, domain, opts)
+        except RuntimeError as exc:
+            drake_total += time.perf_counter() - t0
+            failures += 1
+            print(f"  seed {i}: Drake failed: {str(exc).splitlines()[0][:120]}")
+            continue
         t_drake = time.perf_counter() - t0
-        verts = VPolytope(hp).vertices().T
-        area = shapely.MultiPoint(verts).convex_hull.area
-        ratios_t.append(t_drake / t_ours)
-        ratios_a.append(area / reg.area_m2)
-    print(f"Drake Iris on the same {len(ratios_t)} seeds: time ratio Drake/uamlit median "
-          f"{statistics.median(ratios_t):.2f}, area ratio median {statistics.median(ratios_a):.3f} "
-          f"(min {min(ratios_a):.3f}, max {max(ratios_a):.3f})")
+        drake_total += t_drake
+        dA, db = hp.A(), U * hp.b()                            # Drake's region in local metres
+        dverts = VPolytope(hp).vertices().T * U
+        d_area = shapely.MultiPoint(dverts).convex_hull.area
+        s_loc = np.asarray(seed, float) - origin
+        nA, nb = _unit_rows(dA, db)
+        seed_slack = float(np.max(nA @ s_loc - nb))             # <= 0: seed inside
+        oA, ob = ours.A, ours.b - ours.A @ origin
+        rows.append(dict(t_ours=t_ours, t_drake=t_drake, a_ours=ours.area_m2, a_drake=d_area,
+                         seed_d=seed_slack, seed_o=float(np.max(oA @ s_loc - ob)),
+                         intr_d=max_intrusion_m(dA, db, piece_local, piece_polys, tree),
+                         intr_o=max_intrusion_m(oA, ob, piece_local, piece_polys, tree),
+                         faces_d=len(db), faces_o=len(ob)))
+    if not rows:
+        print(f"  no comparison ({failures} Drake failures)")
+        return
+    col = lambda k: np.array([r[k] for r in rows])  # noqa: E731
+    to, td, ao, ad = col("t_ours"), col("t_drake"), col("a_ours"), col("a_drake")
+    print(f"  seeds compared: {len(rows)} (Drake failures: {failures})")
+    print(f"  time: ours {to.sum():.3f} s total (median {1e3 * np.median(to):.1f} ms/region), "
+          f"Drake {td.sum():.3f} s total (median {1e3 * np.median(td):.1f} ms/region); "
+          f"ratio Drake/ours {td.sum() / to.sum():.1f} (total), {np.median(td / to):.1f} (median per seed)")
+    print(f"  region area: median ours {np.median(ao) / 1e6:.4f} km^2, Drake {np.median(ad) / 1e6:.4f} km^2, "
+          f"ratio Drake/ours of medians {np.median(ad) / np.median(ao):.4f}; per seed median "
+          f"{np.median(ad / ao):.4f} (min {np.min(ad / ao):.4f}, max {np.max(ad / ao):.4f}); "
+          f"faces median ours {np.median(col('faces_o')):.0f}, Drake {np.median(col('faces_d')):.0f}")
+    print(f"  sanity, Drake: every region holds its seed: {bool(np.all(col('seed_d') <= 1e-6))} "
+          f"(max A s - b {col('seed_d').max():.2e} m); max intrusion into an obstacle piece "
+          f"{col('intr_d').max():.2e} m")
+    print(f"  sanity, ours:  every region holds its seed: {bool(np.all(col('seed_o') <= 1e-6))} "
+          f"(max A s - b {col('seed_o').max():.2e} m); max intrusion into an obstacle piece "
+          f"{col('intr_o').max():.2e} m")
 
 
 def main(argv: list[str] | None = None) -> int:

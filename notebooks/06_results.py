@@ -17,10 +17,11 @@
 # %% [markdown] tags=[]
 # # 6. Results: Table III, reproduced
 #
-# `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask (and,
-# once, GCS-OCP under the paper's exhaustive Algorithm 1 and with the paper's transcription) and
-# writes one tidy table (`data/results/table3.csv` and `.parquet`), cached by a hash of every input. This
-# chapter reads that table and puts it next to the paper's Table III (`data/paper_table3.csv`).
+# `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask and
+# writes one tidy table (`data/results/table3.csv` and `.parquet`), cached by a hash of every input;
+# `uamlit book --protocols` also runs GCS-OCP under the paper's exhaustive Algorithm 1 and with the
+# paper's transcription on every row (`data/results/protocols.csv`). This chapter reads both and puts
+# them next to the paper's Table III (`data/paper_table3.csv`).
 #
 # Our origins are reconstructed (chapter 1), our building data are not the paper's (heights to the tip of
 # spires and antennas, FAA obstacles as circles, 2014 polygons outside two OSM boxes), and our
@@ -29,6 +30,8 @@
 
 # %% tags=["parameters"]
 results_csv = "../data/results/table3.csv"
+# GCS-OCP exhaustive and with the paper's transcription, once per row (`uamlit book --protocols`)
+protocols_csv = "../data/results/protocols.csv"
 workdir = "../_out/book"
 # the book's flight (chapters 1-5); shown beside Table III when it is not one of its rows
 origin_lat = 40.8254
@@ -51,11 +54,12 @@ from myst_nb import glue
 from uamlit import tables
 from uamlit.scenarios import load_paper_table3, table3_scenarios
 
-results = pd.read_csv(results_csv, dtype={"origin": str})
+table3 = pd.read_csv(results_csv, dtype={"origin": str})
+results = pd.concat([table3, pd.read_csv(protocols_csv, dtype={"origin": str})], ignore_index=True)
 paper = load_paper_table3()
 side = tables.table3_side_by_side(results, paper)
-counts = results["status"].value_counts()
-print(f"{len(results)} results: " + ", ".join(f"{n} {s}" for s, n in counts.items()))
+counts = table3["status"].value_counts()
+print(f"{len(table3)} results: " + ", ".join(f"{n} {s}" for s, n in counts.items()))
 
 # %% [markdown] tags=[]
 # ## Flight times, ours and the paper's
@@ -454,7 +458,7 @@ side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP I
 # %% tags=["nbval-ignore-output"]
 print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, "
       f"the paper's {paper['gcsocp_runtime_s'].sum():.0f} s; "
-      f"all three methods: {results['runtime_s'].sum():.0f} s of worker time "
+      f"all three methods: {table3['runtime_s'].sum():.0f} s of worker time "
       f"(the whole table on 2 Dask workers: benchmarks/bench_table3.py)")
 
 # %% [markdown] tags=[]

@@ -19,7 +19,8 @@ def _notebook(path, *cells):
 
 
 def test_default_book_run_injects_nothing() -> None:
-    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv"}
+    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv",
+              "protocols_csv": "../data/results/protocols.csv"}
     for name in CHAPTERS:
         assert _changed_parameters(NOTEBOOKS / f"{name}.ipynb", wanted) == {}, name
 
@@ -89,12 +90,14 @@ def test_half_width_and_departure_reach_the_chapters_that_use_them(tmp_path) -> 
     from uamlit.book import _copy_chapter
 
     copies = {name: _copy_chapter(name, tmp_path) for name in CHAPTERS}
-    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv"}
+    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv",
+              "protocols_csv": "../data/results/protocols.csv"}
     for name, nb in copies.items():
         assert _changed_parameters(nb, wanted) == {}, name
     other = replace(BookOptions(), half_width_m=800.0, departure="2026-05-01T12:30:00.000000Z",
                     altitude_m=150.0)
-    wanted = {**other.parameters(), "results_csv": "../data/results/table3.csv"}
+    wanted = {**other.parameters(), "results_csv": "../data/results/table3.csv",
+              "protocols_csv": "../data/results/protocols.csv"}
     got = {name: _changed_parameters(nb, wanted) for name, nb in copies.items()}
     with_width = {n for n, g in got.items() if g.get("half_width_m") == 800.0}
     assert with_width == {"01_data", "04_ocp", "05_baselines", "06_results"}

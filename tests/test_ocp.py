@@ -439,3 +439,17 @@ def test_d_ocp_active_set_shares_the_wall_time_budget() -> None:
     assert dict(_spend_wall_time(o, 20.0).ipopt_options) == {"max_wall_time": 100.0, "tol": 1e-6}
     assert dict(_spend_wall_time(o, 500.0).ipopt_options)["max_wall_time"] == pytest.approx(1e-3)
     assert _spend_wall_time(OcpOptions(), 20.0) == OcpOptions()
+
+
+def test_paper_transcription_misses_by_far_more_than_ours(dogleg) -> None:
+    """The paper's transcription (forward Euler, one shared step, equal node split) on the dog-leg: its
+    re-simulated flight misses its own solution by at least 100 times more than ours (measured at
+    N_cr = 20: 2.5 m for ours, 5.0 km for the paper's, whose flight is also 33 % longer)."""
+    from uamlit.pipeline import PAPER_TRANSCRIPTION
+
+    paper = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(**PAPER_TRANSCRIPTION))
+    assert paper.ok and dogleg.ok
+    miss_paper = verify(paper.trajectory, OBSTACLES, PROBLEM.vehicle, PROBLEM.limits, PROBLEM.wind).integration_drift_m
+    miss_ours = verify(dogleg.trajectory, OBSTACLES, PROBLEM.vehicle, PROBLEM.limits, PROBLEM.wind).integration_drift_m
+    assert miss_ours < 5.0
+    assert miss_paper > 100.0 * max(miss_ours, 0.5)

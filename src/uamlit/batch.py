@@ -30,9 +30,11 @@ from uamlit.scenarios import Scenario
 SRC = Path(__file__).resolve().parent
 
 
-#: The methods of Table III: the three of the paper, and GCS-OCP under the paper's exhaustive Algorithm 1
-#: and with the paper's transcription (each run once, for chapters 4 and 6).
-TABLE3_METHODS = ("bl1", "d-ocp", "gcs-ocp", "gcs-ocp-exhaustive", "gcs-ocp-paper")
+#: The methods of Table III (``data/results/table3.csv``, re-run by ``make book``).
+TABLE3_METHODS = ("bl1", "d-ocp", "gcs-ocp")
+#: GCS-OCP under the paper's exhaustive Algorithm 1 and with the paper's transcription: run once on the
+#: Table III rows for chapter 6's comparisons (``data/results/protocols.csv``, ``uamlit book --protocols``).
+PROTOCOL_METHODS = ("gcs-ocp-exhaustive", "gcs-ocp-paper")
 
 
 @dataclass(frozen=True)

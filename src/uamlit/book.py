@@ -39,7 +39,8 @@ RESULTS_DIR = REPO / "data" / "results"
 #: Where books for other scenarios are built (one folder each; ignored by git).
 BOOKS_DIR = REPO / "_out" / "books"
 #: Table III columns that are run times: they differ between runs of the same inputs.
-TIMING_COLUMNS = ("runtime_s", "ipopt_time_s", "build_time_s", "ipopt_s_per_solve")
+TIMING_COLUMNS = ("runtime_s", "ipopt_time_s", "build_time_s", "eval_time_s", "ipopt_s_per_solve",
+                  "obstacles_s", "iris_s", "gcs_s", "ocp_s")
 
 
 def _example():
@@ -121,11 +122,12 @@ def _drop_injected_cells(notebook: Path) -> None:
 
 def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
                      progress: Callable[[str], None] = print, out_dir: Path | None = None,
-                     results_csv: str = "../data/results/table3.csv") -> None:
+                     results_csv: str = "../data/results/table3.csv",
+                     protocols_csv: str = "../data/results/protocols.csv") -> None:
     """Execute ``chapters`` in order: in place (``out_dir`` None), or copies under ``out_dir/notebooks``."""
     import papermill as pm
 
-    wanted = {**options.parameters(), "results_csv": results_csv}
+    wanted = {**options.parameters(), "results_csv": results_csv, "protocols_csv": protocols_csv}
     for name in chapters:
         if out_dir is None:
             nb = NOTEBOOKS / f"{name}.ipynb"
@@ -181,22 +183,31 @@ def _sync(notebook: Path) -> None:
     subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(notebook)], check=True)
 
 
-def run_table3(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:
-    """Run the methods of Table III (:data:`uamlit.batch.TABLE3_METHODS`) on every row (Dask; cached
-    under ``_out/cache``)."""
+def run_table3(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2,
+               methods: tuple[str, ...] | None = None, stem: str = "table3") -> Path:
+    """Run ``methods`` (default :data:`uamlit.batch.TABLE3_METHODS`) on every Table III row (Dask; cached
+    under ``_out/cache``) into ``data/results/<stem>.csv`` (rewritten only when a result changed)."""
     from uamlit.batch import TABLE3_METHODS, BatchOptions, run_batch, write_table
     from uamlit.buildings import resolve_buildings_path
 
     df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
-                   BatchOptions(methods=TABLE3_METHODS, workers=workers, cache_dir=REPO / "_out" / "cache"),
-                   progress=progress)
+                   BatchOptions(methods=methods or TABLE3_METHODS, workers=workers,
+                                cache_dir=REPO / "_out" / "cache"), progress=progress)
     df = df.drop(columns=["cached", "cache_key"], errors="ignore")
-    csv = RESULTS_DIR / "table3.csv"
+    csv = RESULTS_DIR / f"{stem}.csv"
     if _same_results(df, csv):
-        progress(f"Table III unchanged (run times aside): {csv} kept")
+        progress(f"{stem} unchanged (run times aside): {csv} kept")
         return csv
-    csv, _ = write_table(df, RESULTS_DIR, "table3")
+    csv, _ = write_table(df, RESULTS_DIR, stem)
     return csv
+
+
+def run_protocols(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:
+    """GCS-OCP exhaustive and with the paper's transcription on every Table III row
+    (:data:`uamlit.batch.PROTOCOL_METHODS`) into ``data/results/protocols.csv``."""
+    from uamlit.batch import PROTOCOL_METHODS
+
+    return run_table3(buildings, progress, workers, PROTOCOL_METHODS, "protocols")
 
 
 def _same_results(df, csv: Path) -> bool:
@@ -245,7 +256,7 @@ def _book_skeleton(out_dir: Path, chapters: tuple[str, ...]) -> None:
 
 def build_book(options: BookOptions | None = None, *, html: bool = True, table3: bool = True,
                progress: Callable[[str], None] = print, out_dir: Path | None = None,
-               chapters: tuple[str, ...] = CHAPTERS) -> Path | None:
+               chapters: tuple[str, ...] = CHAPTERS, protocols: bool = False) -> Path | None:
     """Chapters 1-4 for the book's scenario, Table III (cached), chapters 5-6 (which also read it), then the
     HTML. The default scenario runs in place; any other one (or a given ``out_dir``) in ``out_dir``
     (default ``_out/books/<slug>``), which never re-runs Table III. Returns the folder of a copied book."""
@@ -260,6 +271,8 @@ def build_book(options: BookOptions | None = None, *, html: bool = True, table3:
         execute_chapters(options, first, progress)
         if table3 and last:
             run_table3(options.buildings, progress)
+        if protocols and last:
+            run_protocols(options.buildings, progress)
         execute_chapters(options, last, progress)
         if html:
             build_html(progress)
@@ -267,7 +280,8 @@ def build_book(options: BookOptions | None = None, *, html: bool = True, table3:
     out_dir = Path(out_dir or BOOKS_DIR / options.slug()).resolve()
     options = replace(options, workdir=str(out_dir / "_work"))
     progress(f"book for {options.slug()} in {out_dir} (chapters read the committed Table III)")
-    execute_chapters(options, first + last, progress, out_dir, str(RESULTS_DIR / "table3.csv"))
+    execute_chapters(options, first + last, progress, out_dir, str(RESULTS_DIR / "table3.csv"),
+                     str(RESULTS_DIR / "protocols.csv"))
     _book_skeleton(out_dir, chapters)
     if html:
         build_html(progress, out_dir, out_dir)

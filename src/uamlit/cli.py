@@ -152,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         from uamlit.batch import TABLE3_METHODS
         from uamlit.pipeline import METHODS
 
-        b.add_argument("--methods", default=",".join(TABLE3_METHODS) if name == "table3" else "bl1,d-ocp,gcs-ocp",
+        b.add_argument("--methods", default=",".join(TABLE3_METHODS),
                        help="comma-separated methods of " + ", ".join(METHODS) + " (default %(default)s)")
         b.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
         b.add_argument("--out", type=Path, required=True, metavar="DIR")
@@ -188,6 +188,9 @@ def build_parser() -> argparse.ArgumentParser:
     book.add_argument("--chapters", default=None, metavar="LIST",
                       help="comma-separated chapters to execute, e.g. 01_data,02_iris (default: all)")
     book.add_argument("--no-html", action="store_true", help="only execute the notebooks")
+    book.add_argument("--protocols", action="store_true",
+                      help="also re-run GCS-OCP exhaustive and with the paper's transcription on every Table III "
+                           "row (data/results/protocols.csv, read by chapter 6; about 10 minutes)")
     book.add_argument("--no-table3", action="store_true",
                       help="do not re-run Table III; chapter 6 reads the committed data/results/table3.csv")
     book.set_defaults(func=cmd_book)
@@ -417,7 +420,8 @@ def cmd_book(args: argparse.Namespace) -> int:
     _progress("checking the scenario")
     prepare(opts.scenario(), load_buildings(buildings), params)
     chapters = tuple(c.strip() for c in args.chapters.split(",") if c.strip()) if args.chapters else None
-    out = build_book(opts, html=not args.no_html, table3=not args.no_table3, progress=_progress,
+    out = build_book(opts, html=not args.no_html, table3=not args.no_table3, protocols=args.protocols,
+                     progress=_progress,
                      out_dir=args.out, **({"chapters": chapters} if chapters else {}))
     if out is not None:
         _progress(f"book written under {out}")

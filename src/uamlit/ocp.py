@@ -306,6 +306,10 @@ class SolveRecord:
     #: D-OCP: (cruise piece, circle) pairs with a separating direction in the last solve, and all pairs.
     circle_pairs: int = 0
     circle_pairs_all: int = 0
+    #: Of ``ipopt_time_s``: CasADi's evaluations of the objective, the constraints and their
+    #: derivatives (gradient, Jacobian, Hessian of the Lagrangian), s; the rest is IPOPT's own work,
+    #: mostly the factorisation of the KKT system.
+    eval_time_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as a JSON-safe dict: non-finite floats become ``None``."""
@@ -1069,9 +1073,10 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     status = str(stats.get("return_status", "unknown"))
     converged = status in CONVERGED_STATUSES
     ipopt_s = float(stats.get("t_wall_total", float("nan")))
+    eval_s = float(sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")))
     ft = float(sum(np.sum(nlp.value(x, k)) for k in ("as_dur", "cr_dur", "de_dur")))
     record = SolveRecord(label, nc - spec.n_extra, scheme, status, converged, int(stats.get("iter_count", -1)), ipopt_s, build_s,
-                         nlp.nx, nlp.ng, ft if converged else float("nan"), nc)
+                         nlp.nx, nlp.ng, ft if converged else float("nan"), nc, eval_time_s=eval_s)
     values = {k: nlp.value(x, k) for k in nlp.layout}
     if not converged:
         return record, None, values
@@ -1396,7 +1401,7 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     grown = circ[:, 2] + options.obstacle_margin_m
     keep = _initial_circle_mask(spec, circ, options)
     warm: dict[str, NDArray[np.float64]] | None = None
-    total = dict(iterations=0, ipopt_time_s=0.0, build_time_s=0.0)
+    total = dict(iterations=0, ipopt_time_s=0.0, build_time_s=0.0, eval_time_s=0.0)
     rounds = 0
     while True:
         rounds += 1

@@ -248,6 +248,7 @@ class PlanResult:
         if self.ocp is not None:
             out["ipopt_time_s"] = _r(self.ocp.ipopt_time_s)
             out["build_time_s"] = _r(sum(r.build_time_s for r in self.ocp.records))
+            out["eval_time_s"] = _r(sum(r.eval_time_s for r in self.ocp.records))
             out["n_solves"] = len(self.ocp.records)
             out["best_solve"] = self.ocp.best_label
             out["n_rejected"] = self.ocp.n_rejected
@@ -296,7 +297,9 @@ class PlanResult:
         return {
             "status": s["status"], "status_reason": s["status_reason"], "stop_reason": s.get("stop_reason"),
             "flight_time_s": s["flight_time_s"], "runtime_s": s["runtime_s"],
-            "ipopt_time_s": s.get("ipopt_time_s"), "build_time_s": s.get("build_time_s"), "n_solves": s.get("n_solves"),
+            "ipopt_time_s": s.get("ipopt_time_s"), "build_time_s": s.get("build_time_s"),
+            "eval_time_s": s.get("eval_time_s"), "n_solves": s.get("n_solves"),
+            **{f"{k}_s": val for k, val in s["stage_times_s"].items()},
             "n_obstacles": s["n_obstacles"], "n_regions": s.get("n_regions"),
             "lower_bound_s": s.get("lower_bound_s"), "gap_pct": s.get("gap_pct"), "energy_MJ": s.get("energy_MJ"),
             "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
