@@ -5,10 +5,18 @@ Run from the repository root::
     python benchmarks/bench_iris.py [--buildings PATH] [--origin 3] [--altitude 136] [--repeat 1]
 
 Goal: the corridor decomposed in at most 5 s with at least 95 % coverage of its free area. The script
-prints the obstacle and region counts, coverage, stage timings and the per-region median time. If
-``pydrake`` is importable it also runs Drake's ``Iris`` from the same seeds on the same convex pieces
-and prints the time and area ratios; otherwise it says that the comparison was skipped. A second,
-denser corridor (Columbus Circle -> JFK, about 550 obstacles at 136 m) is run as a stress test.
+prints the obstacle and region counts, coverage, stage timings and the per-region median time. A
+second, denser corridor (Columbus Circle -> JFK, about 550 obstacles at 136 m) is run as a stress test.
+
+If ``pydrake`` is importable (``pip install -e '.[bench]'``), each corridor also compares Drake's
+``Iris`` with ``uamlit.iris.grow_region`` on identical inputs: the convex obstacle pieces ``decompose``
+used, the corridor rectangle as the domain and the seeds of the first ``DRAKE_MAX_SEEDS`` (30) kept
+regions, with matched options; Drake works in a local frame (km from the corridor's start) and its
+regions are mapped back to metres. It prints both times and their ratio, the median region areas and
+their ratio, and checks that every Drake region holds its seed and how deep it reaches into an obstacle
+piece (an LP per nearby piece). Drake is stopped after ``DRAKE_BUDGET_S`` of its own time per corridor.
+A seed on the corridor's edge makes Drake return its whole domain (its seed-containment test has no
+tolerance); such seeds are reported and re-run 1 um inside. Without pydrake the comparison is skipped.
 """
 
 from __future__ import annotations
@@ -164,6 +172,15 @@ def halfspace_vertices(A, b):
     return pts[ConvexHull(pts).vertices]
 
 
+def _drake_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("drake")
+    except PackageNotFoundError:
+        return "(version unknown)"
+
+
 def drake_comparison(dec, polygons) -> None:
     """Drake's ``Iris`` against :func:`uamlit.iris.grow_region` on identical inputs.
 
@@ -201,9 +218,21 @@ def drake_comparison(dec, polygons) -> None:
     opts.termination_threshold = -1.0                        # Drake's absolute volume threshold: off
     opts.relative_termination_threshold = o.termination_threshold
     seeds = [r.seed for r in dec.regions[:DRAKE_MAX_SEEDS]]
-    print(f"Drake {__import__('pydrake').__version__} Iris vs uamlit grow_region: {pieces.n} convex pieces, "
+    print(f"Drake {_drake_version()} Iris vs uamlit grow_region: {pieces.n} convex pieces, "
           f"corridor domain, seeds of the first {len(seeds)} of {len(dec.regions)} kept regions "
           f"(cap {DRAKE_MAX_SEEDS}, Drake budget {DRAKE_BUDGET_S:g} s); Drake frame: local km")
+    dom_area = float(shapely.Polygon(halfspace_vertices(CA, Cbl)).area)
+
+    def drake_region(s_loc):
+        """Drake's region from the local-metre seed ``s_loc``: (A, b) in local metres, area, time."""
+        s_km = s_loc / U
+        opts.starting_ellipse = Hyperellipsoid.MakeHypersphere(o.initial_radius_m / U, s_km)
+        t0 = time.perf_counter()
+        hp = Iris(obstacles, s_km, domain, opts)
+        t = time.perf_counter() - t0
+        area = shapely.MultiPoint(VPolytope(hp).vertices().T * U).convex_hull.area
+        return hp.A(), U * hp.b(), area, t
+
     rows, drake_total, failures = [], 0.0, 0
     for i, seed in enumerate(seeds):
         if drake_total > DRAKE_BUDGET_S:
@@ -212,46 +241,66 @@ def drake_comparison(dec, polygons) -> None:
         t0 = time.perf_counter()
         ours = grow_region(seed, pieces, CA, Cb, o)
         t_ours = time.perf_counter() - t0
-        s_km = (np.asarray(seed, float) - origin) / U
-        opts.starting_ellipse = Hyperellipsoid.MakeHypersphere(o.initial_radius_m / U, s_km)
+        s_loc = np.asarray(seed, float) - origin
         t0 = time.perf_counter()
         try:
-            hp = Iris(obstacles, s_km, domain, opts)
+            dA, db, d_area, t_drake = drake_region(s_loc)
         except RuntimeError as exc:
             drake_total += time.perf_counter() - t0
             failures += 1
             print(f"  seed {i}: Drake failed: {str(exc).splitlines()[0][:120]}")
             continue
-        t_drake = time.perf_counter() - t0
         drake_total += t_drake
-        dA, db = hp.A(), U * hp.b()                            # Drake's region in local metres
-        dverts = VPolytope(hp).vertices().T * U
-        d_area = shapely.MultiPoint(dverts).convex_hull.area
-        s_loc = np.asarray(seed, float) - origin
         nA, nb = _unit_rows(dA, db)
-        seed_slack = float(np.max(nA @ s_loc - nb))             # <= 0: seed inside
         oA, ob = ours.A, ours.b - ours.A @ origin
-        rows.append(dict(t_ours=t_ours, t_drake=t_drake, a_ours=ours.area_m2, a_drake=d_area,
-                         seed_d=seed_slack, seed_o=float(np.max(oA @ s_loc - ob)),
-                         intr_d=max_intrusion_m(dA, db, piece_local, piece_polys, tree),
-                         intr_o=max_intrusion_m(oA, ob, piece_local, piece_polys, tree),
-                         faces_d=len(db), faces_o=len(ob)))
+        row = dict(t_ours=t_ours, t_drake=t_drake, a_ours=ours.area_m2, a_drake=d_area,
+                   seed_d=float(np.max(nA @ s_loc - nb)), seed_o=float(np.max(oA @ s_loc - ob)),
+                   intr_d=max_intrusion_m(dA, db, piece_local, piece_polys, tree),
+                   intr_o=max_intrusion_m(oA, ob, piece_local, piece_polys, tree),
+                   faces_d=len(db), faces_o=len(ob), whole_domain=False)
+        # Drake returns its whole domain when its first polygon already misses the seed (the containment
+        # test has no tolerance): this happens for grid seeds lying on the corridor's edge (A s = b up
+        # to ~1e-11 m). Re-run those with the seed moved 1 um into the corridor.
+        if len(db) == len(CA) and abs(d_area - dom_area) <= 1e-9 * dom_area:
+            row["whole_domain"] = True
+            slack = CA @ s_loc - Cbl
+            inward = -CA[slack > -1e-6].sum(axis=0)
+            s2 = s_loc + 1e-6 * inward / np.linalg.norm(inward)
+            dA2, db2, d_area2, t2 = drake_region(s2)
+            drake_total += t2
+            nA2, nb2 = _unit_rows(dA2, db2)
+            row.update(a_drake_fix=d_area2, t_drake_fix=t2, seed_d_fix=float(np.max(nA2 @ s_loc - nb2)),
+                       intr_d_fix=max_intrusion_m(dA2, db2, piece_local, piece_polys, tree),
+                       faces_d_fix=len(db2), edge_slack=float(slack.max()))
+            print(f"  seed {i}: Drake returned the whole corridor ({d_area / 1e6:.2f} km^2, intrusion "
+                  f"{row['intr_d']:.0f} m): the seed lies on the corridor edge (A s - b = {slack.max():.1e} m); "
+                  f"moved 1 um inside: {d_area2 / 1e6:.4f} km^2 vs ours {ours.area_m2 / 1e6:.4f} km^2, "
+                  f"intrusion {row['intr_d_fix']:.1e} m")
+        rows.append(row)
     if not rows:
         print(f"  no comparison ({failures} Drake failures)")
         return
-    col = lambda k: np.array([r[k] for r in rows])  # noqa: E731
-    to, td, ao, ad = col("t_ours"), col("t_drake"), col("a_ours"), col("a_drake")
-    print(f"  seeds compared: {len(rows)} (Drake failures: {failures})")
-    print(f"  time: ours {to.sum():.3f} s total (median {1e3 * np.median(to):.1f} ms/region), "
-          f"Drake {td.sum():.3f} s total (median {1e3 * np.median(td):.1f} ms/region); "
-          f"ratio Drake/ours {td.sum() / to.sum():.1f} (total), {np.median(td / to):.1f} (median per seed)")
-    print(f"  region area: median ours {np.median(ao) / 1e6:.4f} km^2, Drake {np.median(ad) / 1e6:.4f} km^2, "
-          f"ratio Drake/ours of medians {np.median(ad) / np.median(ao):.4f}; per seed median "
-          f"{np.median(ad / ao):.4f} (min {np.min(ad / ao):.4f}, max {np.max(ad / ao):.4f}); "
-          f"faces median ours {np.median(col('faces_o')):.0f}, Drake {np.median(col('faces_d')):.0f}")
-    print(f"  sanity, Drake: every region holds its seed: {bool(np.all(col('seed_d') <= 1e-6))} "
-          f"(max A s - b {col('seed_d').max():.2e} m); max intrusion into an obstacle piece "
-          f"{col('intr_d').max():.2e} m")
+    col = lambda k, fix=False: np.array([r.get(k + "_fix", r[k]) if fix else r[k] for r in rows])  # noqa: E731
+    to, ao = col("t_ours"), col("a_ours")
+    n_dom = int(sum(r["whole_domain"] for r in rows))
+    print(f"  seeds compared: {len(rows)} (Drake failures: {failures}; Drake returned the whole corridor: {n_dom})")
+    for fix in ((False, True) if n_dom else (False,)):
+        td, ad = col("t_drake", fix), col("a_drake", fix)
+        tag = (f"   [with the {n_dom} edge seed(s) moved 1 um inside for Drake]" if fix
+               else "   [seeds as given]" if n_dom else "")
+        if tag:
+            print(tag)
+        print(f"  time: ours {to.sum():.3f} s total (median {1e3 * np.median(to):.1f} ms/region), "
+              f"Drake {td.sum():.3f} s total (median {1e3 * np.median(td):.1f} ms/region); "
+              f"ratio Drake/ours {td.sum() / to.sum():.1f} (total), {np.median(td / to):.1f} (median per seed)")
+        print(f"  region area: median ours {np.median(ao) / 1e6:.4f} km^2, Drake {np.median(ad) / 1e6:.4f} km^2, "
+              f"ratio Drake/ours of medians {np.median(ad) / np.median(ao):.4f}; per seed median "
+              f"{np.median(ad / ao):.4f} (min {np.min(ad / ao):.4f}, max {np.max(ad / ao):.4f}); "
+              f"faces median ours {np.median(col('faces_o')):.0f}, Drake {np.median(col('faces_d', fix)):.0f}")
+        sd, idr = col("seed_d", fix), col("intr_d", fix)
+        print(f"  sanity, Drake: every region holds its seed: {bool(np.all(sd <= 1e-6))} "
+              f"(max A s - b {sd.max():.2e} m); max intrusion into an obstacle piece {idr.max():.2e} m "
+              f"(regions intruding > 1 mm: {int((idr > 1e-3).sum())}, > 1 m: {int((idr > 1.0).sum())})")
     print(f"  sanity, ours:  every region holds its seed: {bool(np.all(col('seed_o') <= 1e-6))} "
           f"(max A s - b {col('seed_o').max():.2e} m); max intrusion into an obstacle piece "
           f"{col('intr_o').max():.2e} m")

@@ -29,7 +29,9 @@
 #   As in the paper (Section V-B: D-OCP is run "over multiple cruise intervals $N_{cr}$ till
 #   convergence"), D-OCP tries $N_{cr}$ = 20, 40, ... in turn and stops at the first solve that converges
 #   and passes the verification of chapter 4; when none does, the result is DNC (did not converge).
-#   GCS-OCP, by Algorithm 1, solves every candidate at every $N_{cr}$ and keeps the fastest verified one.
+#   GCS-OCP, by its bound-driven Algorithm 1 (chapter 4), solves candidates in the order of their bounds,
+#   each from $N_{cr} = 40$ up to its first verified solve, until the flight is certified within 1 % of
+#   the lower bound: both methods stop at their first verified solve.
 #
 # Every IPOPT solve, of either method, has the paper's tolerance ($10^{-4}$) and a fixed **iteration
 # limit** of 200 (`PlanConfig.max_iterations`, `uamlit plan --max-iter`): convergence is decided by a
@@ -40,8 +42,12 @@
 # means "no $N_{cr}$ converged within 200 iterations". A wall-time cap of 120 s per solve
 # (`--max-solve-wall-s`) remains as a safety net; a solve it stops is reported as its own status,
 # **timeout**, the only status that could depend on the machine. It matters on the densest corridors
-# only: with 170 or more circles one D-OCP iteration at $N_{cr} \ge 60$ costs several seconds (IPOPT's
-# factorisation of the KKT system), so 200 iterations would take 15-30 minutes per solve.
+# only. D-OCP constrains each cruise interval only against the circles near it (an active set of
+# interval-circle pairs, `OcpOptions.circle_active_set`): the pairs within 400 m of the straight initial
+# guess first, then, re-solving from the solution, every pair the solution comes within 50 m of, until
+# the solution clears every circle. A relaxation whose solution is feasible for the full problem is a
+# local optimum of it; on a dense corridor it keeps a few hundred of the 5,000-10,000 pairs, and one
+# iteration costs milliseconds instead of seconds.
 # D-OCP's obstacle constraint keeps the whole Hermite cubic of each cruise interval (its four Bernstein
 # control points) outside every circle, as GCS-OCP keeps it inside its regions (chapter 4).
 
@@ -58,6 +64,8 @@ buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NY
 departure = "2026-01-01T12:00:00.000000Z"  # ISO 8601: epoch of the plans' times
 workdir = "../_out/book"
 results_csv = "../data/results/table3.csv"
+# the stage times on denser corridors (benchmarks/bench_scaling.py --out ...)
+scaling_csv = "../data/results/scaling.csv"
 
 # %% tags=[]
 import json
@@ -130,3 +138,32 @@ plt.show()
 # %% [markdown] tags=[]
 # *Figure 5.1: one IPOPT solve of D-OCP and GCS-OCP: median solver time, NLP variables and constraints
 # against the number of obstacles (every row of Table III).*
+
+# %% [markdown] tags=[]
+# ### Beyond Table III: up to 600 obstacles
+#
+# Table III's corridors hold at most about 200 obstacles; Midtown's hold up to 600. The stage times of
+# GCS-OCP and D-OCP on corridors from Columbus Circle and Times Square to JFK at four cruise altitudes
+# (`benchmarks/bench_scaling.py`, run once; its times are of one 2-core machine):
+
+# %% tags=["nbval-ignore-output"]
+scale = pd.read_csv(scaling_csv)
+scale[["corridor", "altitude_m", "method", "status", "n_obstacles", "n_regions", "n_solves",
+       "iris_s", "gcs_s", "ocp_s", "total_s"]].round(2)
+
+# %% tags=["nbval-ignore-output"]
+fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+sg = scale[scale["method"] == "gcs-ocp"].sort_values("n_obstacles")
+for col in ("iris_s", "gcs_s", "ocp_s"):
+    ax.plot(sg["n_obstacles"], sg[col], "o-", label=f"GCS-OCP: {col[:-2].upper()}")
+sd = scale[scale["method"] == "d-ocp"].sort_values("n_obstacles")
+ax.plot(sd["n_obstacles"], sd["ocp_s"], "s--", label="D-OCP: OCP")
+ax.set_xlabel("number of obstacles")
+ax.set_ylabel("stage time, s")
+ax.set_yscale("log")
+ax.legend(fontsize=8)
+plt.show()
+
+# %% [markdown] tags=[]
+# *Figure 5.2: the time of each stage against the obstacle count on the dense Midtown corridors (log
+# scale): IRIS, GCS and the OCP stage of GCS-OCP, and D-OCP's OCP.*

@@ -418,8 +418,8 @@ glue("gap_met", f"{int(cg['gap <= tol'].sum())} of {len(g)}", display=False)
 # error). The vertical phases are shown against their rest-to-rest time bounds.
 
 # %% tags=[]
-flown = results[results["method"].isin(["gcs-ocp", "d-ocp"])
-                & results["integration_drift_m"].notna()].copy()
+flown = table3[table3["method"].isin(["gcs-ocp", "d-ocp"])
+               & (table3["status"] == "ok")].copy()
 flown["ascent / bound"] = flown["ascent_s"] / flown["ascent_bound_s"]
 flown["descent / bound"] = flown["descent_s"] / flown["descent_bound_s"]
 cols = ["origin", "altitude_m", "method", "status", "planned_clearance_m",
@@ -438,15 +438,20 @@ glue("max_frame", f"{flown['frame_error_m'].max():.2f}", display=False)
 glue("min_flown_clear", f"{flown['flown_clearance_m'].min():.1f}", display=False)
 worst = max(flown["ascent / bound"].max(), flown["descent / bound"].max())
 glue("max_vert_excess", f"{100 * (worst - 1):.2f}", display=False)
+rej = table3[table3["status"] == "failed_verification"]
+glue("rejected", "; ".join(f"{m} at origin {o}, {a:g} m ({r})" for m, o, a, r in
+                           zip(rej["method"], rej["origin"], rej["altitude_m"], rej["status_reason"]))
+     or "none", display=False)
 
 # %% [markdown] tags=[]
-# *Table 6.7: the verification of every converged row as flown: clearances (m) of the planned curve and of
+# *Table 6.7: the verification of every verified row as flown: clearances (m) of the planned curve and of
 # the re-simulated flight from the exact buffered footprints, the integration drift and the frame error
 # (m), the worst bound as a fraction of its tolerance, and the vertical phases against their bounds.*
 #
 # Over all rows the integration drift is at most {glue:text}`max_drift` m, the frame error at most
 # {glue:text}`max_frame` m, the flown flight keeps at least {glue:text}`min_flown_clear` m from every exact
 # buffer, and no vertical phase is more than {glue:text}`max_vert_excess` % above its time bound.
+# Rows whose every converged solve failed verification (reported, never used): {glue:text}`rejected`.
 
 # %% [markdown] tags=[]
 # ## Run times
