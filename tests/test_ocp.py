@@ -453,3 +453,23 @@ def test_paper_transcription_misses_by_far_more_than_ours(dogleg) -> None:
     miss_ours = verify(dogleg.trajectory, OBSTACLES, PROBLEM.vehicle, PROBLEM.limits, PROBLEM.wind).integration_drift_m
     assert miss_ours < 5.0
     assert miss_paper > 100.0 * max(miss_ours, 0.5)
+
+
+# A short first leg east, then a long leg to the north-north-east: the turn onto it falls at the end of
+# the acceleration from hover, in the long (~20 s) intervals of the second segment.
+TURN_REGIONS = [box(20, _E - 200, _E + 600, _N - 200, _N + 200), box(21, _E + 200, _E + 6000, _N - 200, _N + 12000)]
+TURN_PATH = np.array([[_E, _N], [_E + 400, _N], [_E + 5500, _N + 11500]])
+TURN_PROBLEM = OcpProblem(tuple(TURN_PATH[0]), tuple(TURN_PATH[-1]), 10.0, 5.0, 150.0)
+
+
+@pytest.mark.parametrize("n_cruise", [20, 40])
+def test_turn_in_long_intervals_resimulates_within_5_m(n_cruise: int) -> None:
+    """The heading guard (``heading_error_tol_rad``) keeps a roll-out during the acceleration out of
+    one long interval: without it this dog-leg drifts 41 m (N_cr 20) and 5.1 m (N_cr 40) as flown,
+    with it under 1 m, for the same flight time."""
+    on = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise)
+    off = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise, OcpOptions(heading_error_tol_rad=np.inf))
+    assert on.ok and off.ok
+    v = verify(on.trajectory, [], TURN_PROBLEM.vehicle, TURN_PROBLEM.limits, TURN_PROBLEM.wind)
+    assert v.integration_drift_m < 5.0, v.failures
+    assert on.flight_time_s <= off.flight_time_s * (1 + 5e-4)

@@ -55,7 +55,10 @@ right-hand sides there); pitch and roll rates by differences of consecutive poin
 ``|theta_{k+1} - theta_k| <= thetadot_max (t_{k+1} - t_k)``. One mesh-accuracy guard (not a model
 constraint): over every cruise interval ``(V_l + 1 m/s)`` changes by at most a factor
 ``OcpOptions.max_airspeed_ratio = 2`` (see there), so that the free durations cannot put the whole
-acceleration from hover into one long interval.
+acceleration from hover into one long interval. A second (Hermite-Simpson): on every cruise interval
+outside the end blocks, Simpson's heading increment agrees with Boole's five-point rule on the flown
+interpolants within ``OcpOptions.heading_error_tol_rad`` (:func:`_quadrature_error_guard`), so that a
+roll-out during an airspeed change cannot sit in one long interval (a persistent heading error).
 
 **Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
 are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the
@@ -230,6 +233,18 @@ class OcpOptions:
     max_airspeed_ratio: float = 2.0
     #: Offset in that ratio, m/s (> 0, so that a cruise from V_l = 0 in calm air can accelerate).
     airspeed_ratio_offset_ms: float = 1.0
+    #: Mesh-accuracy guard (Hermite-Simpson; ``inf`` disables it): on every cruise interval outside the
+    #: end blocks, Simpson's rule for the heading (``psi' = omega``) agrees within this, rad, with Boole's
+    #: five-point rule, whose two extra points (at 1/4 and 3/4 of the interval) evaluate
+    #: ``T sin(phi) / (m V_l)`` on the controls' quadratics and the airspeed's Hermite cubic -- the flight
+    #: the re-simulation flies (see :func:`_quadrature_error_guard`). A heading error persists along the
+    #: rest of the route: on Table III row 5 (136 m) a roll-out during the end of the acceleration in
+    #: one 14.6 s interval made 0.21 degrees (99 m of drift at N_cr = 40, 35 m at 60); with 1e-5 the same
+    #: solves drift 2-4 m for the same flight time (within 0.01 %).
+    heading_error_tol_rad: float = 1e-5
+    #: The same guard on the positions (``east' = V_l sin(psi) + W_E``, north likewise, with the heading
+    #: on its Hermite cubic), m per interval (``inf`` disables it).
+    position_error_tol_m: float = math.inf
     #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
     #: in continuous time) instead of by point differences (implied by ``continuous_bounds``).
     quadratic_rate_limits: bool = False
@@ -1022,6 +1037,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     nlp.constrain(Pc, -np.inf, p_max, p_max)
     rate_limits(th, thd_max, dt_pt, th_max)
     rate_limits(ph, phd_max, dt_pt, ph_max)
+    if m == 2:
+        guarded = np.repeat(~np.array(spec.block_is_end if options.segment_durations == "free" else (False,)),
+                            blocks)
+        _quadrature_error_guard(nlp, dict(psi=psi, vl=vl, T=T, ph=ph, om=om, al=al, ve=ve, vn=vn), dt,
+                                np.flatnonzero(guarded), problem, options)
     state_hull(vl, al, dt, 0.0, lim.max_horizontal_speed_ms, lim.max_horizontal_speed_ms)
     control_hull(th, th_max)
     control_hull(ph, ph_max)
@@ -1081,6 +1101,69 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     if not converged:
         return record, None, values
     return record, _assemble(nlp, x, problem, spec.block_nodes, options), values
+
+
+#: Abscissae (fractions of an interval) of Boole's rule and its weights (times the interval length).
+_BOOLE_S = (0.0, 0.25, 0.5, 0.75, 1.0)
+_BOOLE_W = (7 / 90, 32 / 90, 12 / 90, 32 / 90, 7 / 90)
+
+
+def _quadratic_at(u: ca.MX, i0: list[int], im: list[int], i1: list[int], s: float) -> ca.MX:
+    """The quadratic through node, midpoint, node of every interval at fraction ``s`` of it."""
+    return (2 * (s - 0.5) * (s - 1) * u[i0] - 4 * s * (s - 1) * u[im] + 2 * s * (s - 0.5) * u[i1])
+
+
+def _cubic_at(x: ca.MX, f: ca.MX, h: ca.MX, i0: list[int], i1: list[int], s: float) -> ca.MX:
+    """The Hermite cubic of a state (values ``x``, slopes ``f`` at the nodes) at fraction ``s``."""
+    return ((2 * s**3 - 3 * s**2 + 1) * x[i0] + (s**3 - 2 * s**2 + s) * h * f[i0]
+            + (3 * s**2 - 2 * s**3) * x[i1] + (s**3 - s**2) * h * f[i1])
+
+
+def _quadrature_error_guard(nlp: _Nlp, c: dict[str, ca.MX], dt: ca.MX, intervals: NDArray[np.int64],
+                            problem: OcpProblem, options: OcpOptions) -> None:
+    """Hermite-Simpson mesh-accuracy guard on the cruise ``intervals``: Simpson's rule (the
+    transcription's increment of heading and position over an interval) must agree with Boole's
+    five-point rule within ``heading_error_tol_rad`` and ``position_error_tol_m``.
+
+    Boole's two extra points, at 1/4 and 3/4 of the interval, take the thrust and roll on their
+    quadratics (what the re-simulation flies), the airspeed and the heading on their Hermite cubics, and
+    evaluate the turn rate ``T sin(phi) / (m V_l)`` and the ground velocity there. Simpson's rule
+    integrates the quadratic through the node, midpoint and node values: it is exact when the turn rate
+    is, and errs where a roll transition and an airspeed change share one long interval (``1 / V_l``
+    times a curved roll). The difference of the two rules estimates that error (Boole's is of higher
+    order), and, the error being a local one, bounds it where it matters: a heading error persists along
+    the rest of the route. The guard costs no flight time where the turns happen in short intervals; it
+    moves the roll-out of a turn out of a long interval otherwise."""
+    if len(intervals) == 0:
+        return
+    q = intervals.tolist()
+    i0, im, i1 = (2 * intervals).tolist(), (2 * intervals + 1).tolist(), (2 * intervals + 2).tolist()
+    h = dt[q]
+    mass, wind = problem.vehicle.mass_kg, problem.wind
+
+    def rates(s: float) -> tuple[ca.MX, ca.MX, ca.MX]:
+        """(omega, east', north') at fraction ``s`` of every interval."""
+        if s == 0.0:
+            return c["om"][i0], c["ve"][i0], c["vn"][i0]
+        if s == 0.5:
+            return c["om"][im], c["ve"][im], c["vn"][im]
+        if s == 1.0:
+            return c["om"][i1], c["ve"][i1], c["vn"][i1]
+        v = _cubic_at(c["vl"], c["al"], h, i0, i1, s)
+        psi = _cubic_at(c["psi"], c["om"], h, i0, i1, s)
+        omega = _quadratic_at(c["T"], i0, im, i1, s) * ca.sin(_quadratic_at(c["ph"], i0, im, i1, s)) \
+            / (mass * ca.fmax(v, 1.0))
+        ve, vn = dyn.planar_velocity(v, psi, wind)
+        return omega, ve, vn
+
+    r = [rates(s) for s in _BOOLE_S]
+    for k, tol in ((0, options.heading_error_tol_rad), (1, options.position_error_tol_m),
+                   (2, options.position_error_tol_m)):
+        if not math.isfinite(tol):
+            continue
+        simpson = h * (r[0][k] + 4 * r[2][k] + r[4][k]) / 6
+        boole = h * sum(w * ri[k] for w, ri in zip(_BOOLE_W, r))
+        nlp.constrain(boole - simpson, -tol, tol, tol)
 
 
 def _unit_rows(A: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
