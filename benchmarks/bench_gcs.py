@@ -1,4 +1,4 @@
-"""Benchmark of the GCS planner (uamlit.gcs) on real corridors: graph + relaxation + candidates.
+"""Benchmark of the GCS planner (uamlit.planning.gcs) on real corridors: graph + relaxation + candidates.
 
 Run from the repository root: ``python benchmarks/bench_gcs.py [--buildings PATH] [--repeat N]``.
 
@@ -36,10 +36,10 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
 from uamlit import gcs, iris  # noqa: E402
-from uamlit.buildings import load_buildings  # noqa: E402
-from uamlit.geo import CorridorGeometry, to_planar  # noqa: E402
-from uamlit.obstacles import obstacles_at_altitude  # noqa: E402
-from uamlit.visibility import shortest_path  # noqa: E402
+from uamlit.data.buildings import load_buildings  # noqa: E402
+from uamlit.data.geo import CorridorGeometry, to_planar  # noqa: E402
+from uamlit.data.obstacles import obstacles_at_altitude  # noqa: E402
+from uamlit.decomposition.visibility import shortest_path  # noqa: E402
 from uamlit.params import Limits, Wind  # noqa: E402
 
 JFK = (40.63972, -73.77889)
@@ -138,7 +138,7 @@ def drake_available() -> bool:
 
 def _drake_relaxation(data: dict, conn) -> None:
     """Child process: Drake's GCS convex relaxation of exactly the program of
-    :func:`uamlit.gcs.solve_relaxation` (same scaled frame: km from the start-goal midpoint, time unit
+    :func:`uamlit.planning.gcs.solve_relaxation` (same scaled frame: km from the start-goal midpoint, time unit
     1 km / V). One vertex per region (its polytope, a 2-D point = where the path enters it), the source
     and the sink are Points; edge ``u -> v`` has the constraint ``x_v in P_u`` (the transition point lies
     in both regions) and the cost ``T(x_v - x_u)``, the travel time in wind written as a linear cost plus
@@ -213,7 +213,7 @@ def _drake_relaxation(data: dict, conn) -> None:
 
 
 def drake_compare(label: str, dec, start, goal, wind, limits, repeat: int = 3) -> None:
-    """Our relaxation (:func:`uamlit.gcs.solve_relaxation`) against Drake's on the same graph."""
+    """Our relaxation (:func:`uamlit.planning.gcs.solve_relaxation`) against Drake's on the same graph."""
     import multiprocessing as mp
 
     opts = gcs.GcsOptions()
@@ -272,7 +272,7 @@ def drake_section(buildings, repeat: int = 3, small_only: bool = False) -> None:
         print("\nDrake GCS comparison: skipped (pydrake is not installed; pip install -e '.[bench]')")
         return
     from uamlit.pipeline import decompose_regions, prepare
-    from uamlit.scenarios import Scenario, table3_scenarios
+    from uamlit.data.scenarios import Scenario, table3_scenarios
 
     (la0, lo0), (la1, lo1) = SMALL
     cases = [("small graph, Greenpoint -> 1/5 of the way to JFK at 136 m",

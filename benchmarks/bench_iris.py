@@ -1,4 +1,4 @@
-"""Benchmark of :mod:`uamlit.iris` on the hardest corridor of the paper (origin 3 at 136 m cruise).
+"""Benchmark of :mod:`uamlit.decomposition.iris` on the hardest corridor of the paper (origin 3 at 136 m cruise).
 
 Run from the repository root::
 
@@ -9,7 +9,7 @@ prints the obstacle and region counts, coverage, stage timings and the per-regio
 second, denser corridor (Columbus Circle -> JFK, about 550 obstacles at 136 m) is run as a stress test.
 
 If ``pydrake`` is importable (``pip install -e '.[bench]'``), each corridor also compares Drake's
-``Iris`` with ``uamlit.iris.grow_region`` on identical inputs: the convex obstacle pieces ``decompose``
+``Iris`` with ``uamlit.decomposition.iris.grow_region`` on identical inputs: the convex obstacle pieces ``decompose``
 used, the corridor rectangle as the domain and the seeds of the first ``DRAKE_MAX_SEEDS`` (30) kept
 regions, with matched options; Drake works in a local frame (km from the corridor's start) and its
 regions are mapped back to metres. It prints both times and their ratio, the median region areas and
@@ -31,7 +31,7 @@ import numpy as np
 import shapely
 
 REPO = Path(__file__).resolve().parents[1]
-from uamlit.buildings import resolve_buildings_path
+from uamlit.data.buildings import resolve_buildings_path
 
 DEFAULT_BUILDINGS = resolve_buildings_path(None)   # $UAMLIT_BUILDINGS, else the embedded default
 #: Fallback corridor (used only when data/scenarios.csv lacks the origin): Columbus Circle to JFK.
@@ -42,13 +42,13 @@ COVERAGE_GOAL = 0.95
 
 def corridor_and_obstacles(buildings, origin: str | None, altitude_m: float):
     """The scenario corridor of ``origin`` (``None``: the Columbus Circle fallback) and its obstacles."""
-    from uamlit.geo import CorridorGeometry, to_planar
-    from uamlit.obstacles import obstacles_at_altitude
+    from uamlit.data.geo import CorridorGeometry, to_planar
+    from uamlit.data.obstacles import obstacles_at_altitude
 
     label = None
     if origin is not None:
         try:
-            from uamlit.scenarios import load_scenarios
+            from uamlit.data.scenarios import load_scenarios
 
             for sc in load_scenarios():
                 if str(sc.origin_id) == str(origin) and float(sc.altitude_m) == float(altitude_m):
@@ -65,7 +65,7 @@ def corridor_and_obstacles(buildings, origin: str | None, altitude_m: float):
 
 
 def run_case(buildings, origin: str | None, altitude_m: float, repeat: int, goal: bool):
-    from uamlit.iris import IrisOptions, decompose
+    from uamlit.decomposition.iris import IrisOptions, decompose
 
     label, corridor, obstacles = corridor_and_obstacles(buildings, origin, altitude_m)
     polygons = obstacles.polygons
@@ -110,9 +110,9 @@ DRAKE_UNIT_M = 1000.0
 
 
 def shared_pieces(polygons, corridor):
-    """The convex obstacle pieces exactly as :func:`uamlit.iris.decompose` builds them: local frame at
+    """The convex obstacle pieces exactly as :func:`uamlit.decomposition.iris.decompose` builds them: local frame at
     the corridor's start, pieces entirely outside the corridor dropped; and the corridor half-spaces."""
-    from uamlit.iris import ConvexPieces
+    from uamlit.decomposition.iris import ConvexPieces
 
     polys = [p for g in polygons for p in shapely.get_parts(g) if not p.is_empty]
     CA, Cb = corridor.halfspaces
@@ -182,7 +182,7 @@ def _drake_version() -> str:
 
 
 def drake_comparison(dec, polygons) -> None:
-    """Drake's ``Iris`` against :func:`uamlit.iris.grow_region` on identical inputs.
+    """Drake's ``Iris`` against :func:`uamlit.decomposition.iris.grow_region` on identical inputs.
 
     Both get the same convex obstacle pieces (:func:`shared_pieces`, i.e. what ``decompose`` used), the
     same domain (the corridor rectangle) and the same seeds (those of the first kept regions). Ours runs
@@ -198,7 +198,7 @@ def drake_comparison(dec, polygons) -> None:
     except ImportError:
         print("Drake comparison: skipped (pydrake is not installed; pip install -e '.[bench]')")
         return
-    from uamlit.iris import grow_region
+    from uamlit.decomposition.iris import grow_region
 
     corridor, o = dec.corridor, dec.options
     U = DRAKE_UNIT_M
@@ -307,7 +307,7 @@ def drake_comparison(dec, polygons) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from uamlit.buildings import load_buildings
+    from uamlit.data.buildings import load_buildings
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--buildings", type=Path,

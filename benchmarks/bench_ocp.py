@@ -3,7 +3,7 @@
 Prints
 
 1. per scheme (Euler = the paper's, trapezoid, Hermite-Simpson) and N_cr: flight time, IPOPT
-   iterations and time, and the re-simulation error of :func:`uamlit.verify.verify` (largest
+   iterations and time, and the re-simulation error of :func:`uamlit.trajectory.verify.verify` (largest
    horizontal drift with the OCP's planar equations and with the paper's lat/lon equations, altitude
    drift), on a ~20 km straight run and on a dog-leg through two regions;
 2. the cruise node allocation / duration choices (the paper's equal nodes with one shared step, equal
@@ -15,7 +15,7 @@ Prints
    and pitch/roll rate limits imposed on the quadratic control interpolant of Hermite-Simpson;
 4. D-OCP around circles;
 5. the median IPOPT time per solve over every solve above (goal: <= 1 s), and the lower bound of
-   :mod:`uamlit.bounds` against every solved flight time.
+   :mod:`uamlit.trajectory.bounds` against every solved flight time.
 
 Timings on a shared machine are noisy; the medians are what to quote.
 
@@ -26,9 +26,9 @@ with the pipeline's budget (200 iterations, 120 s wall-time safety net), printin
 IPOPT time, flight time, active-set solves and pairs kept of all pairs.
 
 With ``--real ROWS`` (e.g. ``--real 0,7,15``; the embedded buildings or ``UAMLIT_BUILDINGS``) it instead runs the pipeline's
-IRIS and GCS stages on those rows of Table III (:func:`uamlit.scenarios.table3_scenarios`, 0-based) and
+IRIS and GCS stages on those rows of Table III (:func:`uamlit.data.scenarios.table3_scenarios`, 0-based) and
 then every candidate x N_cr with the default options and with ``--variant`` (keyword arguments of
-:class:`uamlit.ocp.OcpOptions`, e.g. ``--variant "end_refinement=0, control_smoothing=0"``), printing
+:class:`uamlit.trajectory.ocp.OcpOptions`, e.g. ``--variant "end_refinement=0, control_smoothing=0"``), printing
 each solve's flight time, drifts and verification, and per row the fastest converged and the fastest
 verified solve (Algorithm 1 with ``accept`` = verification).
 """
@@ -44,11 +44,11 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from uamlit.bounds import lower_bound_s
-from uamlit.geo import to_planar
-from uamlit.ocp import OcpOptions, OcpProblem, OcpResult, circles_from_polygons, solve_d_ocp, solve_gcs_ocp
-from uamlit.regions import Region
-from uamlit.verify import verify
+from uamlit.trajectory.bounds import lower_bound_s
+from uamlit.data.geo import to_planar
+from uamlit.trajectory.ocp import OcpOptions, OcpProblem, OcpResult, circles_from_polygons, solve_d_ocp, solve_gcs_ocp
+from uamlit.decomposition.regions import Region
+from uamlit.trajectory.verify import verify
 
 E0, N0 = (float(v) for v in to_planar(40.70, -73.95))
 
@@ -114,10 +114,10 @@ def real_rows(rows: list[int], n_set: tuple[int, ...], variants: dict[str, OcpOp
     """Every candidate x N_cr on real Table III rows, per option set (see the module docstring)."""
     import os
 
-    from uamlit.buildings import load_buildings
-    from uamlit.ocp import run_gcs_ocp
+    from uamlit.data.buildings import load_buildings
+    from uamlit.trajectory.ocp import run_gcs_ocp
     from uamlit.pipeline import PlanConfig, decompose_regions, ocp_problem, plan_candidates, prepare
-    from uamlit.scenarios import table3_scenarios
+    from uamlit.data.scenarios import table3_scenarios
 
     data = load_buildings(None)   # $UAMLIT_BUILDINGS, else the embedded default
     table = table3_scenarios()
@@ -158,9 +158,9 @@ def real_rows(rows: list[int], n_set: tuple[int, ...], variants: dict[str, OcpOp
 def dense_d_ocp(origin: str, altitude_m: float, n_set: tuple[int, ...] = (20, 40)) -> None:
     """D-OCP on a dense real corridor: every (piece, circle) pair against the active set (see the module
     docstring). Prints the figures; asserts nothing."""
-    from uamlit.buildings import load_buildings
+    from uamlit.data.buildings import load_buildings
     from uamlit.pipeline import ocp_problem, prepare
-    from uamlit.scenarios import table3_scenarios
+    from uamlit.data.scenarios import table3_scenarios
 
     sc = [s for s in table3_scenarios() if str(s.origin_id) == origin and s.altitude_m == altitude_m][0]
     prep = prepare(sc, load_buildings())

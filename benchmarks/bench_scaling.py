@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from uamlit.buildings import load_buildings
+from uamlit.data.buildings import load_buildings
 from uamlit.pipeline import plan
-from uamlit.scenarios import Scenario
+from uamlit.data.scenarios import Scenario
 
 #: Dense corridors: (label, origin lat, lon, elevation m) to JFK, at these altitudes.
 ORIGINS = (("Columbus Circle", 40.7680, -73.9819, 20.0), ("Times Square", 40.7580, -73.9855, 15.0))

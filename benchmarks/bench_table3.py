@@ -19,8 +19,8 @@ import time
 import pandas as pd
 
 from uamlit.batch import BatchOptions, run_batch
-from uamlit.buildings import resolve_buildings_path
-from uamlit.scenarios import load_paper_table3, table3_scenarios
+from uamlit.data.buildings import resolve_buildings_path
+from uamlit.data.scenarios import load_paper_table3, table3_scenarios
 
 TARGETS = {"gcs-ocp median row s": 5.0, "gcs-ocp worst row s": 15.0, "table3 wall s": 180.0}
 

@@ -43,9 +43,9 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from uamlit import params, plots, maps, tables
-from uamlit.buildings import load_buildings
+from uamlit.data.buildings import load_buildings
 from uamlit.pipeline import prepare, run_bl1
-from uamlit.scenarios import Scenario, load_paper_table3, table3_scenarios
+from uamlit.data.scenarios import Scenario, load_paper_table3, table3_scenarios
 
 pd.set_option("display.precision", 2)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
@@ -77,7 +77,7 @@ pd.DataFrame(params.parameter_table(), columns=["group", "parameter", "value", "
              ).set_index(["group", "parameter"])
 
 # %% [markdown] tags=[]
-# The wind is constant (the paper's Open-Meteo estimate for NYC); `uamlit.wind` can derive another
+# The wind is constant (the paper's Open-Meteo estimate for NYC); `uamlit.data.wind` can derive another
 # constant wind from Open-Meteo's historical hourly data for a point and a date range.
 
 # %% tags=[]

@@ -57,10 +57,10 @@ import pandas as pd
 import shapely
 
 from uamlit import iris, maps, plots
-from uamlit.buildings import load_buildings
-from uamlit.obstacles import ObstacleSet
+from uamlit.data.buildings import load_buildings
+from uamlit.data.obstacles import ObstacleSet
 from uamlit.pipeline import decompose_regions, prepare
-from uamlit.scenarios import table3_scenarios
+from uamlit.data.scenarios import table3_scenarios
 
 out = Path(workdir)
 obstacles = ObstacleSet.load(out / "obstacles.json")  # saved by chapter 1

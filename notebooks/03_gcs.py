@@ -57,12 +57,12 @@ import numpy as np
 import pandas as pd
 
 from uamlit import gcs, iris, maps, plots
-from uamlit.buildings import load_buildings
-from uamlit.obstacles import ObstacleSet
-from uamlit.geo import grid_wind
+from uamlit.data.buildings import load_buildings
+from uamlit.data.obstacles import ObstacleSet
+from uamlit.data.geo import grid_wind
 from uamlit.params import Limits, Wind
 from uamlit.pipeline import decompose_regions, prepare
-from uamlit.scenarios import table3_scenarios
+from uamlit.data.scenarios import table3_scenarios
 
 out = Path(workdir)
 obstacles = ObstacleSet.load(out / "obstacles.json")   # chapter 1

@@ -58,7 +58,7 @@
 # (inside the convex hull of its control points) stays in the region, 2 m inside its edges
 # (`OcpOptions.obstacle_margin_m`).
 #
-# **Algorithm 1, bound-driven** (`uamlit.algorithm1`). The paper solves the OCP for every candidate and
+# **Algorithm 1, bound-driven** (`uamlit.trajectory.algorithm1`). The paper solves the OCP for every candidate and
 # every $N_{cr}$ and keeps the fastest. uamlit ranks the candidates by a bound on what each can give (its
 # exact convex-restriction time from chapter 3, stretched by the speed envelope below, plus the vertical
 # phases' bounds), solves the best first from $N_{cr} = 40$ up to its first solve that passes
@@ -87,16 +87,16 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from uamlit import gcs, iris, maps, ocp, plots
-from uamlit.buildings import load_buildings
-from uamlit.outputs import write_plan
-from uamlit.exports import parse_departure
+from uamlit.data.buildings import load_buildings
+from uamlit.report.outputs import write_plan
+from uamlit.report.exports import parse_departure
 from uamlit.params import CorridorOptions, Params
 from myst_nb import glue
 import numpy as np
 
 from uamlit.pipeline import PlanConfig, ocp_problem, prepare, trajectory_stage
-from uamlit.scenarios import Scenario
-from uamlit.verify import verify
+from uamlit.data.scenarios import Scenario
+from uamlit.trajectory.verify import verify
 
 out = Path(workdir)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
@@ -165,7 +165,7 @@ glue("ex_n", len(full.ocp.records), display=False)
 #
 # ## The certificate: a lower bound on the flight time
 #
-# `uamlit.bounds` bounds the flight time of *every* trajectory that satisfies the model, so the gap
+# `uamlit.trajectory.bounds` bounds the flight time of *every* trajectory that satisfies the model, so the gap
 # between a solved flight and the bound certifies how far from optimal it can be. The three phases follow
 # each other, $t_F \ge t_{up} + t_h + t_{down}$, and each term is bounded on its own:
 #
@@ -189,7 +189,7 @@ glue("ex_n", len(full.ocp.records), display=False)
 #    $(s + |W|)/(V_{l,max} + |W|)$, so $\int_0^T (e_T + |W|)\,dt \ge \tau_W (V_{l,max} + |W|)$.
 #
 # The cruise term is the larger of 3 and 4. Everything left out (power, the heading dynamics, the turn
-# radii) can only make the true optimum slower. The module docstring of `uamlit.bounds` gives each
+# radii) can only make the true optimum slower. The module docstring of `uamlit.trajectory.bounds` gives each
 # step in full; `tests/test_bounds.py` checks the bound below every solved flight over random routes,
 # altitudes and winds.
 
@@ -216,9 +216,9 @@ pd.DataFrame([{"term": "ascent", "bound_s": terms.ascent_s},
 # %% tags=[]
 import math
 
-from uamlit.bounds import lower_bound as problem_bound
+from uamlit.trajectory.bounds import lower_bound as problem_bound
 from uamlit.params import Wind
-from uamlit.regions import Region
+from uamlit.decomposition.regions import Region
 
 rows = []
 for d in (600.0, 1500.0, 5000.0):
@@ -393,7 +393,7 @@ pd.DataFrame(rows).round(2)
 # whatever the end blocks; verification rejects those solves, as the `accepted` column above shows.)
 
 # %% tags=[]
-from uamlit.bounds import vertical_phase_bounds_s
+from uamlit.trajectory.bounds import vertical_phase_bounds_s
 
 b_as, b_de = vertical_phase_bounds_s(scenario.origin_elev_m, scenario.dest_elev_m,
                                      altitude_m, p.limits)

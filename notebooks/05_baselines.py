@@ -75,12 +75,12 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from uamlit.buildings import load_buildings
-from uamlit.exports import parse_departure
-from uamlit.outputs import write_plan
+from uamlit.data.buildings import load_buildings
+from uamlit.report.exports import parse_departure
+from uamlit.report.outputs import write_plan
 from uamlit.params import CorridorOptions, Params
 from uamlit.pipeline import PlanConfig, plan
-from uamlit.scenarios import Scenario
+from uamlit.data.scenarios import Scenario
 
 out = Path(workdir)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,

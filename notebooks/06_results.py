@@ -51,8 +51,8 @@ import pandas as pd
 
 from myst_nb import glue
 
-from uamlit import tables
-from uamlit.scenarios import load_paper_table3, table3_scenarios
+from uamlit.report import tables
+from uamlit.data.scenarios import load_paper_table3, table3_scenarios
 
 table3 = pd.read_csv(results_csv, dtype={"origin": str})
 results = pd.concat([table3, pd.read_csv(protocols_csv, dtype={"origin": str})], ignore_index=True)
@@ -101,7 +101,7 @@ from pathlib import Path
 from IPython.display import Markdown, display
 
 from uamlit.params import CorridorOptions, Params
-from uamlit.scenarios import Scenario
+from uamlit.data.scenarios import Scenario
 
 flight = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
                   dest_lat, dest_lon, dest_elev_m)
@@ -128,7 +128,7 @@ def flight_summary(method: str) -> dict:
     saved = json.loads(f.read_text()) if f.exists() else None
     if saved is not None and same_flight(saved):
         return saved
-    from uamlit.buildings import load_buildings
+    from uamlit.data.buildings import load_buildings
     from uamlit.pipeline import PlanConfig, plan
 
     p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))

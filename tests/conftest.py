@@ -15,7 +15,7 @@ REPO = Path(__file__).resolve().parents[1]
 def buildings_path() -> Path:
     """Path of the real NYC building file, as every command resolves it (``$UAMLIT_BUILDINGS``, else the
     embedded default). In CI (``CI`` set) a missing file is an error, not a skip."""
-    from uamlit.buildings import BuildingDataError, resolve_buildings_path
+    from uamlit.data.buildings import BuildingDataError, resolve_buildings_path
 
     try:
         return resolve_buildings_path(None)
@@ -27,7 +27,7 @@ def buildings_path() -> Path:
 
 @pytest.fixture(scope="session")
 def buildings(buildings_path):
-    """The real buildings as loaded by ``uamlit.buildings.load_buildings`` (loaded once per session)."""
-    from uamlit.buildings import load_buildings
+    """The real buildings as loaded by ``uamlit.data.buildings.load_buildings`` (loaded once per session)."""
+    from uamlit.data.buildings import load_buildings
 
     return load_buildings(buildings_path).buildings

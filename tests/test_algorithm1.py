@@ -1,4 +1,4 @@
-"""Algorithm 1, bound-driven (uamlit.algorithm1): the stopping rule and agreement with the exhaustive loop."""
+"""Algorithm 1, bound-driven (uamlit.trajectory.algorithm1): the stopping rule and agreement with the exhaustive loop."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from uamlit.algorithm1 import (SearchOptions, candidate_bounds_s, certified, next_candidate_can_improve,
+from uamlit.trajectory.algorithm1 import (SearchOptions, candidate_bounds_s, certified, next_candidate_can_improve,
                                run_bound_driven)
-from uamlit.bounds import lower_bound_s
-from uamlit.ocp import run_gcs_ocp, solve_gcs_ocp
-from uamlit.gcs import segment_time
+from uamlit.trajectory.bounds import lower_bound_s
+from uamlit.trajectory.ocp import run_gcs_ocp, solve_gcs_ocp
+from uamlit.planning.gcs import segment_time
 
 from test_ocp import PATH, PROBLEM, REGIONS
 
@@ -74,7 +74,7 @@ def test_bound_driven_matches_exhaustive_on_real_rows(buildings, row) -> None:
     """On two real rows the bound-driven answer is within 0.1 % of the exhaustive loop's with a fraction
     of the solves (measured: 0.011 % and 0.003 %, 1 solve against 25)."""
     from uamlit.pipeline import plan
-    from uamlit.scenarios import table3_scenarios
+    from uamlit.data.scenarios import table3_scenarios
 
     sc = next(s for s in table3_scenarios() if f"{s.origin_id}/{int(s.altitude_m)}" == row)
     fast, full = plan(sc, buildings, "gcs-ocp"), plan(sc, buildings, "gcs-ocp-exhaustive")

@@ -1,8 +1,8 @@
 import pytest
 
-from uamlit.baselines import bl1
+from uamlit.trajectory.baselines import bl1
 from uamlit.pipeline import prepare, run_bl1
-from uamlit.scenarios import load_paper_table3, table3_scenarios
+from uamlit.data.scenarios import load_paper_table3, table3_scenarios
 
 
 def test_bl1_hand_computed():

@@ -5,7 +5,7 @@ import pytest
 
 from uamlit.batch import BatchOptions, run_batch, write_table
 from uamlit.pipeline import PlanConfig
-from uamlit.scenarios import Scenario, table3_scenarios
+from uamlit.data.scenarios import Scenario, table3_scenarios
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 

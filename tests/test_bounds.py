@@ -1,4 +1,4 @@
-"""The flight-time lower bound (uamlit.bounds): hand cases, properties, and below every solved flight."""
+"""The flight-time lower bound (uamlit.trajectory.bounds): hand cases, properties, and below every solved flight."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from scipy.integrate import solve_ivp
 
-from uamlit import dynamics as dyn
-from uamlit.bounds import (lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2,
+from uamlit.trajectory import dynamics as dyn
+from uamlit.trajectory.bounds import (lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2,
                            rest_to_rest_time_s, speed_envelope, wind_cruise_time_s)
-from uamlit.ocp import OcpProblem, solve_gcs_ocp
+from uamlit.trajectory.ocp import OcpProblem, solve_gcs_ocp
 from uamlit.params import G_MS2, RHO_KGM3, Limits, Vehicle, Wind
-from uamlit.regions import Region
+from uamlit.decomposition.regions import Region
 
 CALM = Wind(0.0, 0.0)
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import shapely
 
-from uamlit.buildings import FT_M, BuildingDataError, load_buildings, resolve_buildings_path
+from uamlit.data.buildings import FT_M, BuildingDataError, load_buildings, resolve_buildings_path
 
 SQUARE = [(-73.99, 40.75), (-73.98, 40.75), (-73.98, 40.76), (-73.99, 40.76), (-73.99, 40.75)]
 BOWTIE = [(-73.97, 40.75), (-73.96, 40.76), (-73.96, 40.75), (-73.97, 40.76), (-73.97, 40.75)]
@@ -69,7 +69,7 @@ def test_geopackage_and_geoparquet_with_top_amsl(tmp_path):
 
 
 def test_error_missing_file(tmp_path, monkeypatch):
-    import uamlit.buildings as b
+    import uamlit.data.buildings as b
 
     monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
     monkeypatch.setattr(b, "EMBEDDED_BUILDINGS", tmp_path / "gone.parquet")
@@ -85,7 +85,7 @@ def test_embedded_default_loads_without_env_or_shared(monkeypatch, capsys):
     """No --buildings, no $UAMLIT_BUILDINGS, no ../shared: the embedded GeoParquet, fast."""
     import time
 
-    from uamlit.buildings import EMBEDDED_BUILDINGS, buildings_choice
+    from uamlit.data.buildings import EMBEDDED_BUILDINGS, buildings_choice
 
     monkeypatch.delenv("UAMLIT_BUILDINGS", raising=False)
     monkeypatch.setenv("HOME", "/nonexistent")

@@ -1,4 +1,4 @@
-"""Tests of uamlit.download against a local Socrata-like HTTP server (no real host is ever contacted)."""
+"""Tests of uamlit.data.download against a local Socrata-like HTTP server (no real host is ever contacted)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from typing import Callable, Iterator
 import pytest
 
 from localserver import LocalServer as _Server
-from uamlit.download import (
+from uamlit.data.download import (
     FOOT_M,
     DownloadError,
     DownloadOptions,

@@ -1,4 +1,4 @@
-"""The flight model (uamlit.dynamics) against hand-computed values."""
+"""The flight model (uamlit.trajectory.dynamics) against hand-computed values."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from uamlit import dynamics as dyn
+from uamlit.trajectory import dynamics as dyn
 from uamlit.params import G_MS2, RHO_KGM3, Limits, Vehicle, Wind
 
 VEH = Vehicle()

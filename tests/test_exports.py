@@ -5,8 +5,8 @@ from xml.etree import ElementTree as ET
 import pandas as pd
 import pytest
 
-from uamlit.exports import DEFAULT_DEPARTURE, parse_departure, trajectory_czml, trajectory_geojson, trajectory_kml
-from uamlit.geo import NYC_GEOID_UNDULATION_M, amsl_to_ellipsoidal, geoid_undulation_m
+from uamlit.report.exports import DEFAULT_DEPARTURE, parse_departure, trajectory_czml, trajectory_geojson, trajectory_kml
+from uamlit.data.geo import NYC_GEOID_UNDULATION_M, amsl_to_ellipsoidal, geoid_undulation_m
 
 DEP = dt.datetime(2026, 5, 1, 8, 30, tzinfo=dt.timezone.utc)
 DF = pd.DataFrame({"t_s": [0.0, 70.0, 400.5, 480.0], "phase": ["ascent", "cruise", "cruise", "descent"],
@@ -55,7 +55,7 @@ def test_exports_reject_bad_tables():
 
 
 def _with_headings():
-    from uamlit.geo import to_planar
+    from uamlit.data.geo import to_planar
 
     df = DF.copy()
     e, n = to_planar(df["lat"], df["lon"])
@@ -72,7 +72,7 @@ def _pyproj_true(df):
 
 
 def test_true_heading_column_matches_pyproj():
-    from uamlit.exports import with_true_heading
+    from uamlit.report.exports import with_true_heading
 
     df = _with_headings()
     out = with_true_heading(df)

@@ -1,4 +1,4 @@
-"""Tests of uamlit.freespace and of the endpoint handling of the decomposition: a free endpoint always
+"""Tests of uamlit.data.freespace and of the endpoint handling of the decomposition: a free endpoint always
 lies in a region, regions are joined along the free space, enclosed endpoints fail with one clear line."""
 
 from __future__ import annotations
@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 import shapely
 
-from uamlit import gcs
-from uamlit.freespace import channel_path, check_endpoints, format_latlon, format_xy, free_space
-from uamlit.geo import CorridorGeometry, to_latlon, to_planar
-from uamlit.iris import IrisOptions, decompose, endpoints_joined
-from uamlit.obstacles import ObstacleSet
+from uamlit.planning import gcs
+from uamlit.data.freespace import channel_path, check_endpoints, format_latlon, format_xy, free_space
+from uamlit.data.geo import CorridorGeometry, to_latlon, to_planar
+from uamlit.decomposition.iris import IrisOptions, decompose, endpoints_joined
+from uamlit.data.obstacles import ObstacleSet
 from uamlit.params import CorridorOptions, Params
 from uamlit.pipeline import PlanningError, Prepared, decompose_regions, prepare
-from uamlit.scenarios import Scenario
+from uamlit.data.scenarios import Scenario
 
 FAST = gcs.GcsOptions(n_random_walks=20)
 

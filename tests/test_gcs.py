@@ -1,4 +1,4 @@
-"""Tests of the graph of convex sets planner (uamlit.gcs)."""
+"""Tests of the graph of convex sets planner (uamlit.planning.gcs)."""
 
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ import shapely.ops
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uamlit import gcs
-from uamlit.gcs import GcsOptions
+from uamlit.planning import gcs
+from uamlit.planning.gcs import GcsOptions
 from uamlit.params import Limits, Wind
-from uamlit.regions import Region
-from uamlit.visibility import shortest_path
+from uamlit.decomposition.regions import Region
+from uamlit.decomposition.visibility import shortest_path
 
 V = Limits().max_horizontal_speed_ms
 NO_WIND = (0.0, 0.0)
@@ -41,7 +41,7 @@ def region_of(poly: shapely.Polygon, rid: int) -> Region:
 
 
 def greedy_regions(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, seeds: np.ndarray) -> list[Region]:
-    """A small IRIS-like decomposition independent of ``uamlit.iris``: from every seed not in an
+    """A small IRIS-like decomposition independent of ``uamlit.decomposition.iris``: from every seed not in an
     obstacle and not in a region grown already, cut off the (convex) obstacles in order of distance by
     the line through their point nearest the seed, normal to the seed direction (IRIS's separating step
     with a point ellipse)."""
@@ -440,9 +440,9 @@ def test_best_candidate_near_exact_shortest_path_synthetic():
 
 
 def test_best_candidate_near_exact_shortest_path_synthetic_iris():
-    """The same with ``uamlit.iris`` regions over the random rectangles."""
-    iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not available")
-    from uamlit.geo import CorridorGeometry
+    """The same with ``uamlit.decomposition.iris`` regions over the random rectangles."""
+    iris = pytest.importorskip("uamlit.decomposition.iris", reason="uamlit.decomposition.iris (IRIS decomposition) not available")
+    from uamlit.data.geo import CorridorGeometry
     from uamlit.params import CorridorOptions
 
     obs = box_obstacles(np.random.default_rng(7))
@@ -455,9 +455,9 @@ def test_best_candidate_near_exact_shortest_path_synthetic_iris():
 def test_best_candidate_near_exact_shortest_path_real_corridor(buildings):
     """The same on a real corridor: scenario origin 3 (Upper West Side) to JFK at 136 m, IRIS regions
     over the buffered buildings, half-width 1000 m."""
-    iris = pytest.importorskip("uamlit.iris", reason="uamlit.iris (IRIS decomposition) not available")
-    from uamlit.geo import CorridorGeometry, to_planar
-    from uamlit.obstacles import obstacles_at_altitude
+    iris = pytest.importorskip("uamlit.decomposition.iris", reason="uamlit.decomposition.iris (IRIS decomposition) not available")
+    from uamlit.data.geo import CorridorGeometry, to_planar
+    from uamlit.data.obstacles import obstacles_at_altitude
 
     s = np.array(to_planar(40.79436, -73.96227)).ravel()
     g = np.array(to_planar(40.63972, -73.77889)).ravel()

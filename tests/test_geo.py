@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uamlit.geo import (CorridorGeometry, check_in_nyc, geodesic_distance_m, parse_latlon, to_latlon,
+from uamlit.data.geo import (CorridorGeometry, check_in_nyc, geodesic_distance_m, parse_latlon, to_latlon,
                         to_planar)
 from uamlit.params import CorridorOptions
 
@@ -86,7 +86,7 @@ def test_corridor_rejects_degenerate_input():
 
 
 def test_true_wind_inverts_grid_wind():
-    from uamlit.geo import grid_wind, true_wind
+    from uamlit.data.geo import grid_wind, true_wind
     from uamlit.params import Wind
 
     a, b = to_planar(40.72, -73.93), to_planar(40.64, -73.78)

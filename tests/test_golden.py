@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from uamlit.ocp import solve_gcs_ocp
+from uamlit.trajectory.ocp import solve_gcs_ocp
 
 from test_ocp import PATH, PROBLEM, REGIONS
 
@@ -25,7 +25,7 @@ def test_golden_small_solve() -> None:
 
 def test_golden_real_row(buildings) -> None:
     from uamlit.pipeline import plan
-    from uamlit.scenarios import table3_scenarios
+    from uamlit.data.scenarios import table3_scenarios
 
     sc = next(s for s in table3_scenarios() if s.origin_id == "1" and s.altitude_m == 163.0)
     r = plan(sc, buildings, "gcs-ocp")

@@ -1,4 +1,4 @@
-"""Tests of uamlit.iris: exact obstacles, the inscribed-ellipse solver, IRIS regions and decompositions."""
+"""Tests of uamlit.decomposition.iris: exact obstacles, the inscribed-ellipse solver, IRIS regions and decompositions."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from uamlit.geo import CorridorGeometry
-from uamlit.iris import (
+from uamlit.data.geo import CorridorGeometry
+from uamlit.decomposition.iris import (
     ConvexPieces,
     Decomposition,
     IrisOptions,
@@ -24,7 +24,7 @@ from uamlit.iris import (
     mvie_refine,
 )
 from uamlit.params import CorridorOptions
-from uamlit.regions import Region
+from uamlit.decomposition.regions import Region
 
 #: A rotated corridor at EPSG:32118-like coordinates: 1.8 km long, 600 m wide (+50 m end margins).
 CORRIDOR = CorridorGeometry.from_points((300_000.0, 60_000.0), (301_500.0, 61_000.0),
@@ -426,7 +426,7 @@ def test_decomposition_deterministic_and_save_load(small_decomposition, tmp_path
 
 
 def test_load_rejects_other_region_files(tmp_path):
-    from uamlit.regions import save_regions
+    from uamlit.decomposition.regions import save_regions
 
     save_regions([], tmp_path / "r.json", {"kind": "something else"})
     with pytest.raises(ValueError):
@@ -473,8 +473,8 @@ def test_options_validation():
 
 @pytest.mark.realdata
 def test_real_corridor_regression(buildings):
-    obstacles_mod = pytest.importorskip("uamlit.obstacles", reason="uamlit.obstacles is not available yet")
-    from uamlit.geo import to_planar
+    obstacles_mod = pytest.importorskip("uamlit.data.obstacles", reason="uamlit.data.obstacles is not available yet")
+    from uamlit.data.geo import to_planar
 
     # origin 2 of the paper (Chelsea, Manhattan) to JFK at 165 m: a Manhattan corridor, moderate size
     corridor = CorridorGeometry.from_points(to_planar(40.74383, -73.99838), to_planar(40.63972, -73.77889))

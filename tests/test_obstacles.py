@@ -7,11 +7,11 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uamlit.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry, to_planar
-from uamlit.obstacles import ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
+from uamlit.data.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry, to_planar
+from uamlit.data.obstacles import ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.params import CorridorOptions, Limits
 from uamlit.pipeline import PlanningError, prepare
-from uamlit.scenarios import Scenario, table3_scenarios
+from uamlit.data.scenarios import Scenario, table3_scenarios
 
 CORRIDOR = CorridorGeometry.from_points((300_000.0, 60_000.0), (305_000.0, 60_000.0), CorridorOptions(half_width_m=500))
 
@@ -150,7 +150,7 @@ def test_real_file_heights_are_all_known(buildings):
 def test_inscribed_buffers_lie_inside_the_exact_buffer(w, h, q):
     """What the lower bound avoids is never larger than the true obstacle: every point of the inscribed
     buffer's boundary (densely sampled, not only its vertices) is within L_l of the footprint."""
-    from uamlit.obstacles import FootprintSet
+    from uamlit.data.obstacles import FootprintSet
 
     fp = shapely.box(301_000, 60_000, 301_000 + w, 60_000 + h)
     poly = FootprintSet.from_polygons([fp]).inscribed_buffers(quad_segs=q)[0]

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 import shapely
 
-from uamlit.bounds import lower_bound_s
-from uamlit.geo import to_planar
-from uamlit.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
+from uamlit.trajectory.bounds import lower_bound_s
+from uamlit.data.geo import to_planar
+from uamlit.trajectory.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
                         solve_d_ocp, solve_gcs_ocp, time_parametrise)
 from uamlit.params import Transcription, Wind
-from uamlit.regions import Region
-from uamlit.geo import true_wind
-from uamlit.obstacles import FootprintSet
-from uamlit.verify import verify as _verify_true
+from uamlit.decomposition.regions import Region
+from uamlit.data.geo import true_wind
+from uamlit.data.obstacles import FootprintSet
+from uamlit.trajectory.verify import verify as _verify_true
 
 
 def verify(traj, obstacles, vehicle, limits, wind_grid):
@@ -297,8 +297,7 @@ def test_calm_air_leaves_hover_heading_free() -> None:
 # --------------------------------------------------------------------------------------------------
 def _bernstein_points(traj: Trajectory, wind: Wind) -> np.ndarray:
     """The inner Bernstein control points of every cruise interval's position cubic (Hermite-Simpson)."""
-    from uamlit import dynamics as dyn
-
+    from uamlit.trajectory import dynamics as dyn
     s = traj.cruise_slice()
     idx = np.arange(s.start, s.stop)[::2]
     xy = np.column_stack([traj.east_m, traj.north_m])
@@ -322,7 +321,7 @@ def test_curve_control_points_inside_the_regions(dogleg) -> None:
 
 
 def test_vertical_phases_within_one_percent_of_their_bounds(dogleg) -> None:
-    from uamlit.bounds import vertical_phase_bounds_s
+    from uamlit.trajectory.bounds import vertical_phase_bounds_s
 
     traj = dogleg.trajectory
     t_as = traj.t_s[traj.phase == "cruise"][0] - traj.t_s[0]
@@ -394,8 +393,7 @@ def test_d_ocp_reduced_circles_match_all_circles() -> None:
     # neighbouring optimum: the minimum time is nearly flat in the free durations.)
     from dataclasses import replace
 
-    from uamlit import ocp
-
+    from uamlit.trajectory import ocp
     tight = OcpOptions(energy_weight=0.0, ipopt_options=(("tol", 1e-8),))
     red_t = solve_d_ocp(prob, circles, 20, tight)
     spec = ocp._cruise_spec(prob, np.array([prob.origin_xy, prob.destination_xy]), 20, tight, None, circles)
@@ -433,7 +431,7 @@ def test_d_ocp_active_set_adds_a_circle_the_guess_missed() -> None:
 
 
 def test_d_ocp_active_set_shares_the_wall_time_budget() -> None:
-    from uamlit.ocp import _spend_wall_time
+    from uamlit.trajectory.ocp import _spend_wall_time
 
     o = OcpOptions(ipopt_options=(("max_wall_time", 120.0), ("tol", 1e-6)))
     assert dict(_spend_wall_time(o, 20.0).ipopt_options) == {"max_wall_time": 100.0, "tol": 1e-6}

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from uamlit.places import load_places, resolve_point
-from uamlit.scenarios import table3_scenarios
+from uamlit.data.places import load_places, resolve_point
+from uamlit.data.scenarios import table3_scenarios
 
 
 def test_heliports_and_airports_resolve_with_elevations_and_sources():

@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 import shapely  # noqa: E402
 
 from uamlit import plots  # noqa: E402
-from uamlit.geo import PLANAR_CRS, CorridorGeometry  # noqa: E402
-from uamlit.obstacles import ObstacleSet  # noqa: E402
+from uamlit.data.geo import PLANAR_CRS, CorridorGeometry  # noqa: E402
+from uamlit.data.obstacles import ObstacleSet  # noqa: E402
 from uamlit.params import CorridorOptions  # noqa: E402
 
 

@@ -1,12 +1,10 @@
-"""Chapter 6's tables (uamlit.tables) on a small synthetic results table: verdicts that can fail."""
+"""Chapter 6's tables (uamlit.report.tables) on a small synthetic results table: verdicts that can fail."""
 
 from __future__ import annotations
 
 import pandas as pd
 
-from uamlit import tables
-
-
+from uamlit.report import tables
 def _results(docp_5_ok: bool = True, decreasing: bool = False) -> pd.DataFrame:
     rows = []
     for origin in ("1", "2"):

@@ -12,13 +12,13 @@ import pytest
 import shapely
 from pyproj import Geod, Proj
 
-from uamlit import dynamics as dyn
-from uamlit.geo import PLANAR_CRS, grid_wind, to_latlon, to_planar, true_wind
-from uamlit.obstacles import FootprintSet
-from uamlit.ocp import OcpOptions, OcpProblem, Trajectory, solve_gcs_ocp
+from uamlit.trajectory import dynamics as dyn
+from uamlit.data.geo import PLANAR_CRS, grid_wind, to_latlon, to_planar, true_wind
+from uamlit.data.obstacles import FootprintSet
+from uamlit.trajectory.ocp import OcpOptions, OcpProblem, Trajectory, solve_gcs_ocp
 from uamlit.params import G_MS2, Limits, Vehicle, Wind
-from uamlit.regions import Region
-from uamlit.verify import (VerifyOptions, curve_clearance, exact_clearance_m, latlon_rates_true, planned_curve,
+from uamlit.decomposition.regions import Region
+from uamlit.trajectory.verify import (VerifyOptions, curve_clearance, exact_clearance_m, latlon_rates_true, planned_curve,
                            resimulate, verify)
 
 _E, _N = (float(v) for v in to_planar(40.70, -73.95))

@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from uamlit.visibility import shortest_path
+from uamlit.decomposition.visibility import shortest_path
 
 
 def _brute_force(polys, start, goal):
@@ -84,7 +84,7 @@ def _brute_force_cost(polys, start, goal, cost):
 def test_travel_time_in_wind_matches_brute_force(polys, we, wn):
     """With travel-time weights (a gauge, directed: up- and down-wind differ) the lazy tangent graph
     still finds the least-time path among the obstacles."""
-    from uamlit.gcs import segment_time
+    from uamlit.planning.gcs import segment_time
 
     start, goal = np.array([0.0, 1.0]), np.array([1000.0, -1.0])
     if any(p.buffer(-1e-6).contains(shapely.Point(x)) for p in polys for x in (start, goal)):

@@ -1,4 +1,4 @@
-"""Tests of uamlit.wind: direction convention, vector mean, and the Open-Meteo client on a local server."""
+"""Tests of uamlit.data.wind: direction convention, vector mean, and the Open-Meteo client on a local server."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from localserver import LocalServer as _Server
 from uamlit.params import Params, Wind
-from uamlit.wind import (
+from uamlit.data.wind import (
     OPEN_METEO_ARCHIVE_URL,
     WindDataError,
     WindQuery,

@@ -25,7 +25,7 @@ import pandas as pd
 
 from uamlit.io import atomic_write_text
 from uamlit.pipeline import METHODS, PlanConfig, plan
-from uamlit.scenarios import Scenario
+from uamlit.data.scenarios import Scenario
 
 SRC = Path(__file__).resolve().parent
 
@@ -90,7 +90,7 @@ def _jsonable(obj):
 
 @lru_cache(maxsize=2)
 def _buildings(path: str, size: int, mtime_ns: int):
-    from uamlit.buildings import load_buildings
+    from uamlit.data.buildings import load_buildings
 
     return load_buildings(path)
 

@@ -24,9 +24,9 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable
 
-from uamlit.exports import DEFAULT_DEPARTURE, iso_utc
+from uamlit.report.exports import DEFAULT_DEPARTURE, iso_utc
 from uamlit.params import CorridorOptions
-from uamlit.scenarios import Scenario, table3_scenarios
+from uamlit.data.scenarios import Scenario, table3_scenarios
 
 REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
@@ -188,7 +188,7 @@ def run_table3(buildings: str | None, progress: Callable[[str], None] = print, w
     """Run ``methods`` (default :data:`uamlit.batch.TABLE3_METHODS`) on every Table III row (Dask; cached
     under ``_out/cache``) into ``data/results/<stem>.csv`` (rewritten only when a result changed)."""
     from uamlit.batch import TABLE3_METHODS, BatchOptions, run_batch, write_table
-    from uamlit.buildings import resolve_buildings_path
+    from uamlit.data.buildings import resolve_buildings_path
 
     df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
                    BatchOptions(methods=methods or TABLE3_METHODS, workers=workers,

@@ -45,8 +45,8 @@ def _join_negative_values(argv: Sequence[str]) -> list[str]:
 
 
 def _point(text: str):
-    """``LAT,LON`` or a place of data/places.csv (:func:`uamlit.places.resolve_point`)."""
-    from uamlit.places import resolve_point
+    """``LAT,LON`` or a place of data/places.csv (:func:`uamlit.data.places.resolve_point`)."""
+    from uamlit.data.places import resolve_point
 
     try:
         return resolve_point(text)
@@ -55,7 +55,7 @@ def _point(text: str):
 
 
 def _departure(text: str):
-    from uamlit.exports import parse_departure
+    from uamlit.report.exports import parse_departure
 
     try:
         return parse_departure(text)
@@ -64,7 +64,7 @@ def _departure(text: str):
 
 
 def _add_departure_arg(p: argparse.ArgumentParser) -> None:
-    from uamlit.exports import DEFAULT_DEPARTURE, iso_utc
+    from uamlit.report.exports import DEFAULT_DEPARTURE, iso_utc
 
     p.add_argument("--departure", type=_departure, default=DEFAULT_DEPARTURE, metavar="ISO",
                    help="departure time of the time-stamped outputs, ISO 8601 (no offset = UTC; default: the "
@@ -221,8 +221,8 @@ def _elevation(given: float | None, place) -> float:
 
 
 def _scenario_from_args(args: argparse.Namespace):
-    from uamlit.places import resolve_point
-    from uamlit.scenarios import Scenario
+    from uamlit.data.places import resolve_point
+    from uamlit.data.scenarios import Scenario
 
     dest = args.dest or resolve_point("jfk")
     return Scenario(
@@ -267,8 +267,8 @@ EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "timeout": EXIT_TIMEOUT, "fai
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from uamlit.buildings import load_buildings
-    from uamlit.outputs import write_plan
+    from uamlit.data.buildings import load_buildings
+    from uamlit.report.outputs import write_plan
     from uamlit.pipeline import plan
 
     scenario = _scenario_from_args(args)
@@ -288,9 +288,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_regions(args: argparse.Namespace) -> int:
-    from uamlit.buildings import load_buildings
+    from uamlit.data.buildings import load_buildings
     from uamlit.io import atomic_write_text, staged_dir
-    from uamlit.outputs import candidates_geojson, obstacles_geojson, regions_geojson
+    from uamlit.report.outputs import candidates_geojson, obstacles_geojson, regions_geojson
     from uamlit.pipeline import decompose_regions, plan_candidates, prepare
 
     scenario = _scenario_from_args(args)
@@ -325,8 +325,8 @@ def cmd_regions(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     from uamlit.batch import BatchOptions, run_batch, write_table
-    from uamlit.buildings import resolve_buildings_path
-    from uamlit.scenarios import SCENARIOS_CSV, load_scenarios
+    from uamlit.data.buildings import resolve_buildings_path
+    from uamlit.data.scenarios import SCENARIOS_CSV, load_scenarios
 
     scenarios = load_scenarios(getattr(args, "scenarios", None) or SCENARIOS_CSV)
     for s in scenarios:
@@ -352,7 +352,7 @@ def _with_times(df, departure):
     """The results table with each flight's departure and arrival (UTC) after ``flight_time_s``."""
     import pandas as pd
 
-    from uamlit.exports import iso_utc
+    from uamlit.report.exports import iso_utc
 
     out = df.copy()
     at = list(out.columns).index("flight_time_s") + 1 if "flight_time_s" in out.columns else len(out.columns)
@@ -364,7 +364,7 @@ def _with_times(df, departure):
 
 
 def cmd_data_info(args: argparse.Namespace) -> int:
-    from uamlit.buildings import buildings_choice, load_buildings
+    from uamlit.data.buildings import buildings_choice, load_buildings
 
     data = load_buildings(args.buildings)
     print(f"building file: {data.path} ({buildings_choice(args.buildings)})")
@@ -376,8 +376,7 @@ def cmd_data_info(args: argparse.Namespace) -> int:
 def cmd_download(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from uamlit import download
-
+    from uamlit.data import download
     opts = download.DownloadOptions()
     changes = {k: v for k, v in (("base_url", args.base_url), ("dataset", args.dataset),
                                  ("min_top_m", args.min_top_m), ("cache_dir", args.cache_dir)) if v is not None}
@@ -394,8 +393,8 @@ def cmd_book(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from uamlit.book import BookOptions, build_book
-    from uamlit.buildings import BUILDINGS_ENV, load_buildings, resolve_buildings_path
-    from uamlit.exports import iso_utc
+    from uamlit.data.buildings import BUILDINGS_ENV, load_buildings, resolve_buildings_path
+    from uamlit.report.exports import iso_utc
     from uamlit.pipeline import prepare
 
     # The chapters run in their own folder: hand them the building file as an absolute path.
@@ -405,7 +404,7 @@ def cmd_book(args: argparse.Namespace) -> int:
     opts = BookOptions()
     if any(v is not None for v in (args.origin, args.origin_elev, args.dest, args.dest_elev, args.altitude)):
         # a scenario option: the flight as `uamlit plan` reads it, the book's own flight filling the gaps
-        from uamlit.places import Place
+        from uamlit.data.places import Place
 
         args.origin = args.origin or Place(*opts.origin, opts.origin_elev_m)
         args.dest = args.dest or Place(*opts.dest, opts.dest_elev_m)

@@ -13,15 +13,15 @@ from typing import TYPE_CHECKING, Any, Callable
 import geopandas as gpd
 import numpy as np
 
-from uamlit.baselines import BL1Result, bl1
-from uamlit.buildings import BuildingData
-from uamlit.geo import CorridorGeometry, to_planar
-from uamlit.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
+from uamlit.trajectory.baselines import BL1Result, bl1
+from uamlit.data.buildings import BuildingData
+from uamlit.data.geo import CorridorGeometry, to_planar
+from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.params import Params
-from uamlit.scenarios import Scenario
+from uamlit.data.scenarios import Scenario
 
 if TYPE_CHECKING:
-    from uamlit.bounds import LowerBound
+    from uamlit.trajectory.bounds import LowerBound
 
 
 class PlanningError(ValueError):
@@ -40,15 +40,15 @@ class Prepared:
     #: building within reach of a trajectory, and diagnostics look at other altitudes.
     buildings: gpd.GeoDataFrame | None = None
     #: Raw planar footprints of every building that is an obstacle at the cruise altitude, anywhere in
-    #: the data (:func:`uamlit.obstacles.footprints_at_altitude`): what verification measures the exact
+    #: the data (:func:`uamlit.data.obstacles.footprints_at_altitude`): what verification measures the exact
     #: clearance against (D-OCP is not confined to the corridor).
     footprints: FootprintSet | None = None
 
     @property
     def wind_grid(self):
-        """The wind in EPSG:32118 grid axes (:func:`uamlit.geo.grid_wind`): what the OCP, the GCS edge
+        """The wind in EPSG:32118 grid axes (:func:`uamlit.data.geo.grid_wind`): what the OCP, the GCS edge
         costs and the planar re-simulation use; ``params.wind`` stays in true east/north axes."""
-        from uamlit.geo import grid_wind
+        from uamlit.data.geo import grid_wind
 
         return grid_wind(self.params.wind, self.corridor.start, self.corridor.goal)
 
@@ -99,9 +99,9 @@ def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, para
 def check_free_space(prepared: Prepared) -> Prepared:
     """Raise :class:`PlanningError` with one line when the corridor's free space does not join the
     origin to the destination (an enclosed endpoint, a passage only the exact buffers leave open, ...,
-    with the lowest cruise altitude that joins them; :mod:`uamlit.freespace`); else return ``prepared``.
+    with the lowest cruise altitude that joins them; :mod:`uamlit.data.freespace`); else return ``prepared``.
     The common case costs one polygon union (15-50 ms)."""
-    from uamlit.freespace import check_endpoints
+    from uamlit.data.freespace import check_endpoints
 
     report = check_endpoints(prepared.obstacles, prepared.buildings, prepared.params.limits)
     if not report.ok:
@@ -141,7 +141,7 @@ class PlanConfig:
     #: N_cr >= 60 costs several seconds (IPOPT's KKT factorisation), so 200 iterations would take 15-30
     #: minutes per solve; those solves end here and their rows read ``timeout``.
     max_solve_wall_s: float = 120.0
-    #: Algorithm 1: ``bound-driven`` (:mod:`uamlit.algorithm1`: the fewest solves that certify the
+    #: Algorithm 1: ``bound-driven`` (:mod:`uamlit.trajectory.algorithm1`: the fewest solves that certify the
     #: answer) or ``exhaustive`` (the paper's: every candidate at every N_cr).
     search: str = "bound-driven"
     #: Certificate tolerance of the bound-driven search (a fraction of the lower bound).
@@ -157,7 +157,7 @@ class PlanConfig:
             raise ValueError(f"unknown transcription {self.transcription!r}; choose from {', '.join(TRANSCRIPTIONS)}")
 
     def ocp_options(self):
-        from uamlit.ocp import OcpOptions
+        from uamlit.trajectory.ocp import OcpOptions
 
         extra = PAPER_TRANSCRIPTION if self.transcription == "paper" else {}
         return OcpOptions(max_iterations=int(self.max_iterations),
@@ -189,7 +189,7 @@ class PlanResult:
     verification: Any = None
     lower_bound_s: float | None = None
     stage_times_s: dict = field(default_factory=dict)
-    #: Why Algorithm 1 stopped (:data:`uamlit.algorithm1.STOP_REASONS`; ``all`` for the exhaustive
+    #: Why Algorithm 1 stopped (:data:`uamlit.trajectory.algorithm1.STOP_REASONS`; ``all`` for the exhaustive
     #: search, ``first verified`` for D-OCP), None for BL1.
     stop_reason: str | None = None
 
@@ -276,11 +276,11 @@ class PlanResult:
 
     def phase_times(self) -> dict:
         """Ascent and descent times of the trajectory against their lower bounds
-        (:func:`uamlit.bounds.rest_to_rest_time_s`), s; empty without a trajectory."""
+        (:func:`uamlit.trajectory.bounds.rest_to_rest_time_s`), s; empty without a trajectory."""
         traj = self.trajectory
         if traj is None:
             return {}
-        from uamlit.bounds import vertical_phase_bounds_s
+        from uamlit.trajectory.bounds import vertical_phase_bounds_s
 
         ph = np.asarray(traj.phase)
         t_as = float(traj.t_s[np.flatnonzero(ph == "cruise")[0]] - traj.t_s[0])
@@ -343,7 +343,7 @@ def _r(x, nd: int = 3):
 
 
 def ocp_problem(prepared: Prepared):
-    from uamlit.ocp import OcpProblem
+    from uamlit.trajectory.ocp import OcpProblem
 
     s, p = prepared.scenario, prepared.params
     return OcpProblem(
@@ -357,8 +357,8 @@ def decompose_regions(prepared: Prepared):
     """IRIS on the corridor's free space (chapter 2), seeded at the start and the goal of cruise first
     and joining them along the free space when the grid regions do not. Raises :class:`PlanningError`
     (one line) when the regions cannot join them: why the free space does not, or that it does."""
-    from uamlit.freespace import format_latlon
-    from uamlit.iris import IrisOptions, decompose
+    from uamlit.data.freespace import format_latlon
+    from uamlit.decomposition.iris import IrisOptions, decompose
 
     c = prepared.corridor
     dec = decompose(prepared.obstacles.polygons, c,
@@ -375,7 +375,7 @@ def decompose_regions(prepared: Prepared):
 
 def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
     """The GCS planner on the regions (chapter 3)."""
-    from uamlit.gcs import GcsOptions, plan as gcs_plan
+    from uamlit.planning.gcs import GcsOptions, plan as gcs_plan
 
     opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
     return gcs_plan(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
@@ -383,19 +383,19 @@ def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
 
 
 def _verify(prepared: Prepared, trajectory):
-    from uamlit.verify import verify
+    from uamlit.trajectory.verify import verify
 
     p = prepared.params
     return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
 
 
 def lower_bound_terms(prepared: Prepared) -> "LowerBound":
-    """The scenario's lower bound on the flight time and its terms (:mod:`uamlit.bounds`): the cruise
+    """The scenario's lower bound on the flight time and its terms (:mod:`uamlit.trajectory.bounds`): the cruise
     path is the least-time path at ``V_l,max`` in the (grid) wind among the corridor's obstacles
-    (:mod:`uamlit.visibility`), each taken no larger than its exact buffer."""
-    from uamlit.bounds import lower_bound as bound
-    from uamlit.gcs import segment_time
-    from uamlit.visibility import shortest_path
+    (:mod:`uamlit.decomposition.visibility`), each taken no larger than its exact buffer."""
+    from uamlit.trajectory.bounds import lower_bound as bound
+    from uamlit.planning.gcs import segment_time
+    from uamlit.decomposition.visibility import shortest_path
 
     problem = ocp_problem(prepared)
     wind = np.asarray(problem.wind.vector, float)
@@ -471,12 +471,12 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
                      progress: Callable[[str], None] | None = None, t0: float | None = None,
                      times: dict | None = None, method: str = "gcs-ocp") -> PlanResult:
     """Algorithm 1 on the candidates of chapter 3 (chapter 4): bound-driven by default
-    (:mod:`uamlit.algorithm1`), or every candidate x every N_cr (``config.search = "exhaustive"``);
+    (:mod:`uamlit.trajectory.algorithm1`), or every candidate x every N_cr (``config.search = "exhaustive"``);
     either way the least flight time among the solves that pass verification. With the paper's
     transcription (``config.transcription = "paper"``) the selection is the paper's: every converged
     solve counts, and verification only reports on the chosen one."""
-    from uamlit.algorithm1 import SearchOptions, run_bound_driven
-    from uamlit.ocp import run_gcs_ocp
+    from uamlit.trajectory.algorithm1 import SearchOptions, run_bound_driven
+    from uamlit.trajectory.ocp import run_gcs_ocp
 
     config = config or PlanConfig()
     say = progress or (lambda _msg: None)
@@ -514,7 +514,7 @@ def _plan_gcs_ocp(prepared, config, say, t0, times, method: str = "gcs-ocp") -> 
 
 
 def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
-    from uamlit.ocp import circles_from_polygons, run_d_ocp
+    from uamlit.trajectory.ocp import circles_from_polygons, run_d_ocp
 
     ts = time.perf_counter()
     circles = circles_from_polygons(list(prepared.obstacles.gdf.geometry.values))

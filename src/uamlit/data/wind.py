@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from datetime import date
 from typing import Any, Sequence
 
-from uamlit.download import HttpError, http_get
+from uamlit.data.download import HttpError, http_get
 from uamlit.params import Wind
 
 #: Open-Meteo's Historical Weather (reanalysis archive) endpoint.

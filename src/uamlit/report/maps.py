@@ -10,8 +10,8 @@ import matplotlib as mpl
 import numpy as np
 import shapely
 
-from uamlit.geo import LONLAT_CRS, PLANAR_CRS, to_latlon
-from uamlit.obstacles import ObstacleSet
+from uamlit.data.geo import LONLAT_CRS, PLANAR_CRS, to_latlon
+from uamlit.data.obstacles import ObstacleSet
 
 HEIGHT_CMAP = "viridis"
 

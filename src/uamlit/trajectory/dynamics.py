@@ -2,7 +2,7 @@
 
 Every function here is *generic*: it accepts numpy arrays / floats **or** CasADi symbols (``SX``,
 ``MX``, ``DM``) and picks the matching maths namespace, so the optimal-control transcription
-(:mod:`uamlit.ocp`) and the independent verification (:mod:`uamlit.verify`) evaluate exactly the same
+(:mod:`uamlit.trajectory.ocp`) and the independent verification (:mod:`uamlit.trajectory.verify`) evaluate exactly the same
 physics. The only function that is numpy-only is :func:`induced_velocity`, the 1-D root find of
 Eq. 2; in the NLP the induced velocity is a decision variable tied to the residual
 :func:`induced_velocity_residual` by an equality constraint.
@@ -200,7 +200,7 @@ def power_from_parts_w(thrust: Any, vi: Any, theta: Any, vl: Any, vv: Any, climb
     """``(kappa T v_i + profile + climb) / eta`` (W) with the climb term supplied by the caller.
 
     With ``climb = max(T V sin(alpha), 0)`` this is the paper's ``P``; the NLP passes an epigraph
-    variable ``c >= max(T V sin(alpha), 0)`` instead (see :mod:`uamlit.ocp`).
+    variable ``c >= max(T V sin(alpha), 0)`` instead (see :mod:`uamlit.trajectory.ocp`).
     """
     return (vehicle.induced_power_factor * thrust * vi + profile_power_w(theta, vl, vv, vehicle)
             + climb_w) / vehicle.efficiency

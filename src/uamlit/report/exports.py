@@ -1,10 +1,10 @@
 """4D exports of a trajectory: GeoJSON (3D LineString with times), CZML (Cesium) and KML (Google Earth).
 
-All take the trajectory table of :meth:`uamlit.ocp.Trajectory.to_dataframe` (one row per node with at
+All take the trajectory table of :meth:`uamlit.trajectory.ocp.Trajectory.to_dataframe` (one row per node with at
 least ``t_s``, ``phase``, ``lat``, ``lon``, ``alt_m``) and a departure time (UTC) that becomes the epoch.
 Altitudes are metres above mean sea level (AMSL) in the GeoJSON and the KML (``altitudeMode`` absolute,
 which Google Earth reads as AMSL); CZML positions are heights above the WGS84 ellipsoid, as Cesium reads
-them: AMSL plus the geoid undulation (:func:`uamlit.geo.amsl_to_ellipsoidal`, about -32.7 m in NYC).
+them: AMSL plus the geoid undulation (:func:`uamlit.data.geo.amsl_to_ellipsoidal`, about -32.7 m in NYC).
 The departure is :data:`DEFAULT_DEPARTURE` unless given (``--departure``), so outputs are deterministic. Headings are written from *true* north (``heading_true_deg``,
 the grid heading of the OCP plus the meridian convergence of EPSG:32118, see
 :func:`with_true_heading`): the CSV column, and the KML track's ``gx:angles``.
@@ -42,11 +42,11 @@ def iso_utc(t: dt.datetime) -> str:
 def with_true_heading(df: pd.DataFrame) -> pd.DataFrame:
     """The table with a ``heading_true_deg`` column (degrees from true north, in [0, 360)) right after
     ``heading_deg`` (the grid heading): kept if present, else computed from ``heading_deg`` and
-    ``east_m``/``north_m`` (or ``lat``/``lon``) with :func:`uamlit.geo.grid_to_true_heading_deg`. A table
+    ``east_m``/``north_m`` (or ``lat``/``lon``) with :func:`uamlit.data.geo.grid_to_true_heading_deg`. A table
     without ``heading_deg`` is returned unchanged."""
     if "heading_true_deg" in df.columns or "heading_deg" not in df.columns:
         return df
-    from uamlit.geo import grid_to_true_heading_deg, meridian_convergence_deg
+    from uamlit.data.geo import grid_to_true_heading_deg, meridian_convergence_deg
 
     if {"east_m", "north_m"} <= set(df.columns):
         true = grid_to_true_heading_deg(df["heading_deg"], df["east_m"], df["north_m"])
@@ -87,7 +87,7 @@ def trajectory_czml(df: pd.DataFrame, departure: dt.datetime = DEFAULT_DEPARTURE
     from czml3.properties import Color, Path, Point, PolylineMaterial, Position, SolidColorMaterial
     from czml3.types import TimeInterval
 
-    from uamlit.geo import amsl_to_ellipsoidal
+    from uamlit.data.geo import amsl_to_ellipsoidal
 
     _check(df)
     t_end = departure + dt.timedelta(seconds=float(df["t_s"].iloc[-1]))

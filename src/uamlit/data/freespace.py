@@ -1,7 +1,7 @@
 """The free space of a cruise corridor: is the destination reachable at all, and if not, why.
 
 The planner works in the *polygonal* free space: the corridor rectangle minus the obstacles of
-:func:`uamlit.obstacles.obstacles_at_altitude`, whose lateral buffers are polygons with ``q`` segments
+:func:`uamlit.data.obstacles.obstacles_at_altitude`, whose lateral buffers are polygons with ``q`` segments
 per quarter circle drawn at ``L / cos(pi / 4q)`` so that they *contain* the exact round buffer of
 ``L = 25 m`` (by up to ``L (1 / cos(pi / 4q) - 1)``, 0.49 m at ``q = 4``, at the buffer's vertices). The
 *exact* free space is the corridor minus the footprints' exact ``L`` buffers. It is computed here with
@@ -22,7 +22,7 @@ shapely polygons, 15-50 ms on the densest Manhattan corridor):
    connectivity is monotone in ``h``. The altitudes at which the obstacle set changes are the values
    ``top + L_v`` of the corridor's obstacles; the lowest of them (rounded up to a whole metre, not
    above ``h_max = 1225 m``) at which the polygonal free space joins the endpoints is found by
-   bisection, each probe a full :func:`uamlit.obstacles.obstacles_at_altitude` plus a connectivity test.
+   bisection, each probe a full :func:`uamlit.data.obstacles.obstacles_at_altitude` plus a connectivity test.
 
 When the polygonal free space is disconnected but the exact one is not, the endpoints are joined only
 through a passage narrower than the polygonal buffers allow. Its width is measured as the diameter of
@@ -46,8 +46,8 @@ from numpy.typing import ArrayLike
 if TYPE_CHECKING:  # pragma: no cover
     import geopandas as gpd
 
-    from uamlit.geo import CorridorGeometry
-    from uamlit.obstacles import ObstacleOptions, ObstacleSet
+    from uamlit.data.geo import CorridorGeometry
+    from uamlit.data.obstacles import ObstacleOptions, ObstacleSet
     from uamlit.params import Limits
 
 __all__ = [
@@ -71,7 +71,7 @@ def format_xy(xy: ArrayLike) -> str:
 
 def format_latlon(xy: ArrayLike) -> str:
     """A planar EPSG:32118 point as ``lat,lon`` with 5 decimals."""
-    from uamlit.geo import to_latlon
+    from uamlit.data.geo import to_latlon
 
     x, y = (float(v) for v in np.asarray(xy, float).reshape(2))
     lat, lon = to_latlon(x, y)
@@ -181,7 +181,7 @@ class FreeSpaceCheck:
 def _options_of(obstacles: "ObstacleSet") -> "ObstacleOptions":
     """The obstacle options an :class:`ObstacleSet` was most likely built with (buildings of unknown
     height are obstacles exactly when some obstacle has no finite top)."""
-    from uamlit.obstacles import ObstacleOptions
+    from uamlit.data.obstacles import ObstacleOptions
 
     tops = obstacles.gdf["top_amsl_m"].to_numpy(float)
     return ObstacleOptions(unknown_height="obstacle" if (~np.isfinite(tops)).any() else "exclude")
@@ -189,7 +189,7 @@ def _options_of(obstacles: "ObstacleSet") -> "ObstacleOptions":
 
 def _free_at(buildings: "gpd.GeoDataFrame", corridor: "CorridorGeometry", altitude_m: float,
              limits: "Limits", options: "ObstacleOptions") -> tuple["ObstacleSet", shapely.Geometry]:
-    from uamlit.obstacles import obstacles_at_altitude
+    from uamlit.data.obstacles import obstacles_at_altitude
 
     obs = obstacles_at_altitude(buildings, corridor, altitude_m, limits, options)
     return obs, free_space(obs.polygons, corridor.polygon)
@@ -223,7 +223,7 @@ def lowest_freeing_altitude(buildings: "gpd.GeoDataFrame", corridor: "CorridorGe
     """The lowest cruise altitude above ``altitude_m`` (whole metres, at most ``limits.max_altitude_m``)
     at which the polygonal free space joins the corridor's start and goal and neither lies in an
     obstacle; ``None`` if there is none. Bisection over the altitudes where the obstacle set changes."""
-    from uamlit.obstacles import obstacles_at_altitude
+    from uamlit.data.obstacles import obstacles_at_altitude
 
     obs = obstacles_at_altitude(buildings, corridor, altitude_m, limits, options)
     tops = obs.gdf["top_amsl_m"].to_numpy(float)
@@ -270,7 +270,7 @@ def _diagnose_pocket(buildings: "gpd.GeoDataFrame", corridor: "CorridorGeometry"
                      limits: "Limits", options: "ObstacleOptions") -> Pocket | None:
     """The endpoint's pocket in the exact free space; one reaching the corridor's edge is looked at again
     in a corridor :data:`_WIDEN_M` wider on every side."""
-    from uamlit.geo import CorridorGeometry
+    from uamlit.data.geo import CorridorGeometry
 
     obs, free = _free_at(buildings, corridor, altitude_m, limits, options)
     pocket = _pocket(free, obs, corridor)
@@ -290,7 +290,7 @@ def check_endpoints(obstacles: "ObstacleSet", buildings: "gpd.GeoDataFrame | Non
                     limits: "Limits | None" = None) -> FreeSpaceCheck:
     """Whether the corridor's free space joins its start and goal at the obstacles' altitude.
 
-    ``obstacles`` are the planner's (:func:`uamlit.obstacles.obstacles_at_altitude`); ``buildings`` (the
+    ``obstacles`` are the planner's (:func:`uamlit.data.obstacles.obstacles_at_altitude`); ``buildings`` (the
     whole frame, EPSG:4326) allows the exact free space, the pocket and the freeing altitude to be
     computed when the polygonal test fails. See the module docstring.
     """

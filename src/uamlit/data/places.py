@@ -15,8 +15,8 @@ from functools import lru_cache
 
 import pandas as pd
 
-from uamlit.geo import parse_latlon
-from uamlit.scenarios import DATA_DIR
+from uamlit.data.geo import parse_latlon
+from uamlit.data.scenarios import DATA_DIR
 
 PLACES_CSV = DATA_DIR / "places.csv"
 

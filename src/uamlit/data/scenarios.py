@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from uamlit.geo import check_in_nyc, geodesic_distance_m
+from uamlit.data.geo import check_in_nyc, geodesic_distance_m
 
 #: The repository's data folder (scenarios and the paper's Table III).
-DATA_DIR = Path(__file__).resolve().parents[2] / "data"
+DATA_DIR = Path(__file__).resolve().parents[3] / "data"
 SCENARIOS_CSV = DATA_DIR / "scenarios.csv"
 PAPER_TABLE3_CSV = DATA_DIR / "paper_table3.csv"
 

@@ -139,9 +139,9 @@ import scipy.sparse as sp
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from uamlit.freespace import format_xy
+from uamlit.data.freespace import format_xy
 from uamlit.params import Limits, Wind
-from uamlit.regions import Region
+from uamlit.decomposition.regions import Region
 
 __all__ = [
     "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "Relaxation", "build_graph",

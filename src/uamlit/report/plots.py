@@ -11,7 +11,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import PatchCollection
 from matplotlib.patches import Polygon as MplPolygon
 
-from uamlit.obstacles import ObstacleSet
+from uamlit.data.obstacles import ObstacleSet
 
 KM = 1000.0
 

@@ -2,10 +2,10 @@
 
 **Frame.** The cruise is solved in EPSG:32118 metres (east, north), where the polygon containment of
 Eq. 28 is linear: ``east' = V_l sin(psi) + W_E``, ``north' = V_l cos(psi) + W_N``, with ``psi`` the
-*grid* heading and ``W`` the wind in grid axes (the pipeline passes :func:`uamlit.geo.grid_wind`, the
+*grid* heading and ``W`` the wind in grid axes (the pipeline passes :func:`uamlit.data.geo.grid_wind`, the
 true wind turned by the meridian convergence). ``Trajectory.heading_deg`` is that grid heading;
 ``to_dataframe()`` adds ``heading_true_deg``. The paper's latitude/longitude equations are used by
-:mod:`uamlit.verify` to measure the frame error.
+:mod:`uamlit.trajectory.verify` to measure the frame error.
 
 **Decision variables** (all scaled to order one: positions in km, time in units of a reference time,
 thrust in units of ``m g``, angles in units of their limits, power in units of ``P_max``):
@@ -38,7 +38,7 @@ separated form: states and controls at the midpoints are variables too, and ever
 bound holds at them). A phase of ``n`` intervals has ``n + 1`` or ``2 n + 1`` points.
 
 ``v_i`` is the induced velocity, tied to Eq. 2 by the squared residual
-:func:`uamlit.dynamics.induced_velocity_residual` ``= 0`` with ``v_i >= 0``. ``c`` is an epigraph
+:func:`uamlit.trajectory.dynamics.induced_velocity_residual` ``= 0`` with ``v_i >= 0``. ``c`` is an epigraph
 variable for the non-smooth ``max(T V sin(alpha), 0)`` of the power: ``c >= 0``,
 ``c >= T V sin(alpha)``. Since ``P`` enters only through the upper bounds ``P <= P_max`` and
 ``E <= E_max`` (and ``P >= 0`` holds automatically), replacing ``max`` by any ``c >= max`` leaves the
@@ -112,10 +112,10 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from uamlit import dynamics as dyn
-from uamlit.geo import to_latlon
+from uamlit.trajectory import dynamics as dyn
+from uamlit.data.geo import to_latlon
 from uamlit.params import G_MS2, Limits, Transcription, Vehicle, Wind
-from uamlit.regions import Region
+from uamlit.decomposition.regions import Region
 
 Scheme = Literal["euler", "trapezoid", "hermite-simpson"]
 NodeAllocation = Literal["equal", "time"]
@@ -355,7 +355,7 @@ class Trajectory:
     ``"descent"``); the two phase-change nodes are shared by both phases (see the module docstring).
     Between nodes the controls are held (``scheme="euler"``), linear (``"trapezoid"``) or quadratic
     through node, midpoint, node (``"hermite-simpson"``, whose midpoints are included as points: then
-    points ``2q, 2q+1, 2q+2`` form collocation interval ``q``), which is how :mod:`uamlit.verify`
+    points ``2q, 2q+1, 2q+2`` form collocation interval ``q``), which is how :mod:`uamlit.trajectory.verify`
     re-simulates them.
     """
 
@@ -408,7 +408,7 @@ class Trajectory:
     def to_dataframe(self):  # -> pandas.DataFrame
         import pandas as pd
 
-        from uamlit.geo import grid_to_true_heading_deg
+        from uamlit.data.geo import grid_to_true_heading_deg
 
         df = pd.DataFrame({c: getattr(self, c) for c in self.COLUMNS})
         # heading_deg is the grid heading of EPSG:32118 (the OCP's state); readers want true north too
@@ -457,7 +457,7 @@ class OcpResult:
 
 
 class CandidateLike(Protocol):
-    """What :func:`run_gcs_ocp` needs of a :class:`uamlit.gcs.Candidate`."""
+    """What :func:`run_gcs_ocp` needs of a :class:`uamlit.planning.gcs.Candidate`."""
 
     region_ids: Sequence[int]
     path: NDArray[np.float64]
@@ -864,7 +864,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     mg = veh.weight_n
     th_max, ph_max = math.radians(lim.max_pitch_deg), math.radians(lim.max_roll_deg)
     thd_max, phd_max = math.radians(lim.max_pitch_rate_degs), math.radians(lim.max_roll_rate_degs)
-    vw = dyn.hover_airspeed(wind)
+    vw = 0.0 if _calm(wind) else dyn.hover_airspeed(wind)
     psi_w = dyn.hover_heading(wind)
     p_max = veh.max_power_kw * 1e3
     e_max = veh.max_energy_mj * 1e6
@@ -1360,13 +1360,13 @@ def cumulative_integral(t: NDArray[np.float64], f: NDArray[np.float64], scheme: 
 def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, seg_nodes: Sequence[int],
               options: OcpOptions) -> Trajectory:
     """Per-point arrays of the solution (nodes, and midpoints for Hermite-Simpson); derived quantities from
-    :mod:`uamlit.dynamics` (exact ``max`` and root-found ``v_i``, not the NLP's epigraph and decision
+    :mod:`uamlit.trajectory.dynamics` (exact ``max`` and root-found ``v_i``, not the NLP's epigraph and decision
     variable)."""
     veh, wind = problem.vehicle, problem.wind
     tr = problem.transcription
     m = points_per_interval(options.scheme)
     val = lambda k: nlp.value(x, k)  # noqa: E731
-    vw = dyn.hover_airspeed(wind)
+    vw = 0.0 if _calm(wind) else dyn.hover_airspeed(wind)
     hc = problem.cruise_altitude_m
     dt_c = block_steps(val("cr_dur"), seg_nodes if options.segment_durations == "free" else (int(sum(seg_nodes)),), m)
     dt_a = block_steps(val("as_dur"), vertical_blocks(tr.n_ascent, options), m)

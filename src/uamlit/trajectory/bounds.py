@@ -61,7 +61,7 @@ length in the gauge ``F(x) = min{lambda > 0 : x / lambda in W + V B}`` (``B`` th
 straight piece ``F`` gives the travel time of Eq. 18). ``F`` is convex and positively homogeneous, so the
 least ``F``-length ``tau_W`` among the obstacles is attained by a polyline bending at obstacle vertices,
 the shortest path of a visibility graph weighted by the straight pieces' times
-(:mod:`uamlit.visibility`; the buffered planforms used there have their vertices on the exact buffer, so
+(:mod:`uamlit.decomposition.visibility`; the buffered planforms used there have their vertices on the exact buffer, so
 they lie inside the true obstacles and the path can only be shorter). A ground velocity ``x = u + W``
 with ``|u| = s`` has ``F(x) <= (s + |W|) / (V + |W|)`` (the worst case is ``u`` along ``W``), hence
 
@@ -91,7 +91,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from uamlit import dynamics as dyn
+from uamlit.trajectory import dynamics as dyn
 from uamlit.params import G_MS2, Limits, Vehicle, Wind
 
 #: Step of the envelope integration and of the reach's Riemann sum, s.
@@ -356,7 +356,7 @@ def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destinati
     """The three-term lower bound (see the module docstring) from plain numbers.
 
     ``path_time_s``, when given, is the least time of the cruise path at ``V_l,max`` in the wind among
-    the obstacles (:func:`uamlit.visibility.shortest_path` with travel-time weights); otherwise
+    the obstacles (:func:`uamlit.decomposition.visibility.shortest_path` with travel-time weights); otherwise
     ``path_length_m``, a lower bound on the horizontal distance flown, gives ``L / (V + |W|)``.
     ``displacement_m`` (east, north), when given, adds the wind-direction bound."""
     vehicle = vehicle or Vehicle()
@@ -372,7 +372,7 @@ def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destinati
 
 
 def lower_bound(problem: _ProblemLike, path_length_m: float, path_time_s: float | None = None) -> LowerBound:
-    """The bound for an :class:`uamlit.ocp.OcpProblem` (elevations, cruise altitude, vehicle, limits,
+    """The bound for an :class:`uamlit.trajectory.ocp.OcpProblem` (elevations, cruise altitude, vehicle, limits,
     wind), a lower bound ``path_length_m`` on the cruise distance and, optionally, the least time
     ``path_time_s`` of the cruise path at ``V_l,max`` in the wind."""
     delta = getattr(problem, "destination_xy", None), getattr(problem, "origin_xy", None)

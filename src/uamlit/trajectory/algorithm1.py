@@ -1,8 +1,8 @@
 """Algorithm 1, bound-driven: solve the fewest OCPs that certify the answer.
 
 The paper's Algorithm 1 solves every candidate polygon sequence at every N_cr and keeps the fastest
-(:func:`uamlit.ocp.run_gcs_ocp`, our ``exhaustive`` search). On the book's flight its 25 solves agree
-to 0.3 %, while the lower bound of :mod:`uamlit.bounds` is within 0.5 % of the optimum on every row of
+(:func:`uamlit.trajectory.ocp.run_gcs_ocp`, our ``exhaustive`` search). On the book's flight its 25 solves agree
+to 0.3 %, while the lower bound of :mod:`uamlit.trajectory.bounds` is within 0.5 % of the optimum on every row of
 Table III: most of those solves cannot change the answer by more than the certificate can resolve.
 
 The bound-driven search uses two bounds:
@@ -10,7 +10,7 @@ The bound-driven search uses two bounds:
 * the **global bound** ``LB`` (:func:`uamlit.pipeline.lower_bound_terms`): no flight can be faster;
 * a **candidate bound** ``b_c`` per candidate: its exact convex-restriction time (the GCS stage's least
   time through the candidate's regions at ``V_l,max`` in the wind, a lower bound on any cruise that stays
-  in them) stretched by the cruise speed envelope (:func:`uamlit.bounds.path_cruise_time_s`), plus the
+  in them) stretched by the cruise speed envelope (:func:`uamlit.trajectory.bounds.path_cruise_time_s`), plus the
   vertical phases' bounds. No solve of candidate ``c`` can be faster than ``b_c``.
 
 Candidates are taken in increasing ``b_c``. Each is solved at a moderate ``N_cr`` first
@@ -39,9 +39,9 @@ from typing import Sequence
 
 import numpy as np
 
-from uamlit.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s
-from uamlit.ocp import Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, solve_gcs_ocp
-from uamlit.regions import Region
+from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s
+from uamlit.trajectory.ocp import Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, solve_gcs_ocp
+from uamlit.decomposition.regions import Region
 
 STOP_REASONS = ("certified", "bounds", "exhausted")
 

@@ -60,7 +60,7 @@ optimum wherever the seed is (even on an edge). Intermediate IRIS iterations use
 (areas agree to 1e-4 relative).
 
 **Decomposing a corridor** (:func:`decompose`). *Priority seeds* (the pipeline passes the start and
-the goal of cruise) are grown first, then the seeds of :meth:`uamlit.geo.CorridorGeometry.seed_grid`
+the goal of cruise) are grown first, then the seeds of :meth:`uamlit.data.geo.CorridorGeometry.seed_grid`
 (centre line first). A seed inside or on an obstacle, or inside a region already grown, is skipped.
 Because IRIS keeps its seed, every free priority seed lies in a region, however close it is to an
 obstacle (the first separating lines are tangent to level sets of the initial disc centred at the seed,
@@ -75,17 +75,17 @@ inscribed circles of the largest uncovered free components and grows regions fro
 *Joining the start to the goal.* Grid seeds every 141 m can miss a passage between towers narrower
 than the grid, and a pocket around an endpoint may touch the rest only through thin overlaps. So when
 the kept regions' overlap graph (regions joined when they overlap by more than ``connect_overlap_m2``,
-1 m² as in :mod:`uamlit.gcs`) does not join the first and the last priority seed, a path between them
+1 m² as in :mod:`uamlit.planning.gcs`) does not join the first and the last priority seed, a path between them
 through the free space is sampled every ``connect_step_m`` (20 m) and regions are grown from every
 sample no region holds and from the midpoint of every pair of consecutive samples whose regions lie in
-different components. The path is :func:`uamlit.freespace.channel_path`: the shortest route through
+different components. The path is :func:`uamlit.data.freespace.channel_path`: the shortest route through
 the constrained Delaunay triangles of the free part holding both endpoints, via the triangles'
 centroids and the midpoints of their shared edges. It lies in the free space and keeps to the middle of
-narrow passages (good IRIS seeds); the exact shortest path (:func:`uamlit.visibility.shortest_path`)
+narrow passages (good IRIS seeds); the exact shortest path (:func:`uamlit.decomposition.visibility.shortest_path`)
 hugs obstacle corners, so its points cannot be seeds, and took 8-90 s on Manhattan corridors (a lazy
 visibility graph over thousands of buffer vertices) against ~50 ms for the triangulation. This repeats with half the spacing (at most ``max_connect_rounds`` rounds) until
 the graph joins them or the path's samples give nothing new. If no path exists the polygonal free space
-itself is disconnected; :mod:`uamlit.freespace` says why. Nothing of this runs when the grid regions
+itself is disconnected; :mod:`uamlit.data.freespace` says why. Nothing of this runs when the grid regions
 already join the endpoints, so the common case costs one overlap test. Everything is deterministic.
 """
 
@@ -102,10 +102,10 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dposv
 
-from uamlit.freespace import channel_path, format_xy
-from uamlit.geo import CorridorGeometry
+from uamlit.data.freespace import channel_path, format_xy
+from uamlit.data.geo import CorridorGeometry
 from uamlit.params import CorridorOptions
-from uamlit.regions import Region, load_regions, save_regions
+from uamlit.decomposition.regions import Region, load_regions, save_regions
 
 __all__ = [
     "IrisOptions",
@@ -174,7 +174,7 @@ class IrisOptions:
     #: first and the last of them (the start and the goal) by seeding along the exact shortest path.
     connect_priority_seeds: bool = True
     #: Two regions overlap (are joined) when their intersection exceeds this, m^2 (as
-    #: :attr:`uamlit.gcs.GcsOptions.overlap_tol_m2`).
+    #: :attr:`uamlit.planning.gcs.GcsOptions.overlap_tol_m2`).
     connect_overlap_m2: float = 1.0
     #: Rounds of seeding along the shortest path at most (the sample spacing halves every round).
     max_connect_rounds: int = 5
@@ -989,10 +989,10 @@ class Decomposition:
                 f"in {self.total_s:.2f} s")
 
     def save(self, path: str | Path) -> None:
-        """Write the regions and this report as JSON (atomic; :func:`uamlit.regions.save_regions`)."""
+        """Write the regions and this report as JSON (atomic; :func:`uamlit.decomposition.regions.save_regions`)."""
         c = self.corridor
         meta = {
-            "kind": "uamlit.iris.Decomposition",
+            "kind": "uamlit.decomposition.iris.Decomposition",
             "corridor": {"start": list(c.start), "goal": list(c.goal), "half_width_m": c.half_width_m,
                          "end_margin_m": c.end_margin_m},
             "options": asdict(self.options),
@@ -1006,8 +1006,8 @@ class Decomposition:
     @classmethod
     def load(cls, path: str | Path) -> "Decomposition":
         regions, meta = load_regions(path)
-        if meta.get("kind") != "uamlit.iris.Decomposition":
-            raise ValueError(f"{path} is not a saved uamlit.iris.Decomposition")
+        if meta.get("kind") != "uamlit.decomposition.iris.Decomposition":
+            raise ValueError(f"{path} is not a saved uamlit.decomposition.iris.Decomposition")
         c = meta["corridor"]
         corridor = CorridorGeometry(tuple(c["start"]), tuple(c["goal"]), float(c["half_width_m"]),
                                     float(c["end_margin_m"]))
@@ -1099,7 +1099,7 @@ def _containing(regions: Sequence[Region], pts: FloatArray, tol: float = 1e-6) -
 def endpoints_joined(regions: Sequence[Region], a: ArrayLike, b: ArrayLike, overlap_m2: float = 1.0,
                      contain_tol_m: float = 1e-6) -> bool:
     """Whether a chain of regions, consecutive ones overlapping by more than ``overlap_m2``, leads from a
-    region holding ``a`` to one holding ``b`` (the connectivity :func:`uamlit.gcs.build_graph` needs)."""
+    region holding ``a`` to one holding ``b`` (the connectivity :func:`uamlit.planning.gcs.build_graph` needs)."""
     ends = np.asarray([a, b], float).reshape(2, 2)
     inside = _containing(regions, ends, contain_tol_m)
     labels = _overlap_labels(regions, overlap_m2)

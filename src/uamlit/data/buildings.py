@@ -30,8 +30,8 @@ import numpy as np
 import pandas as pd
 import shapely
 
-from uamlit.geo import LONLAT_CRS, NYC_BOUNDS
-from uamlit.scenarios import DATA_DIR
+from uamlit.data.geo import LONLAT_CRS, NYC_BOUNDS
+from uamlit.data.scenarios import DATA_DIR
 
 #: Feet to metres.
 FT_M = 0.3048

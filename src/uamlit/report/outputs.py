@@ -9,7 +9,7 @@ from pathlib import Path
 import geopandas as gpd
 import shapely
 
-from uamlit.geo import LONLAT_CRS, PLANAR_CRS, to_latlon
+from uamlit.data.geo import LONLAT_CRS, PLANAR_CRS, to_latlon
 from uamlit.io import atomic_write_text, staged_dir
 
 
@@ -44,9 +44,8 @@ def candidates_geojson(gcs_result) -> str:
 def write_plan(result, out: str | Path, formats: tuple[str, ...] = ("czml", "kml"),
                departure: dt.datetime | None = None) -> list[Path]:
     """Write every file of a :class:`uamlit.pipeline.PlanResult` into ``out``; nothing if anything fails.
-    ``departure`` (UTC) is the epoch of the time-stamped files (default :data:`uamlit.exports.DEFAULT_DEPARTURE`)."""
-    from uamlit import exports
-
+    ``departure`` (UTC) is the epoch of the time-stamped files (default :data:`uamlit.report.exports.DEFAULT_DEPARTURE`)."""
+    from uamlit.report import exports
     departure = departure or exports.DEFAULT_DEPARTURE
 
     files: dict[str, str] = {"obstacles.geojson": obstacles_geojson(result.prepared.obstacles)}

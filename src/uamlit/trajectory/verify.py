@@ -10,11 +10,11 @@ Four checks, none of which trusts the NLP:
    sampled densely and the bound ``max|x''| dt^2 / 8`` on its deviation from the sampled polyline is
    subtracted, so the reported clearances are lower bounds (within ``curve_tol_m``, 1 cm) of the exact
    ones. Every building whose buffered footprint lies within reach of the trajectory is tested (an
-   STRtree query over the whole data set at the cruise altitude, :class:`uamlit.obstacles.FootprintSet`),
+   STRtree query over the whole data set at the cruise altitude, :class:`uamlit.data.obstacles.FootprintSet`),
    not only those touching the corridor.
 2. **Bounds.** Every bound of Eq. 9 / Table II and the path constraints of Section II-C on the output
    columns, with the model quantities (accelerations, induced velocity, power, energy) recomputed from
-   the states and controls by :mod:`uamlit.dynamics`; each reported as its largest violation and as the
+   the states and controls by :mod:`uamlit.trajectory.dynamics`; each reported as its largest violation and as the
    ``ratio`` violation / tolerance (the quantity to report across units). The speed, pitch, roll and
    rate bounds are also checked *between* the points, on the re-simulated flight and its control
    interpolant (``*_between_points``, within ``between_rel_tol``). Values the trajectory assembler writes
@@ -23,7 +23,7 @@ Four checks, none of which trusts the NLP:
    ``"trapezoid"``, quadratic for ``"hermite-simpson"``, as the transcription assumed) are integrated
    with ``scipy.integrate.solve_ivp`` (adaptive DOP853, ``rtol`` 1e-8) from the initial state of each
    phase with the OCP's own planar equations in EPSG:32118 grid axes and the *grid* wind
-   (:func:`uamlit.geo.grid_wind` at the cruise midpoint). ``integration_drift_m``, the largest horizontal
+   (:func:`uamlit.data.geo.grid_wind` at the cruise midpoint). ``integration_drift_m``, the largest horizontal
    distance from the solved points, must stay under ``max_integration_drift_m`` (5 m: a stated few
    metres, not a fraction of the path). The vertical phases are re-simulated with Eq. 7
    (``max_alt_drift_m``).
@@ -48,10 +48,10 @@ import shapely
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from uamlit import dynamics as dyn
-from uamlit.geo import grid_wind, meridian_convergence_deg, to_planar
-from uamlit.obstacles import FootprintSet
-from uamlit.ocp import Trajectory, cumulative_integral, json_safe
+from uamlit.trajectory import dynamics as dyn
+from uamlit.data.geo import grid_wind, meridian_convergence_deg, to_planar
+from uamlit.data.obstacles import FootprintSet
+from uamlit.trajectory.ocp import Trajectory, cumulative_integral, json_safe
 from uamlit.params import Limits, Vehicle, Wind
 
 
@@ -401,7 +401,7 @@ def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms
     """``(dlat/dt, dlon/dt)`` (rad/s) of the vehicle flying grid heading ``psi`` at horizontal airspeed
     ``V_l`` in the *true* wind: the true heading is ``psi + gamma(lat, lon)`` (meridian convergence of
     EPSG:32118 at the current position), the ground velocity ``V_l (sin, cos)(psi + gamma) + W``, and the
-    rates those of the ellipsoid at height ``alt_m`` (:func:`uamlit.dynamics.latlon_rates_ellipsoid`)."""
+    rates those of the ellipsoid at height ``alt_m`` (:func:`uamlit.trajectory.dynamics.latlon_rates_ellipsoid`)."""
     gam = math.radians(float(meridian_convergence_deg(math.degrees(lat_rad), math.degrees(lon_rad))))
     chi = psi_grid_rad + gam
     ve = vl_ms * math.sin(chi) + wind.east_ms
@@ -413,7 +413,7 @@ def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms
 def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOptions | None = None,
                wind_grid: Wind | None = None) -> dict[str, NDArray[np.float64]]:
     """Re-simulate the solved controls. ``wind`` is the true wind; ``wind_grid`` its grid components
-    (default :func:`uamlit.geo.grid_wind` between the first and last cruise points).
+    (default :func:`uamlit.data.geo.grid_wind` between the first and last cruise points).
 
     Returns per-point arrays ``alt`` and ``vv`` (vertical phases re-simulated, cruise copied),
     ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise, planar grid equations), ``east_ll, north_ll``
@@ -534,10 +534,10 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     """Verify a trajectory (see the module docstring).
 
     ``footprints``: the raw building footprints that are obstacles at the cruise altitude, as a
-    :class:`uamlit.obstacles.FootprintSet` (:func:`uamlit.obstacles.footprints_at_altitude` over the whole
+    :class:`uamlit.data.obstacles.FootprintSet` (:func:`uamlit.data.obstacles.footprints_at_altitude` over the whole
     building frame), or a sequence of raw planar footprint polygons (buffer ``limits.lateral_buffer_m``).
     Not buffered polygons: the exact buffer is measured here. ``wind`` is the *true* wind (east/north);
-    the grid wind is derived from it (:func:`uamlit.geo.grid_wind` between the first and last cruise
+    the grid wind is derived from it (:func:`uamlit.data.geo.grid_wind` between the first and last cruise
     points, the corridor's start and goal)."""
     o = options or VerifyOptions()
     traj = trajectory

@@ -7,10 +7,10 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from uamlit.buildings import BuildingData
+from uamlit.data.buildings import BuildingData
 from uamlit.params import Params
 from uamlit.pipeline import prepare, run_bl1
-from uamlit.scenarios import Scenario, load_paper_table3
+from uamlit.data.scenarios import Scenario, load_paper_table3
 
 
 def data_stage_table(scenarios: Sequence[Scenario], buildings: BuildingData, params: Params | None = None,

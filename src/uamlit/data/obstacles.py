@@ -23,7 +23,7 @@ import geopandas as gpd
 import numpy as np
 import shapely
 
-from uamlit.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry
+from uamlit.data.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry
 from uamlit.io import atomic_write_text
 from uamlit.params import Limits
 
@@ -153,7 +153,7 @@ def obstacles_at_altitude(
 ) -> ObstacleSet:
     """The buffered building planforms that are obstacles for a cruise at ``altitude_m`` in ``corridor``.
 
-    ``buildings`` is the GeoDataFrame of :func:`uamlit.buildings.load_buildings` (EPSG:4326). Buildings of
+    ``buildings`` is the GeoDataFrame of :func:`uamlit.data.buildings.load_buildings` (EPSG:4326). Buildings of
     unknown height are treated per ``options.unknown_height`` (as :func:`footprints_at_altitude` does).
     """
     limits = limits or Limits()

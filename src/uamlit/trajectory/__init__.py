@@ -1,0 +1,3 @@
+"""Chapters 4-5, the flight: the model of the paper (``dynamics``), the optimal control problem
+(``ocp``), the bound-driven Algorithm 1 (``algorithm1``), the lower bound on the flight time
+(``bounds``), verification as flown (``verify``) and the BL1 baseline (``baselines``)."""
