@@ -58,12 +58,12 @@ import shapely
 
 from uamlit import iris, maps, plots
 from uamlit.data.buildings import load_buildings
-from uamlit.data.obstacles import ObstacleSet
+from uamlit.book import load_stages
 from uamlit.pipeline import decompose_regions, prepare
 from uamlit.data.scenarios import table3_scenarios
 
 out = Path(workdir)
-obstacles = ObstacleSet.load(out / "obstacles.json")  # saved by chapter 1
+obstacles = load_stages(workdir).obstacles  # saved by chapter 1
 print(f"{obstacles.count} obstacles at {obstacles.altitude_m:g} m")
 
 # %% [markdown] tags=[]

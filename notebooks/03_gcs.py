@@ -58,18 +58,19 @@ import pandas as pd
 
 from uamlit import gcs, iris, maps, plots
 from uamlit.data.buildings import load_buildings
-from uamlit.data.obstacles import ObstacleSet
+from uamlit.book import load_stages
 from uamlit.data.geo import grid_wind
-from uamlit.params import Limits, Wind
+from uamlit.params import Params
 from uamlit.pipeline import decompose_regions, prepare
 from uamlit.data.scenarios import table3_scenarios
 
 out = Path(workdir)
-obstacles = ObstacleSet.load(out / "obstacles.json")   # chapter 1
-dec = iris.Decomposition.load(out / "regions.json")     # chapter 2
-start, goal = np.asarray(obstacles.corridor.start), np.asarray(obstacles.corridor.goal)
-# the wind of the paper (true east/north) turned into the grid axes of EPSG:32118
-wind, limits = grid_wind(Wind(), start, goal), Limits()
+stages = load_stages(workdir)                    # chapters 1 and 2
+obstacles, dec = stages.obstacles, stages.decomposition
+start, goal = stages.start, stages.goal
+params = Params()                                # the paper's vehicle, limits and wind
+# the wind (true east/north) turned into the grid axes of EPSG:32118
+wind, limits = grid_wind(params.wind, start, goal), params.limits
 
 # %% [markdown] tags=[]
 # ## The graph and its relaxation

@@ -84,18 +84,18 @@ from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
+from myst_nb import glue
 
 from uamlit import gcs, iris, maps, ocp, plots
+from uamlit.book import load_stages
 from uamlit.data.buildings import load_buildings
-from uamlit.report.outputs import write_plan
-from uamlit.report.exports import parse_departure
-from uamlit.params import CorridorOptions, Params
-from myst_nb import glue
-import numpy as np
-
-from uamlit.pipeline import PlanConfig, ocp_problem, prepare, trajectory_stage
 from uamlit.data.scenarios import Scenario
+from uamlit.params import CorridorOptions, Params
+from uamlit.pipeline import PlanConfig, ocp_problem, prepare, trajectory_stage
+from uamlit.report.exports import parse_departure
+from uamlit.report.outputs import write_plan
 from uamlit.trajectory.verify import verify
 
 out = Path(workdir)
@@ -105,8 +105,8 @@ p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_widt
 # chapter 1's stage, validated
 prepared = prepare(scenario, load_buildings(buildings).buildings, p)
 obstacles = prepared.obstacles
-dec = iris.Decomposition.load(out / "regions.json")      # chapter 2
-cands = gcs.load_result(out / "candidates.json")         # chapter 3
+stages = load_stages(workdir)
+dec, cands = stages.decomposition, stages.candidates    # chapters 2 and 3
 
 
 def check(trajectory):
@@ -194,9 +194,9 @@ glue("ex_n", len(full.ocp.records), display=False)
 # altitudes and winds.
 
 # %% tags=[]
-from uamlit.pipeline import lower_bound_terms
+from uamlit.pipeline import scenario_bound
 
-terms = lower_bound_terms(prepared)
+terms = scenario_bound(prepared)
 cruise = result.flight_time_s - terms.ascent_s - terms.descent_s
 pd.DataFrame([{"term": "ascent", "bound_s": terms.ascent_s},
               {"term": "cruise: displacement in the wind", "bound_s": terms.cruise_wind_s},

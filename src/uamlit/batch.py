@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 
 import pandas as pd
 
-from uamlit.io import atomic_write_text
+from uamlit.io import atomic_write_text, json_safe
 from uamlit.pipeline import METHODS, PlanConfig, plan
 from uamlit.data.scenarios import Scenario
 
@@ -74,18 +74,10 @@ def file_hash(path: str | Path) -> str:
 
 def cache_key(scenario: Scenario, method: str, config: PlanConfig, buildings_path: str | Path) -> str:
     payload = {
-        "scenario": asdict(scenario), "method": method, "config": _jsonable(asdict(config)),
+        "scenario": asdict(scenario), "method": method, "config": json_safe(asdict(config)),
         "buildings": file_hash(buildings_path), "code": code_version(),
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:24]
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    return obj
 
 
 @lru_cache(maxsize=2)

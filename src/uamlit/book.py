@@ -22,7 +22,9 @@ import subprocess
 import sys
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
+
+import numpy as np
 
 from uamlit.report.exports import DEFAULT_DEPARTURE, iso_utc
 from uamlit.params import CorridorOptions
@@ -41,6 +43,39 @@ BOOKS_DIR = REPO / "_out" / "books"
 #: Table III columns that are run times: they differ between runs of the same inputs.
 TIMING_COLUMNS = ("runtime_s", "ipopt_time_s", "build_time_s", "eval_time_s", "ipopt_s_per_solve",
                   "obstacles_s", "iris_s", "gcs_s", "ocp_s")
+
+
+@dataclass(frozen=True, eq=False)
+class Stages:
+    """What the earlier chapters saved in the book's work folder: the obstacles (chapter 1), the regions
+    (chapter 2) and the candidates (chapter 3); None for a stage not saved yet."""
+
+    obstacles: Any = None
+    decomposition: Any = None
+    candidates: Any = None
+
+    @property
+    def start(self):
+        """The start of cruise (planar metres), from the obstacles' corridor."""
+        return np.asarray(self.obstacles.corridor.start)
+
+    @property
+    def goal(self):
+        """The end of cruise (planar metres)."""
+        return np.asarray(self.obstacles.corridor.goal)
+
+
+def load_stages(workdir: str | Path) -> Stages:
+    """The stages saved in ``workdir`` by the chapters before (each chapter calls this once)."""
+    from uamlit.data.obstacles import ObstacleSet
+    from uamlit.decomposition.iris import Decomposition
+    from uamlit.planning.gcs import load_result
+
+    out = Path(workdir)
+    files = {"obstacles": (out / "obstacles.json", ObstacleSet.load),
+             "decomposition": (out / "regions.json", Decomposition.load),
+             "candidates": (out / "candidates.json", load_result)}
+    return Stages(**{k: load(f) if f.exists() else None for k, (f, load) in files.items()})
 
 
 def _example():

@@ -290,34 +290,19 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_regions(args: argparse.Namespace) -> int:
     from uamlit.data.buildings import load_buildings
     from uamlit.io import atomic_write_text, staged_dir
+    from uamlit.pipeline import plan_regions
     from uamlit.report.outputs import candidates_geojson, obstacles_geojson, regions_geojson
-    from uamlit.pipeline import decompose_regions, plan_candidates, prepare
 
     scenario = _scenario_from_args(args)
     config = _config_from_args(args)
     config.params.limits.check_altitude(scenario.altitude_m)
     scenario.validate()
-    data = load_buildings(args.buildings)
-    t0 = time.perf_counter()
-    prepared = prepare(scenario, data, config.params)
-    _progress(f"{prepared.obstacles.count} obstacles; IRIS")
-    t1 = time.perf_counter()
-    dec = decompose_regions(prepared)
-    t2 = time.perf_counter()
-    _progress(f"{len(dec.regions)} regions ({t2 - t1:.2f} s); GCS")
-    g = plan_candidates(prepared, dec, config)
-    t3 = time.perf_counter()
-    summary = {
-        "n_obstacles": prepared.obstacles.count, "n_regions": len(dec.regions), "coverage": round(dec.coverage, 4),
-        "n_edges": int(g.n_edges), "relaxation_value_s": round(g.relaxation_value_s, 3),
-        "best_candidate_s": round(g.best_time_s, 3), "n_candidates": len(g.candidates),
-        "obstacles_time_s": round(t1 - t0, 3), "iris_time_s": round(t2 - t1, 3), "gcs_time_s": round(t3 - t2, 3),
-        "altitude_m": scenario.altitude_m,
-    }
+    result = plan_regions(scenario, load_buildings(args.buildings), config, _progress)
+    summary = result.summary()
     with staged_dir(args.out) as tmp:
-        atomic_write_text(tmp / "obstacles.geojson", obstacles_geojson(prepared.obstacles))
-        atomic_write_text(tmp / "regions.geojson", regions_geojson(dec))
-        atomic_write_text(tmp / "candidates.geojson", candidates_geojson(g))
+        atomic_write_text(tmp / "obstacles.geojson", obstacles_geojson(result.prepared.obstacles))
+        atomic_write_text(tmp / "regions.geojson", regions_geojson(result.decomposition))
+        atomic_write_text(tmp / "candidates.geojson", candidates_geojson(result.gcs))
         atomic_write_text(tmp / "summary.json", json.dumps(summary, indent=2))
     print(json.dumps(summary, indent=2))
     return EXIT_OK

@@ -1,13 +1,17 @@
-"""Small file helpers: atomic writes, so that a failure never leaves a half-written output."""
+"""Small file helpers: atomic writes, so that a failure never leaves a half-written output, and the
+one conversion of results to JSON-safe values."""
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
+
+import numpy as np
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
@@ -45,3 +49,24 @@ def staged_dir(out: str | Path) -> Iterator[Path]:
             os.replace(item, out / item.name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with non-finite floats (NaN, +-inf) replaced by ``None``, recursively through dicts,
+    lists and tuples (tuples become lists); numpy scalars and arrays become Python numbers and lists."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def rounded(x: Any, nd: int = 3) -> float | None:
+    """``x`` rounded to ``nd`` decimals for JSON; None for missing or non-finite values."""
+    return None if x is None or not np.isfinite(float(x)) else round(float(x), nd)

@@ -17,6 +17,7 @@ from uamlit.trajectory.baselines import BL1Result, bl1
 from uamlit.data.buildings import BuildingData
 from uamlit.data.geo import CorridorGeometry, to_planar
 from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
+from uamlit.io import rounded
 from uamlit.params import Params
 from uamlit.data.scenarios import Scenario
 
@@ -223,51 +224,51 @@ class PlanResult:
         out: dict[str, Any] = {
             "method": self.method,
             "status": self.status,
-            "flight_time_s": _r(self.flight_time_s),
-            "runtime_s": _r(self.runtime_s),
+            "flight_time_s": rounded(self.flight_time_s),
+            "runtime_s": rounded(self.runtime_s),
             "n_obstacles": self.prepared.obstacles.count,
             "distance_km": round(s.distance_m / 1000.0, 4),
             "origin": {"lat": s.origin_lat, "lon": s.origin_lon, "elev_m": s.origin_elev_m},
             "dest": {"lat": s.dest_lat, "lon": s.dest_lon, "elev_m": s.dest_elev_m},
             "altitude_m": s.altitude_m,
             "half_width_m": self.prepared.corridor.half_width_m,
-            "stage_times_s": {k: _r(v) for k, v in self.stage_times_s.items()},
+            "stage_times_s": {k: rounded(v) for k, v in self.stage_times_s.items()},
         }
         if self.bl1 is not None:
             out["phases_s"] = {"ascent": self.bl1.ascent_s, "cruise": self.bl1.cruise_s, "descent": self.bl1.descent_s}
         if self.decomposition is not None:
             out["n_regions"] = len(self.decomposition.regions)
-            out["coverage"] = _r(self.decomposition.coverage, 4)
+            out["coverage"] = rounded(self.decomposition.coverage, 4)
         if self.gcs is not None:
             out["n_candidates"] = len(self.gcs.candidates)
-            out["relaxation_value_s"] = _r(self.gcs.relaxation_value_s)
-            out["best_candidate_s"] = _r(self.gcs.best_time_s)
+            out["relaxation_value_s"] = rounded(self.gcs.relaxation_value_s)
+            out["best_candidate_s"] = rounded(self.gcs.best_time_s)
         out["status_reason"] = self.status_reason
         if self.stop_reason is not None:
             out["stop_reason"] = self.stop_reason
         if self.ocp is not None:
-            out["ipopt_time_s"] = _r(self.ocp.ipopt_time_s)
-            out["build_time_s"] = _r(sum(r.build_time_s for r in self.ocp.records))
-            out["eval_time_s"] = _r(sum(r.eval_time_s for r in self.ocp.records))
+            out["ipopt_time_s"] = rounded(self.ocp.ipopt_time_s)
+            out["build_time_s"] = rounded(sum(r.build_time_s for r in self.ocp.records))
+            out["eval_time_s"] = rounded(sum(r.eval_time_s for r in self.ocp.records))
             out["n_solves"] = len(self.ocp.records)
             out["best_solve"] = self.ocp.best_label
             out["n_rejected"] = self.ocp.n_rejected
             out["solves"] = [r.to_dict() for r in self.ocp.records]
             traj = self.ocp.trajectory
-            out["energy_MJ"] = _r(float(traj.energy_MJ[-1])) if traj is not None else None
+            out["energy_MJ"] = rounded(float(traj.energy_MJ[-1])) if traj is not None else None
         if self.lower_bound_s is not None:
-            out["lower_bound_s"] = _r(self.lower_bound_s)
-            out["gap_pct"] = (_r(100.0 * (self.flight_time_s - self.lower_bound_s) / self.lower_bound_s, 2)
+            out["lower_bound_s"] = rounded(self.lower_bound_s)
+            out["gap_pct"] = (rounded(100.0 * (self.flight_time_s - self.lower_bound_s) / self.lower_bound_s, 2)
                               if self.flight_time_s is not None else None)
         if self.verification is not None:
             v = self.verification
             out["verification"] = {
                 "passed": bool(v.passed), "collision_free": not v.enters_obstacle,
-                "min_clearance_m": _r(v.min_clearance_m), "planned_clearance_m": _r(v.planned_clearance_m),
-                "flown_clearance_m": _r(v.flown_clearance_m),
-                "max_bound_violation_ratio": _r(v.max_bound_violation_ratio, 4), "worst_bound": v.worst_bound,
-                "integration_drift_m": _r(v.integration_drift_m), "frame_error_m": _r(v.frame_error_m),
-                "max_alt_drift_m": _r(v.max_alt_drift_m), "failures": list(v.failures),
+                "min_clearance_m": rounded(v.min_clearance_m), "planned_clearance_m": rounded(v.planned_clearance_m),
+                "flown_clearance_m": rounded(v.flown_clearance_m),
+                "max_bound_violation_ratio": rounded(v.max_bound_violation_ratio, 4), "worst_bound": v.worst_bound,
+                "integration_drift_m": rounded(v.integration_drift_m), "frame_error_m": rounded(v.frame_error_m),
+                "max_alt_drift_m": rounded(v.max_alt_drift_m), "failures": list(v.failures),
             }
         phases = self.phase_times()
         if phases:
@@ -287,8 +288,8 @@ class PlanResult:
         t_de = float(traj.t_s[-1] - traj.t_s[np.flatnonzero(ph == "descent")[0]])
         s = self.prepared.scenario
         b_as, b_de = vertical_phase_bounds_s(s.origin_elev_m, s.dest_elev_m, s.altitude_m, self.prepared.params.limits)
-        return {"ascent": _r(t_as), "ascent_bound": _r(b_as), "descent": _r(t_de), "descent_bound": _r(b_de),
-                "cruise": _r(traj.flight_time_s - t_as - t_de)}
+        return {"ascent": rounded(t_as), "ascent_bound": rounded(b_as), "descent": rounded(t_de), "descent_bound": rounded(b_de),
+                "cruise": rounded(traj.flight_time_s - t_as - t_de)}
 
     def row(self) -> dict:
         """One flat row of the results table."""
@@ -318,7 +319,7 @@ class PlanResult:
             return {}
         recs = self.ocp.records
         first = min(recs, key=lambda r: r.n_cruise)
-        return {"ipopt_s_per_solve": _r(float(np.median([r.ipopt_time_s for r in recs]))),
+        return {"ipopt_s_per_solve": rounded(float(np.median([r.ipopt_time_s for r in recs]))),
                 "ipopt_statuses": ";".join(sorted({r.status for r in recs})),
                 "nlp_n_cruise": first.n_cruise, "nlp_variables": first.n_variables,
                 "nlp_constraints": first.n_constraints, "nlp_iterations": first.iterations}
@@ -336,10 +337,6 @@ def _dnc_reason(records) -> str:
     return _DNC_REASONS.get(last[-1], last[-1].replace("_", " ").lower())
 
 
-def _r(x, nd: int = 3):
-    """Rounded for JSON; None for missing or non-finite values (e.g. the clearance when there are no
-    obstacles)."""
-    return None if x is None or not np.isfinite(float(x)) else round(float(x), nd)
 
 
 def ocp_problem(prepared: Prepared):
@@ -389,7 +386,7 @@ def _verify(prepared: Prepared, trajectory):
     return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
 
 
-def lower_bound_terms(prepared: Prepared) -> "LowerBound":
+def scenario_bound(prepared: Prepared) -> "LowerBound":
     """The scenario's lower bound on the flight time and its terms (:mod:`uamlit.trajectory.bounds`): the cruise
     path is the least-time path at ``V_l,max`` in the (grid) wind among the corridor's obstacles
     (:mod:`uamlit.decomposition.visibility`), each taken no larger than its exact buffer."""
@@ -406,9 +403,9 @@ def lower_bound_terms(prepared: Prepared) -> "LowerBound":
     return bound(problem, sp.length_m, sp.cost)
 
 
-def lower_bound(prepared: Prepared) -> float:
-    """The scenario's lower bound on the flight time, s (:func:`lower_bound_terms`)."""
-    return lower_bound_terms(prepared).total_s
+def scenario_bound_s(prepared: Prepared) -> float:
+    """The scenario's lower bound on the flight time, s (:func:`scenario_bound`)."""
+    return scenario_bound(prepared).total_s
 
 
 def plan(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, method: str = "gcs-ocp",
@@ -464,7 +461,7 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, lower_
         say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")
     return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
                       verification=verification, stage_times_s=times,
-                      lower_bound_s=lower_bound(prepared) if lower_bound_s is None else lower_bound_s, **stages)
+                      lower_bound_s=scenario_bound_s(prepared) if lower_bound_s is None else lower_bound_s, **stages)
 
 
 def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: PlanConfig | None = None,
@@ -487,7 +484,7 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
     problem = ocp_problem(prepared)
     accept = None if config.transcription == "paper" else _acceptor(prepared, verified)
-    lb = lower_bound(prepared)
+    lb = scenario_bound_s(prepared)
     if config.search == "bound-driven":
         sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
                               config.ocp_options(), accept, SearchOptions(tolerance=config.certificate_tolerance))
@@ -501,7 +498,8 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
                    gcs=gcs_result, stop_reason=stop)
 
 
-def _plan_gcs_ocp(prepared, config, say, t0, times, method: str = "gcs-ocp") -> PlanResult:
+def _region_stages(prepared: Prepared, config: PlanConfig, say: Callable[[str], None], times: dict):
+    """IRIS (chapter 2) and GCS (chapter 3) on the prepared corridor, timed into ``times``."""
     ts = time.perf_counter()
     dec = decompose_regions(prepared)
     times["iris"] = time.perf_counter() - ts
@@ -510,7 +508,45 @@ def _plan_gcs_ocp(prepared, config, say, t0, times, method: str = "gcs-ocp") -> 
     g = plan_candidates(prepared, dec, config)
     times["gcs"] = time.perf_counter() - ts
     say(f"GCS: {len(g.candidates)} candidates, best {g.best_time_s:.1f} s ({times['gcs']:.2f} s)")
+    return dec, g
+
+
+def _plan_gcs_ocp(prepared, config, say, t0, times, method: str = "gcs-ocp") -> PlanResult:
+    dec, g = _region_stages(prepared, config, say, times)
     return trajectory_stage(prepared, dec, g, config, say, t0, times, method)
+
+
+@dataclass(frozen=True, eq=False)
+class RegionsResult:
+    """The regions and candidates of one corridor, without an OCP (``uamlit regions``)."""
+
+    prepared: Prepared
+    decomposition: Any
+    gcs: Any
+    stage_times_s: dict
+
+    def summary(self) -> dict:
+        """The content of ``summary.json``."""
+        dec, g, t = self.decomposition, self.gcs, self.stage_times_s
+        return {"n_obstacles": self.prepared.obstacles.count, "n_regions": len(dec.regions),
+                "coverage": rounded(dec.coverage, 4), "n_edges": int(g.n_edges),
+                "relaxation_value_s": rounded(g.relaxation_value_s), "best_candidate_s": rounded(g.best_time_s),
+                "n_candidates": len(g.candidates), "altitude_m": self.prepared.scenario.altitude_m,
+                "stage_times_s": {k: rounded(v) for k, v in t.items()}}
+
+
+def plan_regions(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, config: PlanConfig | None = None,
+                 progress: Callable[[str], None] | None = None) -> RegionsResult:
+    """Chapters 1-3 for one corridor: the obstacles, the IRIS regions and the GCS candidates."""
+    config = config or PlanConfig()
+    say = progress or (lambda _msg: None)
+    t0 = time.perf_counter()
+    times: dict[str, float] = {}
+    prepared = prepare(scenario, buildings, config.params)
+    times["obstacles"] = time.perf_counter() - t0
+    say(f"{prepared.obstacles.count} obstacles at {scenario.altitude_m:g} m")
+    dec, g = _region_stages(prepared, config, say, times)
+    return RegionsResult(prepared, dec, g, times)
 
 
 def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
