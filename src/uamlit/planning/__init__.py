@@ -1,2 +1,4 @@
-"""Chapter 3, the Graph of Convex Sets planner (``gcs``): the graph of regions, its convex relaxation,
-the randomized rounding and the candidates' exact times."""
+"""Chapter 3, the Graph of Convex Sets planner (``gcs``, which gathers the parts): the settings (``options``),
+the graph of regions (``graph``), its convex relaxation (``relaxation``, on the stacked sparse half-spaces of
+``sparse``), the randomized rounding (``rounding``) and the candidates' exact times and results
+(``sequences``)."""

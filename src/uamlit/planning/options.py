@@ -1,0 +1,57 @@
+"""Settings of the GCS planner (:class:`GcsOptions`) and the cost models of one straight piece."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+__all__ = ["CostModel", "GcsOptions"]
+
+CostModel = Literal["exact", "constant"]
+
+
+@dataclass(frozen=True)
+class GcsOptions:
+    """Settings of the GCS planner."""
+
+    #: Number of seeded random walks of the rounding (the greedy walk is added to them).
+    n_random_walks: int = 500
+    #: Seed of the random walks.
+    seed: int = 0
+    #: Number of candidates kept (the paper's "top few").
+    max_candidates: int = 5
+    #: Distinct sequences whose exact minimum time is computed; when the walks find more, they are
+    #: pre-ranked by the (upper-bound) time through the relaxation's transition points.
+    n_exact_ranked: int = 100
+    #: ``"exact"``: wind cone cost of every piece; ``"constant"``: Eq. 21 with the per-edge V_g,e.
+    cost_model: CostModel = "exact"
+    #: Two regions are joined when their intersection area exceeds this, m².
+    overlap_tol_m2: float = 1.0
+    #: A point is in a region when ``A x <= b + contain_tol_m``, m.
+    contain_tol_m: float = 1e-6
+    #: Edges with relaxed flow at or below this are not followed by the walks.
+    flow_tol: float = 1e-6
+    #: Drop regions whose polygon lies inside another region (up to ``overlap_tol_m2`` of area) before
+    #: building the graph; they add edges (and fractional flow splits) but no free space.
+    prune_contained: bool = True
+    #: Join two regions only when their overlap also exceeds this fraction of the smaller region's area
+    #: (0 keeps every overlapping pair). Prunes the edges through thin slivers of overlap, which split the
+    #: relaxed flow without adding useful routes; ignored (every overlapping pair kept) when the pruning
+    #: would disconnect the start from the goal.
+    min_overlap_fraction: float = 0.05
+    #: CVXPY solver name.
+    solver: str = "CLARABEL"
+
+    def __post_init__(self) -> None:
+        if self.n_random_walks < 0:
+            raise ValueError("n_random_walks must be >= 0")
+        if self.max_candidates < 1:
+            raise ValueError("max_candidates must be >= 1")
+        if self.n_exact_ranked < self.max_candidates:
+            raise ValueError("n_exact_ranked must be >= max_candidates")
+        if self.cost_model not in ("exact", "constant"):
+            raise ValueError(f"unknown cost model {self.cost_model!r}: use 'exact' or 'constant'")
+        if self.overlap_tol_m2 < 0 or self.contain_tol_m < 0 or self.flow_tol < 0:
+            raise ValueError("tolerances must be non-negative")
+        if not (0 <= self.min_overlap_fraction < 1):
+            raise ValueError("min_overlap_fraction must be in [0, 1)")

@@ -1,0 +1,237 @@
+r"""Candidate region sequences: their exact minimum travel time (:func:`sequence_times`), the
+:class:`Candidate` and the planner's result :class:`GcsResult` with its save/load.
+
+The exact time through a sequence of regions :math:`r_1, \dots, r_K` is
+
+.. math:: \min \sum_{k=1}^{K} t_k \ \text{ s.t. }\ \|x_k - x_{k-1} - W t_k\| \le V t_k,\
+          x_0 = p_0,\ x_K = p_J,\ x_k \in P_{r_k}\cap P_{r_{k+1}}\ (0<k<K),
+
+one convex program for all sequences at once (the blocks are independent, so the optimum of the sum is
+the sum of the optima). The best ``max_candidates`` are kept.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Sequence
+
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from uamlit.params import Limits, Wind
+from uamlit.decomposition.regions import Region
+from uamlit.planning.graph import _check_speeds, _wind_vector, segment_time
+from uamlit.planning.options import GcsOptions
+from uamlit.planning.sparse import _UNIT_M, _Stacked
+
+__all__ = ["Candidate", "GcsResult", "GcsTimings", "load_result", "save_result", "sequence_times"]
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One candidate region sequence with its exact minimum-time straight path."""
+
+    #: ``Region.id`` of the regions in flight order.
+    region_ids: tuple[int, ...]
+    #: Exact minimum travel time through the sequence at maximum airspeed in the wind, s.
+    time_s: float
+    #: Start, transition points (in consecutive intersections) and goal, (k + 1, 2) metres.
+    path: NDArray[np.float64]
+    #: 0 for the best candidate.
+    rank: int
+    #: Sum of the Eq. 18 edge weights w_e along the sequence (the paper's ranking key), s.
+    weight_sum_s: float = float("nan")
+    #: Smallest relaxed flow y_e along the sequence's edges (source and sink edges included).
+    min_flow: float = float("nan")
+
+    @property
+    def length_m(self) -> float:
+        return float(np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1)))
+
+    def to_dict(self) -> dict:
+        return {"region_ids": [int(i) for i in self.region_ids], "time_s": self.time_s,
+                "path": self.path.tolist(), "rank": self.rank, "weight_sum_s": self.weight_sum_s,
+                "min_flow": self.min_flow}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Candidate":
+        return cls(tuple(int(i) for i in d["region_ids"]), float(d["time_s"]),
+                   np.asarray(d["path"], float).reshape(-1, 2), int(d["rank"]),
+                   float(d.get("weight_sum_s", float("nan"))), float(d.get("min_flow", float("nan"))))
+
+
+@dataclass(frozen=True)
+class GcsTimings:
+    """Wall-clock seconds of the three stages."""
+
+    graph_s: float
+    relaxation_s: float
+    rounding_s: float
+
+    @property
+    def total_s(self) -> float:
+        return self.graph_s + self.relaxation_s + self.rounding_s
+
+
+@dataclass(frozen=True, eq=False)
+class GcsResult:
+    """Outcome of :func:`uamlit.planning.gcs.plan`."""
+
+    #: Regions in the graph (after pruning) and directed region-region edges.
+    n_vertices: int
+    n_edges: int
+    relaxation_value_s: float
+    best_time_s: float
+    #: min and product of y_e along the best candidate's edges (1 and 1 for a tight relaxation).
+    best_min_flow: float
+    best_flow_product: float
+    candidates: tuple[Candidate, ...]
+    timings: GcsTimings
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    options: GcsOptions
+    #: Distinct sequences found by the walks (before keeping the top ``max_candidates``).
+    n_unique_sequences: int = 0
+    relaxation_status: str = ""
+
+    @property
+    def best(self) -> Candidate:
+        return self.candidates[0]
+
+    @property
+    def tightness(self) -> float:
+        """relaxation value / best candidate time (<= 1 for the exact cost model; 1 = tight)."""
+        return self.relaxation_value_s / self.best_time_s if self.best_time_s > 0 else 1.0
+
+    def to_dict(self) -> dict:
+        return {
+            "n_vertices": self.n_vertices, "n_edges": self.n_edges,
+            "relaxation_value_s": self.relaxation_value_s, "best_time_s": self.best_time_s,
+            "best_min_flow": self.best_min_flow, "best_flow_product": self.best_flow_product,
+            "candidates": [c.to_dict() for c in self.candidates],
+            "timings": asdict(self.timings), "start": list(self.start), "goal": list(self.goal),
+            "options": asdict(self.options), "n_unique_sequences": self.n_unique_sequences,
+            "relaxation_status": self.relaxation_status,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "GcsResult":
+        return cls(
+            int(d["n_vertices"]), int(d["n_edges"]), float(d["relaxation_value_s"]), float(d["best_time_s"]),
+            float(d["best_min_flow"]), float(d["best_flow_product"]),
+            tuple(Candidate.from_dict(c) for c in d["candidates"]), GcsTimings(**d["timings"]),
+            (float(d["start"][0]), float(d["start"][1])), (float(d["goal"][0]), float(d["goal"][1])),
+            GcsOptions(**d["options"]), int(d.get("n_unique_sequences", 0)), str(d.get("relaxation_status", "")),
+        )
+
+
+def save_result(result: GcsResult, path: str | Path) -> None:
+    """Write a :class:`GcsResult` as JSON, atomically (region ids refer to the saved regions)."""
+    from uamlit.io import atomic_write_text
+
+    atomic_write_text(path, json.dumps(result.to_dict(), indent=1))
+
+
+def load_result(path: str | Path) -> GcsResult:
+    return GcsResult.from_dict(json.loads(Path(path).read_text()))
+
+
+def _sequence_layout(seqs: Sequence[Sequence[int]], pt_off: NDArray[np.int64]
+                     ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Index layout of the fixed-sequence program: the transition points of sequence ``si`` are
+    ``pt_off[si]:pt_off[si + 1]``. Returns the membership of each transition point in the two regions it
+    joins (``reg_of``, ``col_of``) and the segments, segment ``k`` from point ``seg_a[k]`` to point
+    ``seg_b[k]`` (-1 = the start, -2 = the goal)."""
+    reg_of, col_of = [], []
+    seg_a, seg_b = [], []
+    for si, s in enumerate(seqs):
+        base = pt_off[si]
+        for k in range(len(s) - 1):
+            reg_of += [s[k], s[k + 1]]
+            col_of += [base + k, base + k]
+        idx = [-1] + [base + k for k in range(len(s) - 1)] + [-2]
+        seg_a += idx[:-1]
+        seg_b += idx[1:]
+    return (np.asarray(reg_of, np.int64), np.asarray(col_of, np.int64), np.asarray(seg_a),
+            np.asarray(seg_b))
+
+
+def _displacements(seg_a: NDArray[np.int64], seg_b: NDArray[np.int64], s0: NDArray[np.float64],
+                   sJ: NDArray[np.float64], P: int) -> tuple[sp.csr_matrix, NDArray[np.float64]]:
+    """``D`` (2K, 2P) and ``c`` (2K,) with the segments' displacements ``delta = D x + c`` (flattened) for
+    the flattened transition points ``x``; ``s0`` and ``sJ`` are the start and the goal."""
+    K = len(seg_a)
+    rows, cols, vals = [], [], []
+    c = np.zeros(2 * K)
+    for k, (pa, pb) in enumerate(zip(seg_a, seg_b)):
+        for d in range(2):
+            if pb >= 0:
+                rows.append(2 * k + d); cols.append(2 * pb + d); vals.append(1.0)  # noqa: E702
+            else:
+                c[2 * k + d] += sJ[d]
+            if pa >= 0:
+                rows.append(2 * k + d); cols.append(2 * pa + d); vals.append(-1.0)  # noqa: E702
+            else:
+                c[2 * k + d] -= s0[d]
+    return sp.csr_matrix((vals, (rows, cols)), shape=(2 * K, 2 * P)), c
+
+
+def sequence_times(
+    regions: Sequence[Region],
+    sequences: Sequence[Sequence[int]],
+    start: ArrayLike,
+    goal: ArrayLike,
+    wind: Wind | ArrayLike | None = None,
+    limits: Limits | None = None,
+    solver: str = "CLARABEL",
+) -> tuple[NDArray[np.float64], list[NDArray[np.float64]]]:
+    """Exact minimum travel time (s) and path (start, transition points, goal) through each sequence of
+    region *indices* into ``regions`` (module docstring), all sequences in one convex program.
+
+    Consecutive regions must overlap; infeasible sequences raise ``RuntimeError``."""
+    w = _wind_vector(wind if wind is not None else Wind())
+    V = (limits or Limits()).max_horizontal_speed_ms
+    _check_speeds(w, V)
+    start = np.asarray(start, float).reshape(2)
+    goal = np.asarray(goal, float).reshape(2)
+    seqs = [list(map(int, s)) for s in sequences]
+    if any(len(s) == 0 for s in seqs):
+        raise ValueError("empty region sequence")
+    if not seqs:
+        return np.zeros(0), []
+    n_pts = [len(s) - 1 for s in seqs]
+    P = int(sum(n_pts))
+    if P == 0:
+        t = float(segment_time(goal - start, w, V))
+        return np.full(len(seqs), t), [np.vstack([start, goal]) for _ in seqs]
+    origin = 0.5 * (start + goal)
+    st = _Stacked.of(regions, origin, _UNIT_M)
+    s0 = (start - origin) / _UNIT_M
+    sJ = (goal - origin) / _UNIT_M
+    pt_off = np.concatenate([[0], np.cumsum(n_pts)])
+    reg_of, col_of, seg_a, seg_b = _sequence_layout(seqs, pt_off)
+    M, B = st.membership(reg_of, P, col_of)
+    K = len(seg_a)
+    D, c = _displacements(seg_a, seg_b, s0, sJ, P)
+    x = cp.Variable(2 * P)
+    t = cp.Variable(K)
+    Wk = sp.kron(sp.identity(K, format="csr"), (w / V).reshape(2, 1), format="csr")
+    air = cp.reshape(D @ x + c - Wk @ t, (K, 2), order="C")
+    prob = cp.Problem(cp.Minimize(cp.sum(t)),
+                      [M @ x <= B @ np.ones(P), cp.SOC(t, air, axis=1)])
+    prob.solve(solver=solver)
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        raise RuntimeError(f"fixed-sequence program failed: {prob.status}")
+    xv = origin + _UNIT_M * np.asarray(x.value, float).reshape(P, 2)
+    pts_all = np.vstack([xv, goal, start])  # index -2 -> goal, -1 -> start
+    deltas = pts_all[seg_b] - pts_all[seg_a]
+    # Recompute the times from the points with the closed form (exact for the returned path).
+    seg_t = segment_time(deltas, w, V)
+    seg_off = np.concatenate([[0], np.cumsum([len(s) for s in seqs])])
+    times = np.array([seg_t[seg_off[i]:seg_off[i + 1]].sum() for i in range(len(seqs))])
+    paths = [np.vstack([start, xv[pt_off[i]:pt_off[i + 1]], goal]) for i in range(len(seqs))]
+    return times, paths
