@@ -7,7 +7,7 @@ Table III: most of those solves cannot change the answer by more than the certif
 
 The bound-driven search uses two bounds:
 
-* the **global bound** ``LB`` (:func:`uamlit.pipeline.lower_bound_terms`): no flight can be faster;
+* the **global bound** ``LB`` (:func:`uamlit.pipeline.scenario_bound`): no flight can be faster;
 * a **candidate bound** ``b_c`` per candidate: its exact convex-restriction time (the GCS stage's least
   time through the candidate's regions at ``V_l,max`` in the wind, a lower bound on any cruise that stays
   in them) stretched by the cruise speed envelope (:func:`uamlit.trajectory.bounds.path_cruise_time_s`), plus the

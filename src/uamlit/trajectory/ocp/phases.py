@@ -1,0 +1,338 @@
+"""The phases of the OCP (as openap-top keeps its phases apart from its ``Base``): the ascent and descent
+(:func:`vertical_phase`), the cruise (:func:`cruise_phase`), the links between them
+(:func:`link_phases`) and the energy state chained across them (:class:`EnergyChain`).
+
+Each builder adds its decision variables and constraints to the :class:`~uamlit.trajectory.ocp.transcription._Nlp`
+and returns a small typed record of the symbols it made (:class:`VerticalPhase`, :class:`CruisePhase`),
+which the objective, the obstacles and :func:`uamlit.trajectory.ocp.assemble._assemble` read. The
+variables, the constraints and their order are described in the package docstring
+(:mod:`uamlit.trajectory.ocp`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from uamlit.params import Wind
+from uamlit.trajectory import dynamics as dyn
+from uamlit.trajectory.ocp.guess import _GUESS_POWER_W, CruiseGuess, VerticalGuess, _CruiseSpec
+from uamlit.trajectory.ocp.problem import OcpOptions, OcpProblem, _calm
+from uamlit.trajectory.ocp.transcription import (_block_steps_mx, _Nlp, _quadrature, _quadrature_error_guard,
+                                                 control_hull, points_per_interval, rate_limits, state_hull)
+
+#: Name prefixes of the phases' decision variables (``as_h``, ``cr_east``, ``de_dur``, ...): the keys of
+#: :attr:`_Nlp.layout` and of the warm-start values of :func:`uamlit.trajectory.ocp.solve._solve`.
+ASCENT, CRUISE, DESCENT = "as", "cr", "de"
+
+
+def _hover_speed(wind: Wind) -> float:
+    """Airspeed of a hover in the wind (0 in calm air)."""
+    return 0.0 if _calm(wind) else dyn.hover_airspeed(wind)
+
+
+@dataclass(frozen=True)
+class Scales:
+    """The units of the scaled NLP and the limits in radians (see the package docstring)."""
+
+    mg: float            # thrust unit, N
+    th_max: float        # pitch limit, rad
+    ph_max: float        # roll limit, rad
+    thd_max: float       # pitch-rate limit, rad/s
+    phd_max: float       # roll-rate limit, rad/s
+    vw: float            # hover airspeed in the wind, m/s
+    psi_w: float         # hover heading (into the wind), rad
+    p_max: float         # power limit, W
+    e_max: float         # energy limit, J
+    vh_ref: float        # induced velocity of the hover, m/s
+    t_ref: float         # time unit: the guessed flight time, s
+    h_scale: float       # altitude unit, m
+    L: float = 1000.0    # position unit, m
+
+    @classmethod
+    def of(cls, problem: OcpProblem, t_ref: float) -> "Scales":
+        veh, lim, wind = problem.vehicle, problem.limits, problem.wind
+        h0, hf, hc = problem.origin_elevation_m, problem.destination_elevation_m, problem.cruise_altitude_m
+        return cls(mg=veh.weight_n, th_max=math.radians(lim.max_pitch_deg), ph_max=math.radians(lim.max_roll_deg),
+                   thd_max=math.radians(lim.max_pitch_rate_degs), phd_max=math.radians(lim.max_roll_rate_degs),
+                   vw=_hover_speed(wind), psi_w=dyn.hover_heading(wind), p_max=veh.max_power_kw * 1e3,
+                   e_max=veh.max_energy_mj * 1e6, vh_ref=float(dyn.hover_induced_velocity(veh.weight_n, veh)),
+                   t_ref=t_ref, h_scale=max(abs(hc - h0), abs(hc - hf), 1.0))
+
+
+# --------------------------------------------------------------------------------------------------
+# Energy, chained across the phases
+# --------------------------------------------------------------------------------------------------
+@dataclass
+class EnergyChain:
+    """Energy as a state, E' = P (with the epigraph power), chained across the phases from E(0) = 0 and
+    bounded by E_max at every point. (A single "sum of P dt <= E_max" row would be dense in all
+    variables and make CasADi's Jacobian construction ~20x slower.)"""
+
+    e_max: float
+    #: The last energy point of every phase added so far.
+    ends: list[ca.MX] = field(default_factory=list)
+    #: The guessed energy at the end of the last phase added, J.
+    guess_end: float = 0.0
+
+    def add(self, nlp: _Nlp, scheme: str, prefix: str, P: ca.MX, dt: ca.MX, npt: int, duration_guess: float
+            ) -> ca.MX:
+        """The energy variable ``{prefix}_E`` of a phase of ``npt`` points, continuous with the previous
+        phase's, integrating the power ``P`` over the steps ``dt``."""
+        lb = np.zeros(npt)
+        ub = np.full(npt, self.e_max)
+        if not self.ends:
+            ub[0] = 0.0
+        guess = self.guess_end + np.linspace(0.0, duration_guess, npt) * _GUESS_POWER_W
+        self.guess_end = float(guess[-1])
+        E = nlp.var(f"{prefix}_E", npt, self.e_max, guess, lb, ub)
+        if self.ends:
+            nlp.eq(E[0] - self.ends[-1], self.e_max)
+        nlp.eq(_quadrature(scheme, E, P, dt), self.e_max)
+        self.ends.append(E[-1])
+        return E
+
+    @property
+    def final(self) -> ca.MX:
+        """E(t_F)."""
+        return self.ends[-1]
+
+
+# --------------------------------------------------------------------------------------------------
+# Vertical phases (n intervals, m n + 1 points)
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class VerticalPhase:
+    """The symbols of an ascent or descent: its decision variables (in SI units), per-block durations
+    ``dur`` and their sum ``duration``, the steps, and the vertical acceleration and power."""
+
+    prefix: str
+    blocks: tuple[int, ...]
+    h: ca.MX
+    vv: ca.MX
+    T: ca.MX
+    th: ca.MX
+    vi: ca.MX
+    c: ca.MX
+    dur: ca.MX
+    duration: ca.MX
+    dt: ca.MX
+    dt_pt: ca.MX
+    av: ca.MX
+    P: ca.MX
+
+
+def vertical_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: Scales, energy: EnergyChain,
+                   prefix: str, g: VerticalGuess, h_start: float, h_end: float, sign: float) -> VerticalPhase:
+    """A vertical phase from ``h_start`` to ``h_end`` (``sign`` +1 climbing, -1 descending), hovering in the
+    wind, rest to rest; its energy chained to the previous phase's."""
+    lim, veh = problem.limits, problem.vehicle
+    m = points_per_interval(options.scheme)
+    s = scales
+    blocks = g.blocks
+    npt = m * sum(blocks) + 1
+    vv_lb, vv_ub = (0.0, lim.max_vertical_speed_ms) if sign > 0 else (-lim.max_vertical_speed_ms, 0.0)
+    # Interior altitudes need no bounds: the sign of V_v makes h monotone. (Bounding them would put
+    # the first Euler node, h_1 = h_0 + dt * 0, on its bound: a degenerate KKT system.)
+    h_lb = np.full(npt, -np.inf)
+    h_ub = np.full(npt, np.inf)
+    h_lb[0] = h_ub[0] = h_start
+    h_lb[-1] = h_ub[-1] = h_end
+    vv_lbv = np.full(npt, vv_lb)
+    vv_ubv = np.full(npt, vv_ub)
+    vv_lbv[[0, -1]] = vv_ubv[[0, -1]] = 0.0
+    h = nlp.var(f"{prefix}_h", npt, s.h_scale, g.h, h_lb, h_ub)
+    vv = nlp.var(f"{prefix}_vv", npt, lim.max_vertical_speed_ms, g.vv, vv_lbv, vv_ubv)
+    T = nlp.var(f"{prefix}_T", npt, s.mg, g.T, 0.0)
+    th = nlp.var(f"{prefix}_theta", npt, s.th_max, g.theta, -s.th_max, s.th_max)
+    vi = nlp.var(f"{prefix}_vi", npt, s.vh_ref, g.vi, 0.0)
+    c = nlp.var(f"{prefix}_c", npt, s.p_max, g.c, 0.0)
+    dur = nlp.var(f"{prefix}_dur", len(blocks), s.t_ref, g.block_durations, 1e-2 * np.asarray(blocks, float))
+    dt, dt_pt = _block_steps_mx(dur, blocks, m)
+    vl = s.vw
+    av = dyn.vertical_acceleration(T, th, vl, vv, veh)
+    nlp.eq(_quadrature(options.scheme, h, vv, dt), s.h_scale)
+    nlp.eq(_quadrature(options.scheme, vv, av, dt), lim.max_vertical_speed_ms)
+    nlp.eq(dyn.hover_balance_residual(T, th, vl, vv, veh), 100.0)
+    nlp.constrain(av, -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
+    nlp.eq(dyn.induced_velocity_residual(vi, T, th, vl, vv, veh), s.vh_ref**4)
+    nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, s.p_max)
+    P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
+    nlp.constrain(P, -np.inf, s.p_max, s.p_max)
+    rate_limits(nlp, options, th, s.thd_max, dt_pt, s.th_max)
+    state_hull(nlp, options, vv, av, dt, vv_lb, vv_ub, lim.max_vertical_speed_ms)
+    control_hull(nlp, options, th, s.th_max)
+    energy.add(nlp, options.scheme, prefix, P, dt, npt, g.duration)
+    return VerticalPhase(prefix, tuple(blocks), h, vv, T, th, vi, c, dur, ca.sum1(dur), dt, dt_pt, av, P)
+
+
+# --------------------------------------------------------------------------------------------------
+# Cruise (nc intervals, m nc + 1 points)
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CruisePhase:
+    """The symbols of the cruise: its decision variables (in SI units; positions east, north in m),
+    the intervals per duration block ``blocks``, per-block durations ``dur`` and their sum ``duration``,
+    the steps, and the ground velocity ``ve, vn``, the along-track acceleration ``al`` and the power."""
+
+    blocks: tuple[int, ...]
+    east: ca.MX
+    north: ca.MX
+    psi: ca.MX
+    vl: ca.MX
+    T: ca.MX
+    th: ca.MX
+    ph: ca.MX
+    vi: ca.MX
+    c: ca.MX
+    om: ca.MX
+    dur: ca.MX
+    duration: ca.MX
+    dt: ca.MX
+    dt_pt: ca.MX
+    ve: ca.MX
+    vn: ca.MX
+    al: ca.MX
+    P: ca.MX
+
+    @property
+    def n_points(self) -> int:
+        return int(self.east.shape[0])
+
+
+def _cruise_states(nlp: _Nlp, problem: OcpProblem, spec: _CruiseSpec, scales: Scales, g: CruiseGuess, npc: int
+                   ) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX]:
+    """East, north (origin to destination), heading (into the wind at both ends; free without wind) and
+    airspeed (the hover's at both ends)."""
+    lim, wind, s = problem.limits, problem.wind, scales
+    xy0 = spec.guess_xy
+    e_lb = np.full(npc, -np.inf)
+    e_ub = np.full(npc, np.inf)
+    n_lb, n_ub = e_lb.copy(), e_ub.copy()
+    e_lb[0] = e_ub[0] = problem.origin_xy[0]
+    n_lb[0] = n_ub[0] = problem.origin_xy[1]
+    e_lb[-1] = e_ub[-1] = problem.destination_xy[0]
+    n_lb[-1] = n_ub[-1] = problem.destination_xy[1]
+    E = nlp.var(f"{CRUISE}_east", npc, s.L, xy0[:, 0], e_lb, e_ub)
+    N = nlp.var(f"{CRUISE}_north", npc, s.L, xy0[:, 1], n_lb, n_ub)
+    psi_end = s.psi_w + 2 * math.pi * round((g.psi[-1] - s.psi_w) / (2 * math.pi))
+    psi_lb = np.full(npc, -np.inf)
+    psi_ub = np.full(npc, np.inf)
+    if not _calm(wind):   # heading into the wind at both ends (free without wind)
+        psi_lb[0] = psi_ub[0] = s.psi_w
+        psi_lb[-1] = psi_ub[-1] = psi_end
+    psi = nlp.var(f"{CRUISE}_psi", npc, 1.0, g.psi, psi_lb, psi_ub)
+    vl_lb = np.zeros(npc)
+    vl_ub = np.full(npc, lim.max_horizontal_speed_ms)
+    vl_lb[[0, -1]] = vl_ub[[0, -1]] = s.vw
+    vl = nlp.var(f"{CRUISE}_vl", npc, lim.max_horizontal_speed_ms, g.vl, vl_lb, vl_ub)
+    return E, N, psi, vl
+
+
+def _cruise_controls(nlp: _Nlp, options: OcpOptions, scales: Scales, g: CruiseGuess, npc: int
+                     ) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, ca.MX, ca.MX]:
+    """Thrust, pitch, roll (level at both ends), induced velocity, epigraph power and turn rate."""
+    s = scales
+    T = nlp.var(f"{CRUISE}_T", npc, s.mg, g.T, 0.0)
+    th = nlp.var(f"{CRUISE}_theta", npc, s.th_max, g.theta, -s.th_max, s.th_max)
+    ph_lb = np.full(npc, -s.ph_max)
+    ph_ub = np.full(npc, s.ph_max)
+    ph_lb[[0, -1]] = ph_ub[[0, -1]] = 0.0
+    ph = nlp.var(f"{CRUISE}_phi", npc, s.ph_max, g.phi, ph_lb, ph_ub)
+    vi = nlp.var(f"{CRUISE}_vi", npc, s.vh_ref, g.vi, 0.0)
+    c = nlp.var(f"{CRUISE}_c", npc, s.p_max, g.c, 0.0)
+    om = nlp.var(f"{CRUISE}_omega", npc, options.max_turn_rate_rads, g.omega, -options.max_turn_rate_rads,
+                 options.max_turn_rate_rads)
+    return T, th, ph, vi, c, om
+
+
+def _cruise_durations(nlp: _Nlp, options: OcpOptions, spec: _CruiseSpec, scales: Scales
+                      ) -> tuple[tuple[int, ...], ca.MX]:
+    """The duration blocks and their durations: one per block (``"free"``; the end blocks' steps at most
+    ``end_step_max_s``) or one for the whole cruise (``"shared"``)."""
+    if options.segment_durations == "free":
+        blocks = spec.block_nodes
+        dur_ub = np.array([options.end_step_max_s * nb if end else np.inf
+                           for nb, end in zip(blocks, spec.block_is_end)])
+        return blocks, nlp.var(f"{CRUISE}_dur", len(blocks), scales.t_ref, spec.guess_block_durations, 1e-3, dur_ub)
+    nc = int(sum(spec.seg_nodes))
+    return (nc,), nlp.var(f"{CRUISE}_dur", 1, scales.t_ref, float(np.sum(spec.guess_dt)), 1e-3)
+
+
+def cruise_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: Scales, energy: EnergyChain,
+                 spec: _CruiseSpec, g: CruiseGuess) -> CruisePhase:
+    """The level cruise from origin to destination at the cruise altitude, hover to hover in the wind;
+    its energy chained to the ascent's. The obstacles are added apart (:mod:`uamlit.trajectory.ocp.obstacles`)."""
+    veh, wind = problem.vehicle, problem.wind
+    m = points_per_interval(options.scheme)
+    npc = m * int(sum(spec.seg_nodes)) + 1
+    E, N, psi, vl = _cruise_states(nlp, problem, spec, scales, g, npc)
+    T, th, ph, vi, c, om = _cruise_controls(nlp, options, scales, g, npc)
+    blocks, dur = _cruise_durations(nlp, options, spec, scales)
+    dt, dt_pt = _block_steps_mx(dur, blocks, m)
+    ve, vn = dyn.planar_velocity(vl, psi, wind)
+    al = dyn.horizontal_acceleration(T, th, ph, vl, veh)
+    P = dyn.power_from_parts_w(T, vi, th, vl, 0.0, c, veh)
+    cr = CruisePhase(tuple(blocks), E, N, psi, vl, T, th, ph, vi, c, om, dur, ca.sum1(dur), dt, dt_pt, ve, vn, al, P)
+    _airspeed_ratio_guard(nlp, problem, options, vl)
+    _cruise_constraints(nlp, problem, options, scales, cr)
+    if m == 2:
+        guarded = np.repeat(~np.array(spec.block_is_end if options.segment_durations == "free" else (False,)),
+                            blocks)
+        _quadrature_error_guard(nlp, cr, dt, np.flatnonzero(guarded), problem, options)
+    state_hull(nlp, options, vl, al, dt, 0.0, problem.limits.max_horizontal_speed_ms,
+               problem.limits.max_horizontal_speed_ms)
+    control_hull(nlp, options, th, scales.th_max)
+    control_hull(nlp, options, ph, scales.ph_max)
+    energy.add(nlp, options.scheme, CRUISE, P, dt, npc, float(np.sum(spec.guess_dt)))
+    return cr
+
+
+def _airspeed_ratio_guard(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, vl: ca.MX) -> None:
+    """Mesh-accuracy guard: ``(V_l + v0)`` changes by at most the factor ``max_airspeed_ratio`` over one
+    interval (``OcpOptions.max_airspeed_ratio``)."""
+    rho = options.max_airspeed_ratio
+    if not math.isfinite(rho):
+        return
+    m = points_per_interval(options.scheme)
+    npc = vl.shape[0]
+    v0 = options.airspeed_ratio_offset_ms
+    a_, b_ = vl[0:npc - 1:m] + v0, vl[m:npc:m] + v0
+    nlp.constrain(b_ - rho * a_, -np.inf, 0.0, problem.limits.max_horizontal_speed_ms)
+    nlp.constrain(a_ - rho * b_, -np.inf, 0.0, problem.limits.max_horizontal_speed_ms)
+
+
+def _cruise_constraints(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: Scales, cr: CruisePhase
+                        ) -> None:
+    """The cruise dynamics, the turn-rate definition ``m V_l omega = T sin(phi)``, level flight, the
+    acceleration, induced-velocity, epigraph and power rows, and the pitch and roll rate limits."""
+    veh, lim, s, scheme = problem.vehicle, problem.limits, scales, options.scheme
+    T, th, ph, vl = cr.T, cr.th, cr.ph, cr.vl
+    nlp.eq(_quadrature(scheme, cr.east, cr.ve, cr.dt), s.L)
+    nlp.eq(_quadrature(scheme, cr.north, cr.vn, cr.dt), s.L)
+    nlp.eq(_quadrature(scheme, cr.psi, cr.om, cr.dt), 1.0)
+    nlp.eq(_quadrature(scheme, vl, cr.al, cr.dt), lim.max_horizontal_speed_ms)
+    nlp.eq(veh.mass_kg * vl * cr.om - T * ca.sin(ph), s.mg * 0.1)
+    nlp.eq(dyn.level_flight_residual(T, th, ph, veh), s.mg)
+    nlp.constrain(cr.al, -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
+    nlp.eq(dyn.induced_velocity_residual(cr.vi, T, th, vl, 0.0, veh), s.vh_ref**4)
+    nlp.constrain(cr.c - dyn.climb_power_w(T, th, vl, 0.0), 0.0, np.inf, s.p_max)
+    nlp.constrain(cr.P, -np.inf, s.p_max, s.p_max)
+    rate_limits(nlp, options, th, s.thd_max, cr.dt_pt, s.th_max)
+    rate_limits(nlp, options, ph, s.phd_max, cr.dt_pt, s.ph_max)
+
+
+# --------------------------------------------------------------------------------------------------
+# Phase changes
+# --------------------------------------------------------------------------------------------------
+def link_phases(nlp: _Nlp, ascent: VerticalPhase, cruise: CruisePhase, descent: VerticalPhase, scales: Scales
+                ) -> None:
+    """Phase changes: the states are continuous by the boundary values of the phases; of the controls only
+    the pitch, whose rate is limited, cannot jump. The thrust has no rate limit and may change at the phase
+    change (the paper asks continuity of the states only): forcing it too made dV_v/dt = 0 at the top
+    of the climb and cost ~4 s per ramp."""
+    for a_, b_ in ((ascent.th[-1], cruise.th[0]), (cruise.th[-1], descent.th[0])):
+        nlp.eq(a_ - b_, scales.th_max)

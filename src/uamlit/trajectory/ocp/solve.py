@@ -1,0 +1,327 @@
+"""Building and solving the OCP (Drake's ``MultipleShooting`` orchestration, openap-top's ``Base``):
+:func:`_solve` assembles one NLP from the phase builders of :mod:`uamlit.trajectory.ocp.phases` and the
+obstacles of :mod:`uamlit.trajectory.ocp.obstacles` and solves it; :func:`solve_gcs_ocp` and
+:func:`solve_d_ocp` pose one GCS-OCP or D-OCP (the latter with its circle active set);
+:func:`run_gcs_ocp` and :func:`run_d_ocp` sweep candidates and N_cr and keep the best (:func:`_best`,
+Algorithm 1). See the package docstring (:mod:`uamlit.trajectory.ocp`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Any, Callable, Literal, Protocol, Sequence
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uamlit.decomposition.regions import Region
+from uamlit.trajectory.ocp.assemble import _assemble
+from uamlit.trajectory.ocp.guess import _cruise_spec, _CruiseSpec, _guess_controls_cruise, _vertical_guess
+from uamlit.trajectory.ocp.obstacles import (BETA, _hull_proximity, _initial_circle_mask, _pairs_of,
+                                             _solution_pieces, _with_neighbours, obstacle_constraints)
+from uamlit.trajectory.ocp.phases import (ASCENT, DESCENT, CruisePhase, EnergyChain, Scales, VerticalPhase,
+                                          cruise_phase, link_phases, vertical_phase)
+from uamlit.trajectory.ocp.problem import (CONVERGED_STATUSES, TIMEOUT_STATUSES, OcpOptions, OcpProblem, OcpResult,
+                                           SolveRecord, Trajectory)
+from uamlit.trajectory.ocp.transcription import _Nlp, points_per_interval
+
+
+class CandidateLike(Protocol):
+    """What :func:`run_gcs_ocp` needs of a :class:`uamlit.planning.gcs.Candidate`."""
+
+    region_ids: Sequence[int]
+    path: NDArray[np.float64]
+
+
+# --------------------------------------------------------------------------------------------------
+# Build and solve one OCP
+# --------------------------------------------------------------------------------------------------
+def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: str,
+           warm: dict[str, NDArray[np.float64]] | None = None
+           ) -> tuple[SolveRecord, Trajectory | None, dict[str, NDArray[np.float64]]]:
+    """Build and solve one NLP; the record, the trajectory (None unless converged) and the value of
+    every decision variable by name (unscaled; a warm start for :class:`_Nlp`)."""
+    t_build = time.perf_counter()
+    if options.segment_durations not in ("free", "shared"):
+        raise ValueError(f"unknown segment_durations {options.segment_durations!r}")
+    tr = problem.transcription
+    h0, hf, hc = problem.origin_elevation_m, problem.destination_elevation_m, problem.cruise_altitude_m
+    ga = _vertical_guess(h0, hc, tr.n_ascent, problem, options)
+    gd = _vertical_guess(hc, hf, tr.n_descent, problem, options)
+    gc = _guess_controls_cruise(spec.guess_xy, spec.guess_dt, problem, options)
+    scales = Scales.of(problem, max(ga.duration + gd.duration + float(np.sum(spec.guess_dt)), 1.0))
+    nlp = _Nlp(warm)
+    energy = EnergyChain(scales.e_max)
+    ascent = vertical_phase(nlp, problem, options, scales, energy, ASCENT, ga, h0, hc, +1.0)
+    cruise = cruise_phase(nlp, problem, options, scales, energy, spec, gc)
+    descent = vertical_phase(nlp, problem, options, scales, energy, DESCENT, gd, hc, hf, -1.0)
+    link_phases(nlp, ascent, cruise, descent, scales)
+    obstacle_constraints(nlp, cruise, spec, options, scales.L)
+    objective = _objective(options, scales, energy, ascent, cruise, descent)
+    build_s = time.perf_counter() - t_build
+    x, stats = nlp.solve(objective, _ipopt_options(problem, options))
+    build_s += float(stats["create_s"])   # the transcription plus CasADi's derivatives
+    record = _record(label, spec, options, nlp, x, stats, build_s, (ascent, cruise, descent))
+    values = {k: nlp.value(x, k) for k in nlp.layout}
+    if not record.converged:
+        return record, None, values
+    return record, _assemble(nlp, x, problem, options, ascent, cruise, descent), values
+
+
+def _ipopt_options(problem: OcpProblem, options: OcpOptions) -> dict[str, Any]:
+    """The ``nlpsol`` options: the paper's tolerance and iteration limit, ``options``' IPOPT settings."""
+    tr = problem.transcription
+    max_iter = tr.ipopt_max_iter if options.max_iterations is None else int(options.max_iterations)
+    ipopt = {"ipopt.tol": tr.ipopt_tol, "ipopt.max_iter": max_iter,
+             "ipopt.print_level": options.print_level, "ipopt.sb": "yes", "print_time": False,
+             "ipopt.mu_strategy": options.mu_strategy,
+             "record_time": True}
+    ipopt.update({f"ipopt.{k}": v for k, v in options.ipopt_options})
+    return ipopt
+
+
+def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent: VerticalPhase, cruise: CruisePhase,
+               descent: VerticalPhase) -> ca.MX:
+    """``t_F / t_ref``, plus the control smoothing and the energy term of ``options``.
+
+    Control smoothing: the transcribed t_F does not depend on how the controls vary *between* nodes
+    (e.g. thrust alternating about the same mean), so the NLP can have near-free "ringing"
+    directions; a tiny quadratic penalty on consecutive control differences picks the smooth
+    representative (on the real rows the roll ringing cost several hundred metres of re-simulation
+    drift; the penalty ~0.1 % of t_F)."""
+    t_f = ascent.duration + cruise.duration + descent.duration
+    mg, th_max = scales.mg, scales.th_max
+    w = options.control_smoothing
+    objective = t_f / scales.t_ref
+    if w > 0:
+        reg = 0
+        n_diffs = 0
+        for u_, sc in ((ascent.T, mg), (cruise.T, mg), (descent.T, mg), (ascent.th, th_max), (cruise.th, th_max),
+                       (descent.th, th_max), (cruise.ph, scales.ph_max)):
+            d_ = (u_[1:] - u_[:-1]) / sc
+            reg += ca.sumsqr(d_)
+            n_diffs += d_.shape[0]
+        objective = objective + w * reg / n_diffs
+    if options.energy_weight > 0:
+        objective = objective + options.energy_weight * energy.final / max(energy.guess_end, 1.0)
+    return objective
+
+
+def _record(label: str, spec: _CruiseSpec, options: OcpOptions, nlp: _Nlp, x: NDArray[np.float64],
+            stats: dict[str, Any], build_s: float, phases: tuple[VerticalPhase, CruisePhase, VerticalPhase]
+            ) -> SolveRecord:
+    """The :class:`SolveRecord` of one IPOPT run (its status, times and NLP size)."""
+    nc = int(sum(spec.seg_nodes))
+    status = str(stats.get("return_status", "unknown"))
+    converged = status in CONVERGED_STATUSES
+    ipopt_s = float(stats.get("t_wall_total", float("nan")))
+    eval_s = float(sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")))
+    ft = float(sum(np.sum(nlp.value_of(x, p.dur)) for p in phases))
+    return SolveRecord(label, nc - spec.n_extra, options.scheme, status, converged, int(stats.get("iter_count", -1)),
+                       ipopt_s, build_s, nlp.nx, nlp.ng, ft if converged else float("nan"), nc, eval_time_s=eval_s)
+
+
+# --------------------------------------------------------------------------------------------------
+# Public entry points
+# --------------------------------------------------------------------------------------------------
+#: An acceptance test on a converged trajectory (e.g. ``lambda tr: verify(tr, ...).passed``).
+Accept = Callable[[Trajectory], bool]
+
+
+def _unconverged_status(records: Sequence[SolveRecord]) -> Literal["dnc", "timeout"]:
+    """``timeout`` if any of the (unconverged) solves was stopped by the wall-time safety net."""
+    return "timeout" if any(r.status in TIMEOUT_STATUSES for r in records) else "dnc"
+
+
+def _result(record: SolveRecord, traj: Trajectory | None, label: str) -> OcpResult:
+    if traj is None:
+        return OcpResult(_unconverged_status((record,)), float("nan"), None, (record,), "")
+    return OcpResult("ok", record.flight_time_s, traj, (record,), label)
+
+
+def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess_path: ArrayLike,
+                  n_cruise: int, options: OcpOptions | None = None, label: str = "gcs") -> OcpResult:
+    """One GCS-OCP solve: the cruise split into ``len(regions_in_order)`` segments, segment ``j`` inside
+    region ``j`` (Eq. 28); the initial guess follows ``guess_path`` (start, transition points, goal;
+    ``len(regions) + 1`` rows). ``n_cruise`` is raised to the number of segments if smaller; the
+    default end blocks add ``2 * options.end_refinement`` intervals (``SolveRecord.n_cruise`` is the
+    N_cr asked for)."""
+    options = options or OcpOptions()
+    path = np.asarray(guess_path, float).reshape(-1, 2)
+    if len(path) != len(regions_in_order) + 1:
+        raise ValueError(f"guess path has {len(path)} points; {len(regions_in_order) + 1} expected")
+    path = path.copy()
+    path[0], path[-1] = problem.origin_xy, problem.destination_xy
+    for name, pt, reg in (("origin", path[0], regions_in_order[0]), ("destination", path[-1], regions_in_order[-1])):
+        if not reg.contains(pt, tol_m=1e-3):
+            raise ValueError(f"the {name} is not inside region {reg.id}, the first/last of the sequence")
+    n_cr = max(int(n_cruise), len(regions_in_order))
+    spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
+    record, traj, _ = _solve(problem, spec, options, label)
+    return _result(record, traj, label)
+
+
+def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options: OcpOptions | None = None,
+                label: str = "d-ocp") -> OcpResult:
+    """One D-OCP solve: circular obstacles (k, 3) avoided by every cruise piece (Eq. 27); straight-line
+    initial guess (the paper's D-OCP has no planner).
+
+    **Active set** (``options.circle_active_set``). A separating direction and four rows for every
+    (piece, circle) pair make the NLP grow like ``pieces x circles``; on a dense corridor (100-200
+    circles, 100-160 pieces) most pairs are hundreds of metres apart and can never be active. So the
+    first solve keeps only the pairs whose grown circle comes within ``circle_reach_m`` of the piece's
+    initial guess; each solution is then checked against *every* circle by the exact distance from
+    the centre to the piece's control-point hull (:func:`_hull_proximity`), and the pairs that come
+    within ``circle_guard_m`` of their grown circle (with the same circle's pairs of the neighbouring
+    pieces) are added and the problem re-solved, warm-started from the previous solution, until none
+    is added (at most ``circle_max_rounds`` reduced solves, then one with every pair).
+
+    Why the result is the full problem's: the reduced NLP is a *relaxation* of the full one (it drops
+    constraints and the ``beta`` variables that appear only in them; the objective does not depend on
+    ``beta``). When its local optimum ``x*`` clears every circle, setting each dropped pair's ``beta``
+    to the direction from the centre to the closest point of the hull makes it feasible for the full
+    NLP (a disc and a convex hull at positive distance have that separating line). Every full-feasible
+    point near it projects onto a reduced-feasible point near ``x*``, whose objective is at least
+    ``f(x*)``: so ``x*`` is a local optimum of the full NLP too. With ``circle_guard_m > 0`` the
+    dropped rows are inactive by that much, so ``x*`` with zero multipliers on them is a KKT point of
+    the full NLP, and the flight time equals the full solve's up to IPOPT's tolerance whenever both
+    reach the same local optimum. A reduced solve that does not converge ends the loop (its record
+    is the result's: ``dnc`` or ``timeout``).
+
+    The single record totals the iterations, IPOPT and build times of all solves (the wall-time
+    safety net ``max_wall_time`` of ``options.ipopt_options`` bounds their sum: each solve gets what the
+    previous left); ``circle_rounds``, ``circle_pairs`` and ``circle_pairs_all`` say how many solves and
+    pairs it took."""
+    options = options or OcpOptions()
+    circ = np.asarray(circles, float).reshape(-1, 3)
+    path = np.array([problem.origin_xy, problem.destination_xy])
+    spec = _cruise_spec(problem, path, int(n_cruise), options, None, circ)
+    if not len(circ):
+        record, traj, _ = _solve(problem, spec, options, label)
+        return _result(record, traj, label)
+    m = points_per_interval(options.scheme)
+    curved = m == 2 and options.continuous_obstacles
+    grown = circ[:, 2] + options.obstacle_margin_m
+    keep = _initial_circle_mask(spec, circ, options)
+    warm: dict[str, NDArray[np.float64]] | None = None
+    total = dict(iterations=0, ipopt_time_s=0.0, build_time_s=0.0, eval_time_s=0.0)
+    rounds = 0
+    while True:
+        rounds += 1
+        record, traj, values = _solve(problem, replace(spec, circle_pairs=_pairs_of(keep)),
+                                      _spend_wall_time(options, total["ipopt_time_s"]), label, warm)
+        for k in total:
+            total[k] += getattr(record, k)
+        if traj is None or keep.all():
+            break
+        pieces = _solution_pieces(values, m, curved)
+        clear, _ = _hull_proximity(pieces[:, None], circ[None, :, :2])
+        near = ~keep & (clear - grown[None, :] < options.circle_guard_m)
+        if not near.any():
+            break                                # clears every circle it was not constrained against
+        keep = np.ones_like(keep) if rounds >= options.circle_max_rounds else keep | _with_neighbours(near)
+        # re-solve from this solution, each pair's direction towards the closest point of its piece
+        q, j = _pairs_of(keep).T
+        warm = {**values, BETA: _hull_proximity(pieces[q], circ[j, :2])[1]}
+    record = replace(record, **total, circle_rounds=rounds, circle_pairs=int(keep.sum()), circle_pairs_all=keep.size)
+    return _result(record, traj, label)
+
+
+def _spend_wall_time(options: OcpOptions, spent_s: float) -> OcpOptions:
+    """``options`` with IPOPT's ``max_wall_time`` (if set) reduced by ``spent_s`` (at least 1 ms)."""
+    if spent_s <= 0 or not any(k == "max_wall_time" for k, _ in options.ipopt_options):
+        return options
+    opts = tuple((k, max(float(v) - spent_s, 1e-3) if k == "max_wall_time" else v) for k, v in options.ipopt_options)
+    return replace(options, ipopt_options=opts)
+
+
+def _best(results: Sequence[OcpResult], accept: Accept | None = None,
+          known: dict[int, bool] | None = None) -> OcpResult:
+    """The least flight time among the converged solves of ``results`` that ``accept`` approves (all
+    converged solves if ``accept`` is None); "rejected" with the least-time rejected trajectory if the test
+    rejected every converged solve, "dnc" if none converged. Every record is kept.
+
+    ``accept`` is called lazily, in order of increasing flight time, until one trajectory passes: the
+    selection is the same as testing every solve, at a fraction of the cost (verification re-simulates
+    the flight). Records of tested solves are marked ``accepted`` True/False; untested ones stay None.
+    Results already "rejected" by an earlier test are not re-tested; ``known`` maps ``id(trajectory)`` to
+    verdicts of ``accept`` reached before (counted and recorded even if the loop stops earlier)."""
+    n_rejected = sum(res.n_rejected for res in results)
+    candidates = sorted((res for res in results if res.trajectory is not None),
+                        key=lambda r: r.flight_time_s)
+    verdict: dict[int, bool] = {}
+    chosen: OcpResult | None = None
+    for res in candidates:
+        if not res.ok:
+            continue
+        if accept is None:
+            chosen = res
+            break
+        good = bool(accept(res.trajectory))
+        verdict[id(res)] = good
+        if good:
+            chosen = res
+            break
+        n_rejected += 1
+    for res in candidates:   # earlier rejections of solves the loop did not reach
+        if id(res) not in verdict and known is not None and known.get(id(res.trajectory)) is False:
+            verdict[id(res)] = False
+            n_rejected += 1
+    records: list[SolveRecord] = []
+    for res in results:
+        good = verdict.get(id(res))
+        records.extend(replace(r, accepted=good) if good is not None and r.converged and r.label == res.best_label
+                       else r for r in res.records)
+    if chosen is not None:
+        return OcpResult("ok", chosen.flight_time_s, chosen.trajectory, tuple(records), chosen.best_label,
+                         n_rejected)
+    if candidates:
+        b = candidates[0]
+        return OcpResult("rejected", b.flight_time_s, b.trajectory, tuple(records), b.best_label, n_rejected)
+    return OcpResult(_unconverged_status(records), float("nan"), None, tuple(records), "", n_rejected)
+
+
+def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequence[CandidateLike],
+                n_cruise_set: Sequence[int] | None = None, options: OcpOptions | None = None,
+                accept: Accept | None = None) -> OcpResult:
+    """Algorithm 1, lines 6-10: every candidate x every N_cr, keep the least flight time among the
+    converged solves that ``accept`` approves (every converged solve if ``accept`` is None; e.g.
+    ``accept=lambda tr: verify(tr, ...).passed`` keeps the fastest *verified* solution). Every solve is
+    recorded (status, iterations, IPOPT time, NLP size, accepted). ``candidate.region_ids`` are
+    ``Region.id``. Statuses: see :class:`OcpResult`."""
+    by_id = {int(r.id): r for r in regions}
+    n_set = tuple(n_cruise_set) if n_cruise_set is not None else problem.transcription.n_cruise
+    results = []
+    for ci, cand in enumerate(candidates):
+        regs = [by_id[int(i)] for i in cand.region_ids]
+        for n_cr in n_set:
+            results.append(solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{ci}/N{n_cr}"))
+    return _best(results, accept)
+
+
+def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[int] | None = None,
+              options: OcpOptions | None = None, accept: Accept | None = None,
+              until_accepted: bool = True) -> OcpResult:
+    """D-OCP over the N_cr set in increasing order. With ``until_accepted`` (the paper's Section V-B:
+    D-OCP is run "over multiple cruise intervals N_cr till convergence") the sweep stops at the first
+    converged solve that ``accept`` approves; otherwise every N_cr is solved and the least flight time
+    among the approved solves is kept. "rejected" if ``accept`` rejected every converged solve, "dnc" if
+    no solve converged (see :class:`OcpResult`)."""
+    n_set = sorted(n_cruise_set if n_cruise_set is not None else problem.transcription.n_cruise)
+    verdicts: dict[int, bool] = {}
+
+    def approved(trajectory: Trajectory) -> bool:
+        # each trajectory is tested once, here or in _best
+        if id(trajectory) not in verdicts:
+            verdicts[id(trajectory)] = True if accept is None else bool(accept(trajectory))
+        return verdicts[id(trajectory)]
+
+    results = []
+    for n in n_set:
+        res = solve_d_ocp(problem, circles, n, options, label=f"d-ocp/N{n}")
+        results.append(res)
+        if until_accepted and res.ok and approved(res.trajectory):
+            break
+    return _best(results, approved if accept is not None else None, verdicts)
