@@ -13,6 +13,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from uamlit.io import json_safe  # noqa: F401 - re-exported: the one JSON conversion
 from uamlit.params import Limits, Transcription, Vehicle, Wind
 
 Scheme = Literal["euler", "trapezoid", "hermite-simpson"]
@@ -232,20 +233,6 @@ class SolveRecord:
         from dataclasses import asdict
 
         return {k: json_safe(v) for k, v in asdict(self).items()}
-
-
-def json_safe(value: Any) -> Any:
-    """``value`` with non-finite floats (NaN, +-inf) replaced by ``None``, recursively through dicts,
-    lists and tuples (tuples become lists); numpy scalars become Python numbers."""
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 @dataclass(frozen=True, eq=False)
