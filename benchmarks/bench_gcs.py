@@ -100,7 +100,7 @@ def corridors(b, args) -> None:
         for vname, opts in variants.items():
             best = None
             for _ in range(args.repeat):
-                r = gcs.plan(dec.regions, s, g, Wind(), Limits(), opts)
+                r = gcs.find_candidates(dec.regions, s, g, Wind(), Limits(), opts)
                 if best is None or r.timings.total_s < best.timings.total_s:
                     best = r
             r = best
@@ -111,7 +111,7 @@ def corridors(b, args) -> None:
                   f"round {t.rounding_s:.2f} = {t.total_s:.2f} s [{r.relaxation_status}]")
         gaps = []
         for seed in range(5):
-            r = gcs.plan(dec.regions, s, g, (0.0, 0.0), Limits(), replace(base, seed=seed))
+            r = gcs.find_candidates(dec.regions, s, g, (0.0, 0.0), Limits(), replace(base, seed=seed))
             gaps.append(r.best.length_m / exact_len - 1)
         print(f"   no wind, seeds 0-4: best length / exact - 1 = "
               + ", ".join(f"{100 * x:.2f} %" for x in gaps))

@@ -100,7 +100,7 @@ plt.show()
 # fixed), and the best few are kept.
 
 # %% tags=[]
-result = gcs.plan(dec.regions, start, goal, wind, limits, options)
+result = gcs.find_candidates(dec.regions, start, goal, wind, limits, options)
 pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s,
                "length_m": c.length_m, "sum of edge weights_s": c.weight_sum_s,
                "min flow": c.min_flow} for c in result.candidates]).round(3)
@@ -145,7 +145,7 @@ variants = {"uamlit default": options,
             "paper's edge cost (Eq. 18)": replace(options, cost_model="constant")}
 rows = []
 for name, o in variants.items():
-    r = gcs.plan(dec.regions, start, goal, wind, limits, o)
+    r = gcs.find_candidates(dec.regions, start, goal, wind, limits, o)
     rows.append({"variant": name, "edges": r.n_edges,
                  "relaxation_s": r.relaxation_value_s, "best_s": r.best_time_s,
                  "relaxation / best": r.tightness,
@@ -161,7 +161,7 @@ rows = []
 for s in table3_scenarios():
     p = prepare(s, data)
     d = decompose_regions(p)
-    r = gcs.plan(d.regions, p.start_xy, p.goal_xy, p.wind_grid, limits, options)
+    r = gcs.find_candidates(d.regions, p.start_xy, p.goal_xy, p.wind_grid, limits, options)
     rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
                  "regions": len(d.regions), "edges": r.n_edges,
                  "relaxation_s": r.relaxation_value_s,

@@ -56,7 +56,7 @@ def test_free_start_between_grid_seeds_is_covered_and_planned():
     dec = decompose_regions(_prepared(obs, corridor))
     assert any(r.contains(start) for r in dec.regions)
     assert dec.endpoints_connected and dec.priority_seeds == 2
-    res = gcs.plan(dec.regions, corridor.start, corridor.goal, (0.0, 0.0), options=FAST)
+    res = gcs.find_candidates(dec.regions, corridor.start, corridor.goal, (0.0, 0.0), options=FAST)
     assert res.candidates and res.best_time_s > 0
 
 
@@ -80,7 +80,7 @@ def test_narrow_passage_joined_by_seeding_along_the_free_space():
     assert not endpoints_joined(grid_only.regions, (100.0, 0.0), (1900.0, 0.0))
     dec = decompose(obs, corridor, IrisOptions(seed_spacing_m=141.0), priority_seeds=[corridor.start, corridor.goal])
     assert dec.endpoints_connected and dec.path_seeds > 0
-    res = gcs.plan(dec.regions, corridor.start, corridor.goal, (0.0, 0.0), options=FAST)
+    res = gcs.find_candidates(dec.regions, corridor.start, corridor.goal, (0.0, 0.0), options=FAST)
     assert res.candidates
 
 
@@ -163,7 +163,7 @@ def test_hudson_yards_to_jfk_at_136(buildings):
     pr = prepare(Scenario(40.7536, -74.0022, 136.0, 10.0), buildings)
     dec = decompose_regions(pr)
     assert any(r.contains(pr.start_xy) for r in dec.regions)
-    res = gcs.plan(dec.regions, pr.start_xy, pr.goal_xy, pr.wind_grid, pr.params.limits, FAST)
+    res = gcs.find_candidates(dec.regions, pr.start_xy, pr.goal_xy, pr.wind_grid, pr.params.limits, FAST)
     assert res.candidates
 
 

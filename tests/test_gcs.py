@@ -217,7 +217,7 @@ def test_overlap_fraction_prunes_slivers_but_never_disconnects():
 def test_several_start_and_goal_regions_use_virtual_source_and_sink():
     regs = [region_of(shapely.box(0, 0, 100, 100), 1), region_of(shapely.box(0, 50, 100, 300), 2),
             region_of(shapely.box(0, 250, 100, 400), 3), region_of(shapely.box(0, 280, 100, 500), 4)]
-    res = gcs.plan(regs, (50, 75), (50, 290), NO_WIND)
+    res = gcs.find_candidates(regs, (50, 75), (50, 290), NO_WIND)
     g = gcs.build_graph(regs, (50, 75), (50, 290), NO_WIND)
     assert g.start_regions == (0, 1) and g.goal_regions == (1, 2, 3)
     assert res.best.region_ids == (2,)  # both points in region 2: a straight flight
@@ -233,7 +233,7 @@ def test_several_start_and_goal_regions_use_virtual_source_and_sink():
 def test_transition_points_lie_in_both_regions():
     # Two boxes meeting at a corner overlap; going straight would cut the (empty) corner square.
     regs = [region_of(shapely.box(0, 0, 1000, 100), 0), region_of(shapely.box(900, 0, 1000, 1000), 1)]
-    res = gcs.plan(regs, (50, 50), (950, 950), NO_WIND)
+    res = gcs.find_candidates(regs, (50, 50), (950, 950), NO_WIND)
     p = res.best.path
     assert res.best.region_ids == (0, 1)
     assert regs[0].contains(p[1], 1e-5) and regs[1].contains(p[1], 1e-5)
@@ -248,7 +248,7 @@ def test_transition_points_lie_in_both_regions():
 def test_candidates_valid_ranked_and_reproducible(cost_model):
     regs = l_rooms()
     opts = GcsOptions(cost_model=cost_model, n_random_walks=30, seed=3)
-    res = gcs.plan(regs, (50, 50), (1900, 900), Wind(), options=opts)
+    res = gcs.find_candidates(regs, (50, 50), (1900, 900), Wind(), options=opts)
     assert res.n_vertices == 5 and res.n_edges == 2 * 6
     times = [c.time_s for c in res.candidates]
     assert all(b >= a - 1e-6 for a, b in zip(times, times[1:]))  # ties within 1 us: shorter first
@@ -258,7 +258,7 @@ def test_candidates_valid_ranked_and_reproducible(cost_model):
         check_candidate(regs, c, (50, 50), (1900, 900))
         assert c.time_s == pytest.approx(float(np.sum(gcs.segment_time(np.diff(c.path, axis=0), Wind().vector, V))))
     assert res.best.region_ids == (10, 11, 12)
-    again = gcs.plan(regs, (50, 50), (1900, 900), Wind(), options=opts)
+    again = gcs.find_candidates(regs, (50, 50), (1900, 900), Wind(), options=opts)
     assert [c.region_ids for c in again.candidates] == [c.region_ids for c in res.candidates]
     if cost_model == "exact":
         assert res.relaxation_value_s <= res.best_time_s * (1 + 1e-6)
@@ -272,7 +272,7 @@ def test_random_chains_lower_bound_and_valid(seed):
     start = regs[0].vertices.mean(axis=0)
     goal = regs[6].vertices.mean(axis=0)
     try:
-        res = gcs.plan(regs, start, goal, Wind(), options=GcsOptions(n_random_walks=20, seed=seed))
+        res = gcs.find_candidates(regs, start, goal, Wind(), options=GcsOptions(n_random_walks=20, seed=seed))
     except (ValueError, RuntimeError):
         return  # the random polygons do not connect start and goal
     assert res.relaxation_value_s <= res.best_time_s * (1 + 1e-5)
@@ -285,8 +285,8 @@ def test_random_chains_lower_bound_and_valid(seed):
 
 def test_wind_changes_time_as_expected():
     regs = [region_of(shapely.box(0, -50, 5100, 50), 0)]
-    tail = gcs.plan(regs, (0, 0), (5040, 0), (10.0, 0.0)).best_time_s
-    head = gcs.plan(regs, (0, 0), (5040, 0), (-10.0, 0.0)).best_time_s
+    tail = gcs.find_candidates(regs, (0, 0), (5040, 0), (10.0, 0.0)).best_time_s
+    head = gcs.find_candidates(regs, (0, 0), (5040, 0), (-10.0, 0.0)).best_time_s
     assert tail == pytest.approx(5040 / 60.4) and head == pytest.approx(5040 / 40.4)
 
 
@@ -303,7 +303,7 @@ def test_sequence_times_single_and_batched():
 
 
 def test_save_load_roundtrip(tmp_path):
-    res = gcs.plan(l_rooms(), (50, 50), (1900, 900))
+    res = gcs.find_candidates(l_rooms(), (50, 50), (1900, 900))
     path = tmp_path / "gcs.json"
     gcs.save_result(res, path)
     back = gcs.load_result(path)
@@ -415,7 +415,7 @@ def test_shortest_path_with_bounds_matches_brute_force_visibility_graph():
 
 
 def _check_near_shortest(regions, obstacles, bounds, start, goal) -> gcs.GcsResult:
-    res = gcs.plan(regions, start, goal, NO_WIND)
+    res = gcs.find_candidates(regions, start, goal, NO_WIND)
     exact = shortest_path(obstacles, start, goal, bounds=bounds).length_m
     union = shapely.union_all(obstacles)
     for c in res.candidates:

@@ -372,10 +372,10 @@ def decompose_regions(prepared: Prepared):
 
 def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
     """The GCS planner on the regions (chapter 3)."""
-    from uamlit.planning.gcs import GcsOptions, plan as gcs_plan
+    from uamlit.planning.gcs import GcsOptions, find_candidates
 
     opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
-    return gcs_plan(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
+    return find_candidates(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
                     prepared.params.limits, opts)
 
 
@@ -414,13 +414,19 @@ def plan(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, method:
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
     config = config or PlanConfig()
+    prepared, say, t0, times = _prepare_timed(scenario, buildings, config, progress)
+    return METHODS[method](prepared, config, say, t0, times)
+
+
+def _prepare_timed(scenario: Scenario, buildings, config: PlanConfig, progress: Callable[[str], None] | None):
+    """``prepare`` as the first, timed stage of a plan: (prepared, say, t0, times)."""
     say = progress or (lambda _msg: None)
     t0 = time.perf_counter()
     times: dict[str, float] = {}
     prepared = prepare(scenario, buildings, config.params)
     times["obstacles"] = time.perf_counter() - t0
     say(f"{prepared.obstacles.count} obstacles at {scenario.altitude_m:g} m")
-    return METHODS[method](prepared, config, say, t0, times)
+    return prepared, say, t0, times
 
 
 def _plan_bl1(prepared, config, say, t0, times) -> PlanResult:
@@ -539,12 +545,7 @@ def plan_regions(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame,
                  progress: Callable[[str], None] | None = None) -> RegionsResult:
     """Chapters 1-3 for one corridor: the obstacles, the IRIS regions and the GCS candidates."""
     config = config or PlanConfig()
-    say = progress or (lambda _msg: None)
-    t0 = time.perf_counter()
-    times: dict[str, float] = {}
-    prepared = prepare(scenario, buildings, config.params)
-    times["obstacles"] = time.perf_counter() - t0
-    say(f"{prepared.obstacles.count} obstacles at {scenario.altitude_m:g} m")
+    prepared, say, _t0, times = _prepare_timed(scenario, buildings, config, progress)
     dec, g = _region_stages(prepared, config, say, times)
     return RegionsResult(prepared, dec, g, times)
 

@@ -38,12 +38,12 @@ from uamlit.planning.sparse import _UNIT_M  # noqa: F401  (used as gcs._UNIT_M b
 
 __all__ = [
     "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "Relaxation", "build_graph",
-    "ground_speed", "load_result", "plan", "round_candidates", "save_result", "segment_time",
+    "find_candidates", "ground_speed", "load_result", "round_candidates", "save_result", "segment_time",
     "sequence_times", "solve_relaxation",
 ]
 
 
-def plan(
+def find_candidates(
     regions: Sequence[Region],
     start: ArrayLike,
     goal: ArrayLike,
