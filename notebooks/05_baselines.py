@@ -140,30 +140,37 @@ plt.show()
 # against the number of obstacles (every row of Table III).*
 
 # %% [markdown] tags=[]
-# ### Beyond Table III: up to 600 obstacles
+# ### Beyond Table III: denser corridors
 #
 # Table III's corridors hold at most about 200 obstacles; Midtown's hold up to 600. The stage times of
-# GCS-OCP and D-OCP on corridors from Columbus Circle and Times Square to JFK at four cruise altitudes
-# (`benchmarks/bench_scaling.py`, run once; its times are of one 2-core machine):
+# GCS-OCP and D-OCP on the corridor from Columbus Circle to JFK (`benchmarks/bench_scaling.py`, run once
+# on one 2-core machine; at 136 m that origin is enclosed by buildings, 139 m frees it):
 
 # %% tags=["nbval-ignore-output"]
 scale = pd.read_csv(scaling_csv)
 scale[["corridor", "altitude_m", "method", "status", "n_obstacles", "n_regions", "n_solves",
-       "iris_s", "gcs_s", "ocp_s", "total_s"]].round(2)
+       "gap_pct", "iris_s", "gcs_s", "ocp_s", "total_s"]].round(2)
 
-# %% tags=["nbval-ignore-output"]
-fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
-sg = scale[scale["method"] == "gcs-ocp"].sort_values("n_obstacles")
-for col in ("iris_s", "gcs_s", "ocp_s"):
-    ax.plot(sg["n_obstacles"], sg[col], "o-", label=f"GCS-OCP: {col[:-2].upper()}")
-sd = scale[scale["method"] == "d-ocp"].sort_values("n_obstacles")
-ax.plot(sd["n_obstacles"], sd["ocp_s"], "s--", label="D-OCP: OCP")
-ax.set_xlabel("number of obstacles")
-ax.set_ylabel("stage time, s")
-ax.set_yscale("log")
-ax.legend(fontsize=8)
-plt.show()
+# %% tags=["remove-cell"]
+from myst_nb import glue
+
+dense = scale[scale["method"] == "gcs-ocp"].sort_values("n_obstacles").iloc[-1]
+glue("dense_obs", int(dense["n_obstacles"]), display=False)
+glue("dense_solves", int(dense["n_solves"]), display=False)
+glue("dense_gap", f"{dense['gap_pct']:.1f}", display=False)
+glue("dense_iris", f"{dense['iris_s']:.1f}", display=False)
+glue("dense_gcs", f"{dense['gcs_s']:.1f}", display=False)
+glue("dense_docp", scale[(scale["method"] == "d-ocp")
+                         & (scale["n_obstacles"] == dense["n_obstacles"])]["status"].iloc[0],
+     display=False)
 
 # %% [markdown] tags=[]
-# *Figure 5.2: the time of each stage against the obstacle count on the dense Midtown corridors (log
-# scale): IRIS, GCS and the OCP stage of GCS-OCP, and D-OCP's OCP.*
+# *Table 5.3: the stages on the dense corridors (times in s, of one machine).*
+#
+# IRIS and GCS stay within seconds ({glue:text}`dense_iris` s and {glue:text}`dense_gcs` s at
+# {glue:text}`dense_obs` obstacles). The OCP stage does not: at {glue:text}`dense_obs` obstacles no
+# candidate's flight comes within 1 % of the lower bound (the gap is {glue:text}`dense_gap` %), so the
+# bound-driven search tries all {glue:text}`dense_solves` solves, and D-OCP ends
+# {glue:text}`dense_docp`. Whether the bound (which ignores the radius of every turn between the
+# buildings) or the flights are the loose side there is not measured yet; the sweep up to 600 obstacles
+# is left for a later run.

@@ -373,7 +373,7 @@ glue("abl_miss_lo", f"{a_ok['miss km'].min():.1f}", display=False)
 glue("abl_miss_hi", f"{a_ok['miss km'].max():.1f}", display=False)
 glue("paper_vs_ours_lo", f"{abl['the paper vs ours %'].min():.1f}", display=False)
 glue("paper_vs_ours_hi", f"{abl['the paper vs ours %'].max():.1f}", display=False)
-closer = a_ok["the paper vs paper's transcription %"].abs() < a_ok["the paper vs ours %"].abs()
+closer = a_ok["the paper vs ours %"].abs() < a_ok["the paper vs paper's transcription %"].abs()
 glue("abl_closer", f"{int(closer.sum())} of {len(a_ok)}", display=False)
 
 # %% [markdown] tags=[]
@@ -384,9 +384,13 @@ glue("abl_closer", f"{int(closer.sum())} of {len(a_ok)}", display=False)
 # from ours on the {glue:text}`abl_n` rows where it converged, and its re-simulated flights miss their
 # own solutions by {glue:text}`abl_miss_lo` to {glue:text}`abl_miss_hi` km: those times describe no flight
 # that the model can fly. The paper's numbers lie {glue:text}`paper_vs_ours_lo` to
-# {glue:text}`paper_vs_ours_hi` % from ours, and closer to the paper's transcription than to ours on
-# {glue:text}`abl_closer` rows: that share of the difference is discretisation, the rest is data,
-# origins and solutions.
+# {glue:text}`paper_vs_ours_hi` % from ours and closer to ours than to this transcription on
+# {glue:text}`abl_closer` rows. So the paper's Table III is not what this transcription gives either:
+# forward Euler with one shared step and an equal node split, as we read Section IV-B, is slower than
+# the paper reports and misses by kilometres, and what the paper's solver did beyond it (its initial
+# guess, its stopping rule) is not in the paper. What the ablation does show is that a transcription
+# whose re-simulation misses by kilometres can report flight times tens of per cent away from the
+# model's, in either direction; every time in this book is therefore verified by re-simulation.
 #
 # ## The lower bound and the gap
 

@@ -121,3 +121,12 @@ def test_run_time_outputs_do_not_count_as_a_change(tmp_path) -> None:
     nb.cells[1].outputs = [nbformat.v4.new_output("stream", name="stdout", text="2\n")]
     nbformat.write(nb, b)
     assert _normalised(a) != _normalised(b)
+
+
+def test_load_stages_reads_only_what_exists(tmp_path) -> None:
+    """A chapter's load_stages gives None for stages not saved yet and loads each stage on first use."""
+    from uamlit.book import load_stages
+
+    (tmp_path / "regions.json").write_text("not json")   # a later stage's stale file is never read here
+    stages = load_stages(tmp_path)
+    assert stages.obstacles is None and stages.candidates is None

@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import sys
 from dataclasses import asdict, dataclass, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable
 
@@ -45,14 +46,35 @@ TIMING_COLUMNS = ("runtime_s", "ipopt_time_s", "build_time_s", "eval_time_s", "i
                   "obstacles_s", "iris_s", "gcs_s", "ocp_s")
 
 
-@dataclass(frozen=True, eq=False)
 class Stages:
     """What the earlier chapters saved in the book's work folder: the obstacles (chapter 1), the regions
-    (chapter 2) and the candidates (chapter 3); None for a stage not saved yet."""
+    (chapter 2) and the candidates (chapter 3), each loaded when first read (None: not saved yet), so a
+    chapter reads only the stages before it."""
 
-    obstacles: Any = None
-    decomposition: Any = None
-    candidates: Any = None
+    def __init__(self, workdir: str | Path) -> None:
+        self.workdir = Path(workdir)
+
+    @cached_property
+    def obstacles(self):
+        from uamlit.data.obstacles import ObstacleSet
+
+        return self._load("obstacles.json", ObstacleSet.load)
+
+    @cached_property
+    def decomposition(self):
+        from uamlit.decomposition.iris import Decomposition
+
+        return self._load("regions.json", Decomposition.load)
+
+    @cached_property
+    def candidates(self):
+        from uamlit.planning.gcs import load_result
+
+        return self._load("candidates.json", load_result)
+
+    def _load(self, name: str, load: Callable[[Path], Any]) -> Any:
+        path = self.workdir / name
+        return load(path) if path.exists() else None
 
     @property
     def start(self):
@@ -67,15 +89,7 @@ class Stages:
 
 def load_stages(workdir: str | Path) -> Stages:
     """The stages saved in ``workdir`` by the chapters before (each chapter calls this once)."""
-    from uamlit.data.obstacles import ObstacleSet
-    from uamlit.decomposition.iris import Decomposition
-    from uamlit.planning.gcs import load_result
-
-    out = Path(workdir)
-    files = {"obstacles": (out / "obstacles.json", ObstacleSet.load),
-             "decomposition": (out / "regions.json", Decomposition.load),
-             "candidates": (out / "candidates.json", load_result)}
-    return Stages(**{k: load(f) if f.exists() else None for k, (f, load) in files.items()})
+    return Stages(workdir)
 
 
 def _example():

@@ -16,8 +16,10 @@ from uamlit.decomposition.regions import Region, load_regions, save_regions
 
 __all__ = ["Decomposition"]
 
-#: ``meta["kind"]`` of a saved decomposition (the historical module path; files of every version use it).
+#: ``meta["kind"]`` of a saved decomposition, and the kinds of earlier versions it still reads (the
+#: module path before the stage subpackages).
 _KIND = "uamlit.decomposition.iris.Decomposition"
+_KINDS_READ = (_KIND, "uamlit.iris.Decomposition")
 #: Fields not saved as plain ``meta`` entries.
 _SPECIAL = ("regions", "corridor", "options", "region_times_s")
 
@@ -104,7 +106,7 @@ class Decomposition:
     @classmethod
     def load(cls, path: str | Path) -> "Decomposition":
         regions, meta = load_regions(path)
-        if meta.get("kind") != _KIND:
+        if meta.get("kind") not in _KINDS_READ:
             raise ValueError(f"{path} is not a saved {_KIND}")
         c = meta["corridor"]
         corridor = CorridorGeometry(tuple(c["start"]), tuple(c["goal"]), float(c["half_width_m"]),
