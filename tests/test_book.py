@@ -130,3 +130,18 @@ def test_load_stages_reads_only_what_exists(tmp_path) -> None:
     (tmp_path / "regions.json").write_text("not json")   # a later stage's stale file is never read here
     stages = load_stages(tmp_path)
     assert stages.obstacles is None and stages.candidates is None
+
+
+def test_memory_addresses_in_reprs_do_not_count_as_a_change(tmp_path) -> None:
+    from uamlit.book import _normalised
+
+    a = _notebook(tmp_path / "a.ipynb", ("t", []))
+    nb = nbformat.read(a, as_version=4)
+    out = nbformat.v4.new_output("execute_result", data={"text/plain": "<Styler at 0x7f0fcc3b9950>"},
+                                 execution_count=1)
+    nb.cells[0].outputs = [out]
+    nbformat.write(nb, a)
+    nb.cells[0].outputs[0]["data"]["text/plain"] = "<Styler at 0x7fa982ac5250>"
+    b = tmp_path / "b.ipynb"
+    nbformat.write(nb, b)
+    assert _normalised(a) == _normalised(b)

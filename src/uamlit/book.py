@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -216,7 +217,8 @@ def _copy_chapter(name: str, folder: Path) -> Path:
 def _normalised(notebook: Path) -> str:
     """A notebook without what changes from run to run of the same content: papermill's and Jupyter's
     timings, paths and the ids papermill may add, and the outputs of the cells tagged
-    ``nbval-ignore-output`` (run times and interactive maps: the cells the notebook tests also skip)."""
+    ``nbval-ignore-output`` (run times and interactive maps: the cells the notebook tests also skip),
+    and the memory addresses in object reprs."""
     nb = json.loads(notebook.read_text())
     nb.get("metadata", {}).pop("papermill", None)
     for cell in nb.get("cells", []):
@@ -224,7 +226,11 @@ def _normalised(notebook: Path) -> str:
             cell.get("metadata", {}).pop(key, None)
         if "nbval-ignore-output" in cell.get("metadata", {}).get("tags", []):
             cell["outputs"] = []
-    return json.dumps(nb, sort_keys=True)
+    # object reprs carry memory addresses ("<...Styler at 0x7f0f...>"), which are not content
+    return _ADDRESS.sub(" at 0x", json.dumps(nb, sort_keys=True))
+
+
+_ADDRESS = re.compile(r" at 0x[0-9a-f]+")
 
 
 def _sync(notebook: Path) -> None:
