@@ -376,7 +376,13 @@ for name, o in variants.items():
     r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
     rows.append({"allocation": name, "status": r.status, "flight_time_s": r.flight_time_s,
                  "iterations": r.records[-1].iterations})
-pd.DataFrame(rows).round(2)
+allocation = pd.DataFrame(rows)
+allocation.drop(columns="iterations").round(2)
+
+# %% tags=["nbval-ignore-output"]
+# IPOPT's iteration count on the paper's allocation (a poor local optimum) varies by a few
+# per cent with the floating-point order of the linear algebra
+allocation[["allocation", "iterations"]]
 
 # %% [markdown] tags=[]
 # ## Turns out of hover and the ends of the vertical phases
