@@ -224,10 +224,7 @@ rows = []
 for d in (600.0, 1500.0, 5000.0):
     for wind_name, w in (("cross wind", Wind(0.0, 5.15)), ("tail wind", Wind(5.15, 0.0))):
         pr = ocp.OcpProblem((0.0, 0.0), (d, 0.0), 10.0, 5.0, 150.0, wind=w)
-        box = Region(0, np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]]),
-                     np.array([d + 300, 300, 300, 300.0]), np.array([d / 2, 0]), np.eye(2),
-                     np.array([d / 2, 0]), 1, np.array([[-300, -300], [d + 300, -300],
-                                                       [d + 300, 300], [-300, 300.0]]))
+        box = Region.box(0, -300.0, d + 300.0, -300.0, 300.0)
         r = ocp.solve_gcs_ocp(pr, [box], np.array([(0.0, 0.0), (d, 0.0)]), 20)
         lbt = problem_bound(pr, d).total_s
         rows.append({"distance_m": d, "wind": wind_name, "flight_time_s": r.flight_time_s,

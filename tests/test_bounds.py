@@ -118,10 +118,7 @@ def test_bound_properties(d: float, extra: float, h: float, we: float, wn: float
     assert lb.ascent_s >= (h - 10.0) / Limits().max_vertical_speed_ms - 1e-9
 
 
-def _box(rid: int, x0: float, x1: float, y0: float, y1: float) -> Region:
-    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
-    return Region(rid, A, np.array([x1, -x0, y1, -y0]), v.mean(0), np.eye(2), v.mean(0), 1, v)
+_box = Region.box
 
 
 @settings(max_examples=6, deadline=None, derandomize=True,

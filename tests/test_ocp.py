@@ -29,11 +29,7 @@ def verify(traj, obstacles, vehicle, limits, wind_grid):
 _E, _N = (float(v) for v in to_planar(40.70, -73.95))   # somewhere in Brooklyn, EPSG:32118
 
 
-def box(rid: int, x0: float, x1: float, y0: float, y1: float) -> Region:
-    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    b = np.array([x1, -x0, y1, -y0])
-    v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
-    return Region(rid, A, b, v.mean(0), np.eye(2), v.mean(0), 1, v)
+box = Region.box
 
 
 # Three boxes forcing a dog-leg around two buildings.

@@ -30,6 +30,13 @@ class Region:
     #: Vertices of the polygon, counter-clockwise (m, 2); computed from (A, b) by the maker.
     vertices: NDArray[np.float64] = field(repr=False)
 
+    @classmethod
+    def box(cls, rid: int, x0: float, x1: float, y0: float, y1: float) -> "Region":
+        """The axis-aligned rectangle ``[x0, x1] x [y0, y1]`` as a region (tests, hand-made examples)."""
+        A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+        v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+        return cls(rid, A, np.array([x1, -x0, y1, -y0], float), v.mean(0), np.eye(2), v.mean(0), 1, v)
+
     @property
     def polygon(self) -> shapely.Polygon:
         return shapely.Polygon(self.vertices)

@@ -77,10 +77,11 @@ def _get(df: pd.DataFrame, key, col, method):
         return None
 
 
-def _pct(a, b):
+def _pct(a, b, nd: int = 1):
+    """``100 (a - b) / b`` rounded to ``nd`` decimals; None if either is missing."""
     if a is None or b is None or pd.isna(a) or pd.isna(b):
         return None
-    return round(100.0 * (float(a) - float(b)) / float(b), 1)
+    return round(100.0 * (float(a) - float(b)) / float(b), nd)
 
 
 def flight_side_by_side(summaries: dict[str, dict], label: str = "your flight") -> pd.DataFrame:
@@ -152,19 +153,13 @@ def protocol_table(results: pd.DataFrame) -> pd.DataFrame:
             "GCS-OCP (bound-driven)": ft(b), "solves": b["n_solves"], "run s": b["runtime_s"],
             "GCS-OCP (exhaustive)": ft(e), "exhaustive solves": None if e is None else e["n_solves"],
             "exhaustive run s": None if e is None else e["runtime_s"],
-            "bound-driven vs exhaustive %": _pct3(ft(b), ft(e)),
+            "bound-driven vs exhaustive %": _pct(ft(b), ft(e), 3),
             "D-OCP (first verified)": ft(dd) if ok(dd) else (None if dd is None else dd["status_reason"]),
             "D-OCP solves": None if dd is None else dd["n_solves"],
             "D-OCP vs GCS-OCP, first verified %": _pct(ft(dd), ft(b)) if ok(dd) and ok(b) else None,
             "D-OCP vs GCS-OCP exhaustive %": _pct(ft(dd), ft(e)) if ok(dd) and ok(e) else None,
         })
     return pd.DataFrame(rows)
-
-
-def _pct3(a, b):
-    if a is None or b is None:
-        return None
-    return round(100.0 * (float(a) - float(b)) / float(b), 3)
 
 
 def ablation_table(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:

@@ -255,9 +255,19 @@ def latlon_rates(lat_rad: Any, vl: Any, psi: Any, alt_m: Any, wind: Wind) -> tup
 # --------------------------------------------------------------------------------------------------
 # Path constraints (Section II-C)
 # --------------------------------------------------------------------------------------------------
+#: Winds below this speed, m/s, are calm: no hover heading, and a hover airspeed of exactly 0 (a
+#: residual 5e-51 m/s made the turn rate's ``1 / V_l`` blow up in the transcription).
+CALM_WIND_MS = 1e-9
+
+
+def is_calm(wind: Wind) -> bool:
+    """Whether ``wind`` is calm (:data:`CALM_WIND_MS`)."""
+    return wind.speed_ms < CALM_WIND_MS
+
+
 def hover_airspeed(wind: Wind) -> float:
-    """Horizontal airspeed that cancels the wind: ``V_l = |W|`` (m/s)."""
-    return wind.speed_ms
+    """Horizontal airspeed that cancels the wind: ``V_l = |W|`` (m/s), 0 in calm air."""
+    return 0.0 if is_calm(wind) else wind.speed_ms
 
 
 def hover_heading(wind: Wind) -> float:

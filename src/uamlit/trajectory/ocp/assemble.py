@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from uamlit.data.geo import to_latlon
 from uamlit.trajectory import dynamics as dyn
-from uamlit.trajectory.ocp.phases import CruisePhase, VerticalPhase, _hover_speed
+from uamlit.trajectory.ocp.phases import CruisePhase, VerticalPhase
 from uamlit.trajectory.ocp.problem import OcpOptions, OcpProblem, Trajectory
 from uamlit.trajectory.ocp.transcription import _Nlp, block_steps, cumulative_integral, points_per_interval
 
@@ -27,7 +27,7 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, options: O
     def val(var: ca.MX) -> NDArray[np.float64]:
         return nlp.value_of(x, var)
 
-    vw = _hover_speed(wind)
+    vw = dyn.hover_airspeed(wind)
     hc = problem.cruise_altitude_m
     dt_c = block_steps(val(cruise.dur), cruise.blocks, m)
     dt_a = block_steps(val(ascent.dur), ascent.blocks, m)

@@ -29,11 +29,6 @@ from uamlit.trajectory.ocp.transcription import (_block_steps_mx, _Nlp, _quadrat
 ASCENT, CRUISE, DESCENT = "as", "cr", "de"
 
 
-def _hover_speed(wind: Wind) -> float:
-    """Airspeed of a hover in the wind (0 in calm air)."""
-    return 0.0 if _calm(wind) else dyn.hover_airspeed(wind)
-
-
 @dataclass(frozen=True)
 class Scales:
     """The units of the scaled NLP and the limits in radians (see the package docstring)."""
@@ -58,7 +53,7 @@ class Scales:
         h0, hf, hc = problem.origin_elevation_m, problem.destination_elevation_m, problem.cruise_altitude_m
         return cls(mg=veh.weight_n, th_max=math.radians(lim.max_pitch_deg), ph_max=math.radians(lim.max_roll_deg),
                    thd_max=math.radians(lim.max_pitch_rate_degs), phd_max=math.radians(lim.max_roll_rate_degs),
-                   vw=_hover_speed(wind), psi_w=dyn.hover_heading(wind), p_max=veh.max_power_kw * 1e3,
+                   vw=dyn.hover_airspeed(wind), psi_w=dyn.hover_heading(wind), p_max=veh.max_power_kw * 1e3,
                    e_max=veh.max_energy_mj * 1e6, vh_ref=float(dyn.hover_induced_velocity(veh.weight_n, veh)),
                    t_ref=t_ref, h_scale=max(abs(hc - h0), abs(hc - hf), 1.0))
 

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from uamlit.io import json_safe  # noqa: F401 - re-exported: the one JSON conversion
 from uamlit.params import Limits, Transcription, Vehicle, Wind
+from uamlit.trajectory import dynamics as dyn
 
 Scheme = Literal["euler", "trapezoid", "hermite-simpson"]
 NodeAllocation = Literal["equal", "time"]
@@ -28,7 +29,7 @@ TIMEOUT_STATUSES = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
 
 def _calm(wind: Wind) -> bool:
     """No wind: the hover heading ``atan2(-W_E, -W_N)`` is undefined, and left free."""
-    return wind.speed_ms < 1e-9
+    return dyn.is_calm(wind)
 
 
 # --------------------------------------------------------------------------------------------------
