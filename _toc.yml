@@ -11,6 +11,9 @@ parts:
   - caption: Results
     chapters:
       - file: notebooks/06_results
+  - caption: Beyond the paper
+    chapters:
+      - file: notebooks/07_beyond
   - caption: Back matter
     chapters:
       - file: book/references

@@ -47,6 +47,8 @@ import shapely
 from uamlit.trajectory.bounds import lower_bound_s
 from uamlit.data.geo import to_planar
 from uamlit.trajectory.ocp import OcpOptions, OcpProblem, OcpResult, circles_from_polygons, solve_d_ocp, solve_gcs_ocp
+from uamlit.params import SolverOptions
+from uamlit.pipeline import PLAN_SOLVER
 from uamlit.decomposition.regions import Region
 from uamlit.trajectory.verify import verify
 
@@ -168,7 +170,7 @@ def dense_d_ocp(origin: str, altitude_m: float, n_set: tuple[int, ...] = (20, 40
     circles = circles_from_polygons(list(prep.obstacles.gdf.geometry.values))
     print(f"== D-OCP, origin {origin} at {altitude_m:g} m: {len(circles)} circles, "
           f"{prob.distance_m / 1000:.1f} km ==", flush=True)
-    budget = dict(ipopt_options=(("max_wall_time", 120.0),), max_iterations=200)
+    budget = dict(solver=PLAN_SOLVER)
     for n in n_set:
         for name, opt in (("all circles", OcpOptions(**budget, circle_active_set=False)),
                           ("active set", OcpOptions(**budget))):
@@ -229,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print("\n== 3. solver and rate-limit options (Hermite-Simpson, default allocation) ==")
     extra = {
-        "IPOPT mu_strategy=monotone (IPOPT default)": OcpOptions(mu_strategy="monotone"),
+        "IPOPT mu_strategy=monotone (IPOPT default)": OcpOptions(solver=SolverOptions(mu_strategy="monotone")),
         "rate limits on quadratic interpolant": OcpOptions(quadratic_rate_limits=True),
     }
     for sc in (straight, dogleg, three):

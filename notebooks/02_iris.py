@@ -48,7 +48,6 @@ buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NY
 workdir = "../_out/book"
 
 # %% tags=[]
-from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -56,10 +55,9 @@ import numpy as np
 import pandas as pd
 import shapely
 
-from uamlit import iris, maps, plots
+from uamlit import iris, maps, plots, tables
 from uamlit.data.buildings import load_buildings
 from uamlit.book import load_stages
-from uamlit.pipeline import decompose_regions, prepare
 from uamlit.data.scenarios import table3_scenarios
 
 out = Path(workdir)
@@ -113,14 +111,8 @@ A, b = obstacles.corridor.halfspaces
 grid = obstacles.corridor.seed_grid(141.0)
 clearance = shapely.distance(shapely.points(grid), obstacles.union)
 seed = grid[np.argmin(np.where(clearance > 0, clearance, np.inf))]
-final = iris.grow_region(seed, pieces, A, b)
-steps = [iris.grow_region(seed, pieces, A, b,
-                          replace(iris.IrisOptions(), max_iterations=k))
-         for k in range(1, final.iterations + 1)]
-pd.DataFrame({"iteration": [r.iterations for r in steps],
-              "polygon sides": [len(r.b) for r in steps],
-              "ellipse area, m²": [np.pi * abs(np.linalg.det(r.C)) for r in steps],
-              "polygon area, m²": [r.area_m2 for r in steps]}).round(0)
+steps = tables.growth_steps(seed, pieces, A, b)  # stopped after 1, 2, ... iterations
+tables.growth_table(steps).round(0)
 
 # %% tags=[]
 plots.region_growth_axes(steps, obstacles)
@@ -134,17 +126,7 @@ plt.show()
 # ## Coverage and timing for every row of Table III
 
 # %% tags=[]
-data = load_buildings(buildings)
-rows = []
-for s in table3_scenarios():
-    p = prepare(s, data)
-    d = decompose_regions(p)
-    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
-                 "obstacles": p.obstacles.count, "convex pieces": d.n_pieces,
-                 "regions": len(d.regions), "coverage_pct": 100 * d.coverage,
-                 "time_s": d.total_s,
-                 "median_ms_per_region": 1000 * np.median(d.region_times_s)})
-table = pd.DataFrame(rows)
+table = tables.iris_table(table3_scenarios(), load_buildings(buildings))
 table[["origin", "altitude_m", "obstacles", "convex pieces", "regions",
        "coverage_pct"]].round(2)
 

@@ -54,14 +54,12 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-import pandas as pd
 
-from uamlit import gcs, iris, maps, plots
+from uamlit import gcs, iris, maps, plots, tables
 from uamlit.data.buildings import load_buildings
 from uamlit.book import load_stages
 from uamlit.data.geo import grid_wind
 from uamlit.params import Params
-from uamlit.pipeline import decompose_regions, prepare
 from uamlit.data.scenarios import table3_scenarios
 
 out = Path(workdir)
@@ -101,9 +99,7 @@ plt.show()
 
 # %% tags=[]
 result = gcs.find_candidates(dec.regions, start, goal, wind, limits, options)
-pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s,
-               "length_m": c.length_m, "sum of edge weights_s": c.weight_sum_s,
-               "min flow": c.min_flow} for c in result.candidates]).round(3)
+tables.candidates_table(result).round(3)
 
 # %% tags=[]
 plots.candidates_along_track(result, dec.regions, obstacles)
@@ -143,35 +139,17 @@ variants = {"uamlit default": options,
             "no pruning": replace(options, prune_contained=False,
                                   min_overlap_fraction=0.0),
             "paper's edge cost (Eq. 18)": replace(options, cost_model="constant")}
-rows = []
-for name, o in variants.items():
-    r = gcs.find_candidates(dec.regions, start, goal, wind, limits, o)
-    rows.append({"variant": name, "edges": r.n_edges,
-                 "relaxation_s": r.relaxation_value_s, "best_s": r.best_time_s,
-                 "relaxation / best": r.tightness,
-                 "min flow on best": r.best_min_flow})
-pd.DataFrame(rows).round(3)
+tables.variants_table(dec.regions, start, goal, wind, limits, variants).round(3)
 
 # %% [markdown] tags=[]
 # ## Every row of Table III
 
 # %% tags=[]
-data = load_buildings(buildings)
-rows = []
-for s in table3_scenarios():
-    p = prepare(s, data)
-    d = decompose_regions(p)
-    r = gcs.find_candidates(d.regions, p.start_xy, p.goal_xy, p.wind_grid, limits, options)
-    rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m,
-                 "regions": len(d.regions), "edges": r.n_edges,
-                 "relaxation_s": r.relaxation_value_s,
-                 "best_s": r.best_time_s, "tightness": r.tightness,
-                 "candidates": len(r.candidates), "gcs_time_s": r.timings.total_s})
-table = pd.DataFrame(rows)
+table = tables.gcs_table(table3_scenarios(), load_buildings(buildings), options)
 table.drop(columns="gcs_time_s").round(3)
 
 # %% tags=["nbval-ignore-output"]
 table[["origin", "altitude_m", "gcs_time_s"]].round(2)
 
 # %% tags=[]
-gcs.save_result(result, out / "candidates.json")
+result.save(out / "candidates.json")

@@ -34,7 +34,7 @@
 #   the lower bound: both methods stop at their first verified solve.
 #
 # Every IPOPT solve, of either method, has the paper's tolerance ($10^{-4}$) and a fixed **iteration
-# limit** of 200 (`PlanConfig.max_iterations`, `uamlit plan --max-iter`): convergence is decided by a
+# limit** of 200 (`PlanConfig.solver`, `uamlit plan --max-iter`): convergence is decided by a
 # count, never by the clock, so the same inputs give the same statuses on any machine. The paper's 3000
 # iterations would cost up to 50 minutes per D-OCP solve on the dense corridors (0.2-1 s per iteration
 # there); every converged solve we have recorded needed at most about 170 (the results table lists the

@@ -51,7 +51,7 @@ import pandas as pd
 
 from myst_nb import glue
 
-from uamlit.report import tables
+from uamlit.report import maps, tables
 from uamlit.data.scenarios import load_paper_table3, table3_scenarios
 
 table3 = pd.read_csv(results_csv, dtype={"origin": str})
@@ -314,10 +314,7 @@ glue("fv_hi", f"{fv.max():.1f}", display=False)
 # solve almost the same problem, in the paper as here.
 
 # %% tags=[]
-few = side[side["paper obs"] <= 1].copy()
-gap = g.set_index(["origin", "altitude_m"])["gap_pct"]
-few["ours vs lower bound %"] = [float(gap.loc[(o, a)])
-                                for o, a in zip(few["origin"], few["altitude_m"])]
+few = tables.few_obstacles_table(side, results, max_paper_obstacles=1)
 few[["origin", "altitude_m", "obs", "paper obs", "GCS-OCP", "paper GCS-OCP",
      "paper D-OCP", "GCS-OCP vs paper %", "ours vs lower bound %"]]
 
@@ -474,15 +471,7 @@ print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, "
 # ## The five routes
 
 # %% tags=["nbval-ignore-output"]
-import folium
-
-m = folium.Map(location=[40.72, -73.87], zoom_start=11)
-for s in {s.origin_id: s for s in table3_scenarios()}.values():
-    tip = f"origin {s.origin_id}: {s.name}"
-    folium.PolyLine([(s.origin_lat, s.origin_lon), (s.dest_lat, s.dest_lon)], tooltip=tip,
-                    weight=3).add_to(m)
-    folium.Marker((s.origin_lat, s.origin_lon), tooltip=tip).add_to(m)
-m
+maps.routes_map(table3_scenarios())
 
 # %% [markdown] tags=[]
 # *Figure 6.2: the five origins of Table III and their straight lines to JFK.*

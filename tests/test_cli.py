@@ -177,3 +177,66 @@ def test_book_for_another_flight_writes_only_under_its_folder(tmp_path, capsys):
     assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code")
     assert (out / "_toc.yml").exists() and "01_data" in (out / "_toc.yml").read_text()
     assert "02_iris" not in (out / "_toc.yml").read_text()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--objective", "cost-index"], "needs --cost-index"),
+    (["--objective", "energy", "--cost-index", "5"], "--cost-index needs --objective cost-index"),
+    (["--objective", "cost-index", "--cost-index", "-3"], "--cost-index must be a finite number >= 0"),
+    (["--objective", "cost-index", "--cost-index", "inf"], "--cost-index must be a finite number >= 0"),
+    (["--wind", "open-meteo"], "needs --wind-date"),
+    (["--wind", "gale"], "is not paper, calm, synthetic-windy, open-meteo or a JSON file"),
+])
+def test_objective_and_wind_errors_exit_nonzero_and_write_nothing(env, tmp_path, capsys, args, message):
+    out = tmp_path / "run"
+    assert main(["plan", *FIG3, *args, "--out", str(out)]) == EXIT_INPUT
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_unknown_objective_is_an_argparse_error(env, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", *FIG3, "--objective", "fuel", "--out", str(tmp_path / "run")])
+    assert exc.value.code == EXIT_INPUT
+    assert "invalid choice: 'fuel'" in capsys.readouterr().err
+
+
+def test_malformed_wind_profile_file(env, tmp_path, capsys):
+    bad = tmp_path / "wind.json"
+    bad.write_text(json.dumps({"altitudes_m": [10, 5], "east_ms": [1, 1], "north_ms": [0, 0]}))
+    assert main(["plan", *FIG3, "--wind", str(bad), "--out", str(tmp_path / "run")]) == EXIT_INPUT
+    assert "increase strictly" in capsys.readouterr().err
+
+
+@pytest.mark.realdata
+def test_best_altitude_on_two_altitudes_picks_the_faster(env, tmp_path, capsys):
+    out = tmp_path / "best"
+    code = main(["best-altitude", "--origin", "40.82540,-73.92008", "--origin-elev", "35", "--altitudes", "136,300",
+                 "--workers", "1", "--out", str(out)])
+    assert code == EXIT_OK
+    summary = json.loads((out / "summary.json").read_text())
+    curve = {r["altitude_m"]: r for r in summary["curve"]}
+    assert set(curve) == {136.0, 300.0} and all(r["status"] == "ok" for r in curve.values())
+    faster = min(curve, key=lambda h: curve[h]["flight_time_s"])
+    assert summary["best_altitude_m"] == faster == 136.0        # 164 m less climb and descent at 1.5 m/s
+    assert curve[300.0]["flight_time_s"] - curve[136.0]["flight_time_s"] > 2 * 164 / 1.5 * 0.8
+    assert (out / "altitudes.csv").exists()
+
+
+@pytest.mark.realdata
+def test_best_altitude_batch_form(env, tmp_path):
+    import pandas as pd
+
+    rows = tmp_path / "flights.csv"
+    rows.write_text("origin,name,lat,lon,elev_m,altitude_m,dest_name,dest_lat,dest_lon,dest_elev_m\n"
+                    "1,Greenpoint,40.72531,-73.93393,30,136,JFK,40.63972,-73.77889,4.0\n"
+                    "1,Greenpoint,40.72531,-73.93393,30,150,JFK,40.63972,-73.77889,4.0\n")
+    out = tmp_path / "best"
+    assert main(["best-altitude", "--scenarios", str(rows), "--altitudes", "136,150", "--workers", "1",
+                 "--out", str(out)]) == EXIT_OK
+    best = pd.read_csv(out / "best.csv")
+    curve = pd.read_csv(out / "altitudes.csv")
+    assert len(best) == 1 and len(curve) == 2          # the two rows are one flight
+    fastest = curve.loc[curve["flight_time_s"].idxmin(), "altitude_m"]
+    assert best["best_altitude_m"].iloc[0] == fastest

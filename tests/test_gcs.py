@@ -305,8 +305,8 @@ def test_sequence_times_single_and_batched():
 def test_save_load_roundtrip(tmp_path):
     res = gcs.find_candidates(l_rooms(), (50, 50), (1900, 900))
     path = tmp_path / "gcs.json"
-    gcs.save_result(res, path)
-    back = gcs.load_result(path)
+    res.save(path)
+    back = gcs.GcsResult.load(path)
     assert back.to_dict() == res.to_dict()
     assert back.best.region_ids == res.best.region_ids
     np.testing.assert_array_equal(back.best.path, res.best.path)

@@ -12,7 +12,7 @@ from uamlit.trajectory.bounds import lower_bound_s
 from uamlit.data.geo import to_planar
 from uamlit.trajectory.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
                         solve_d_ocp, solve_gcs_ocp, time_parametrise)
-from uamlit.params import Transcription, Wind
+from uamlit.params import SolverOptions, Transcription, Wind
 from uamlit.decomposition.regions import Region
 from uamlit.data.geo import true_wind
 from uamlit.data.obstacles import FootprintSet
@@ -243,10 +243,9 @@ def test_all_rejected_keeps_best_rejected_trajectory() -> None:
 def test_dnc_records_are_json_safe() -> None:
     import json
 
-    prob = OcpProblem(PROBLEM.origin_xy, PROBLEM.destination_xy, 10.0, 5.0, 150.0,
-                      transcription=Transcription(ipopt_max_iter=2))
+    prob = OcpProblem(PROBLEM.origin_xy, PROBLEM.destination_xy, 10.0, 5.0, 150.0)
     r = run_gcs_ocp(prob, REGIONS, [FakeCandidate((10, 11, 12), PATH)], n_cruise_set=(20,),
-                    accept=lambda tr: True)
+                    options=OcpOptions(solver=SolverOptions(max_iterations=2)), accept=lambda tr: True)
     assert r.status == "dnc" and r.trajectory is None and r.n_rejected == 0
     rec = r.records[0]
     assert not rec.converged and np.isnan(rec.flight_time_s) and rec.accepted is None
@@ -335,12 +334,12 @@ def test_dnc_is_decided_by_iterations_not_wall_time() -> None:
     circles = np.array([[_E + 1500, _N + 50, 120.0]])
     statuses = []
     for wall in (30.0, 60.0):
-        o = OcpOptions(max_iterations=5, ipopt_options=(("max_wall_time", wall),))
+        o = OcpOptions(solver=SolverOptions(max_iterations=5, max_wall_time_s=wall))
         r = run_d_ocp(prob, circles, n_cruise_set=(20,), options=o)
         statuses.append((r.status, tuple(x.status for x in r.records), tuple(x.iterations for x in r.records)))
     assert statuses[0] == statuses[1] == ("dnc", ("Maximum_Iterations_Exceeded",), (5,))
     # the wall-time safety net, when it stops a solve, is its own status
-    t = run_d_ocp(prob, circles, n_cruise_set=(20,), options=OcpOptions(ipopt_options=(("max_wall_time", 1e-3),)))
+    t = run_d_ocp(prob, circles, n_cruise_set=(20,), options=OcpOptions(solver=SolverOptions(max_wall_time_s=1e-3)))
     assert t.status == "timeout" and t.trajectory is None
 
 
@@ -390,7 +389,7 @@ def test_d_ocp_reduced_circles_match_all_circles() -> None:
     from dataclasses import replace
 
     from uamlit.trajectory import ocp
-    tight = OcpOptions(energy_weight=0.0, ipopt_options=(("tol", 1e-8),))
+    tight = OcpOptions(energy_weight=0.0, solver=SolverOptions(tol=1e-8))
     red_t = solve_d_ocp(prob, circles, 20, tight)
     spec = ocp._cruise_spec(prob, np.array([prob.origin_xy, prob.destination_xy]), 20, tight, None, circles)
     rec, _, values = ocp._solve(prob, replace(spec, circle_pairs=ocp._pairs_of(
@@ -399,9 +398,9 @@ def test_d_ocp_reduced_circles_match_all_circles() -> None:
     pairs = ocp._pairs_of(np.ones((80, len(circles)), bool))
     pieces = ocp._solution_pieces(values, 2, True)
     warm = {**values, "cr_beta": ocp._hull_proximity(pieces[pairs[:, 0]], circles[pairs[:, 1], :2])[1]}
-    still = OcpOptions(energy_weight=0.0, mu_strategy="monotone", ipopt_options=(
-        ("tol", 1e-8), ("mu_init", 1e-9), ("bound_push", 1e-12), ("bound_frac", 1e-12),
-        ("slack_bound_push", 1e-12), ("slack_bound_frac", 1e-12)))
+    still = OcpOptions(energy_weight=0.0, solver=SolverOptions(tol=1e-8, mu_strategy="monotone", extra=(
+        ("mu_init", 1e-9), ("bound_push", 1e-12), ("bound_frac", 1e-12),
+        ("slack_bound_push", 1e-12), ("slack_bound_frac", 1e-12))))
     rec_full, _, _ = ocp._solve(prob, replace(spec, circle_pairs=pairs), still, "full", warm)
     assert rec_full.converged and rec_full.n_constraints == rf.n_constraints
     assert rec_full.iterations < 30
@@ -429,10 +428,12 @@ def test_d_ocp_active_set_adds_a_circle_the_guess_missed() -> None:
 def test_d_ocp_active_set_shares_the_wall_time_budget() -> None:
     from uamlit.trajectory.ocp import _spend_wall_time
 
-    o = OcpOptions(ipopt_options=(("max_wall_time", 120.0), ("tol", 1e-6)))
-    assert dict(_spend_wall_time(o, 20.0).ipopt_options) == {"max_wall_time": 100.0, "tol": 1e-6}
-    assert dict(_spend_wall_time(o, 500.0).ipopt_options)["max_wall_time"] == pytest.approx(1e-3)
+    o = OcpOptions(solver=SolverOptions(max_wall_time_s=120.0, tol=1e-6))
+    assert _spend_wall_time(o, 20.0).solver == SolverOptions(max_wall_time_s=100.0, tol=1e-6)
+    assert _spend_wall_time(o, 500.0).solver.max_wall_time_s == pytest.approx(1e-3)
     assert _spend_wall_time(OcpOptions(), 20.0) == OcpOptions()
+    assert "ipopt.max_wall_time" not in OcpOptions().solver.nlpsol_options()
+    assert o.solver.nlpsol_options()["ipopt.max_wall_time"] == 120.0
 
 
 def test_paper_transcription_misses_by_far_more_than_ours(dogleg) -> None:
@@ -467,3 +468,15 @@ def test_turn_in_long_intervals_resimulates_within_5_m(n_cruise: int) -> None:
     v = verify(on.trajectory, [], TURN_PROBLEM.vehicle, TURN_PROBLEM.limits, TURN_PROBLEM.wind)
     assert v.integration_drift_m < 5.0, v.failures
     assert on.flight_time_s <= off.flight_time_s * (1 + 5e-4)
+
+
+def test_trajectory_save_load_is_exact(dogleg, tmp_path) -> None:
+    tr = dogleg.trajectory
+    tr.save(tmp_path / "t.json")
+    back = Trajectory.load(tmp_path / "t.json")
+    assert back.scheme == tr.scheme
+    for c in Trajectory.COLUMNS:
+        np.testing.assert_array_equal(getattr(back, c), getattr(tr, c))
+    (tmp_path / "x.json").write_text('{"kind": "something"}')
+    with pytest.raises(ValueError, match="not a saved trajectory"):
+        Trajectory.load(tmp_path / "x.json")

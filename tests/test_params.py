@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from uamlit.params import Limits, Params, Vehicle, Wind, parameter_table
+from uamlit.params import Limits, Params, SolverOptions, Vehicle, Wind, parameter_table
 
 
 def test_paper_values_are_the_defaults():
@@ -15,7 +15,9 @@ def test_paper_values_are_the_defaults():
     assert (lim.min_altitude_m, lim.max_altitude_m, lim.vertical_buffer_m, lim.lateral_buffer_m) == (136, 1225, 50, 25)
     assert (w.east_ms, w.north_ms) == (1.6, 4.9)
     t = Params().transcription
-    assert (t.n_ascent, t.n_descent, t.ipopt_tol, t.ipopt_max_iter) == (10, 10, 1e-4, 3000)
+    assert (t.n_ascent, t.n_descent) == (10, 10)
+    s = SolverOptions()
+    assert (s.tol, s.max_iterations) == (1e-4, 3000)
     assert min(t.n_cruise) >= 20 and max(t.n_cruise) <= 100
 
 
@@ -36,5 +38,5 @@ def test_parameter_table_lists_every_field_with_units():
     assert ("vehicle", "mass") in names and ("limits", "max_horizontal_speed") in names
     units = {(g, n): u for g, n, _, u in rows}
     values = {(g, n): v for g, n, v, _ in rows}
-    assert values[("transcription", "ipopt_tol")] == "0.0001" and values[("vehicle", "solidity")] == "0.055"
+    assert values[("solver", "tol")] == "0.0001" and values[("vehicle", "solidity")] == "0.055"
     assert units[("vehicle", "mass")] == "kg" and units[("limits", "max_pitch")] == "°"

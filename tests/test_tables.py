@@ -1,10 +1,29 @@
-"""Chapter 6's tables (uamlit.report.tables) on a small synthetic results table: verdicts that can fail."""
+"""The tables of uamlit.report.tables: chapter 6's on a small synthetic results table (verdicts that can
+fail) and on the committed Table III; chapters 2 and 3's per-row tables on synthetic corridors."""
 
 from __future__ import annotations
 
-import pandas as pd
+from dataclasses import replace
+from pathlib import Path
 
+import geopandas as gpd
+import numpy as np
+import pandas as pd
+import pytest
+import shapely
+
+from uamlit.data.geo import CorridorGeometry, to_planar
+from uamlit.data.scenarios import Scenario, load_paper_table3
+from uamlit.decomposition.iris import ConvexPieces, grow_region
+from uamlit.decomposition.regions import Region
+from uamlit.params import CorridorOptions, Limits, Params, Wind
+from uamlit.planning.gcs import GcsOptions, find_candidates
 from uamlit.report import tables
+
+REPO = Path(__file__).resolve().parents[1]
+FAST = GcsOptions(n_random_walks=20)
+
+
 def _results(docp_5_ok: bool = True, decreasing: bool = False) -> pd.DataFrame:
     rows = []
     for origin in ("1", "2"):
@@ -52,3 +71,115 @@ def test_protocol_certificate_and_ablation_tables() -> None:
     abl = tables.ablation_table(r, paper)
     assert (abl["miss km"] == 6.5).all()
     assert abl["paper's transcription vs ours %"].round(1).eq(5.0).all()
+
+
+# ----------------------------------------------------------------------------------------------------
+# the per-row tables of chapters 2, 3 and 6
+# ----------------------------------------------------------------------------------------------------
+
+def test_growth_steps_and_table() -> None:
+    corridor = CorridorGeometry.from_points((300_000.0, 60_000.0), (301_500.0, 61_000.0),
+                                            CorridorOptions(half_width_m=300.0, end_margin_m=50.0))
+    A, b = corridor.halfspaces
+    c = corridor.from_local([900.0, 0.0])
+    pieces = ConvexPieces.from_polygons([shapely.box(c[0] - 40, c[1] - 40, c[0] + 40, c[1] + 40),
+                                         shapely.box(c[0] - 40, c[1] + 90, c[0] + 40, c[1] + 170)])
+    seed = corridor.from_local([900.0, 60.0])
+    steps = tables.growth_steps(seed, pieces, A, b)
+    final = grow_region(seed, pieces, A, b)
+    assert len(steps) == final.iterations >= 2
+    assert [r.iterations for r in steps] == list(range(1, final.iterations + 1))
+    np.testing.assert_allclose(steps[-1].vertices, final.vertices, atol=1e-9)
+    t = tables.growth_table(steps)
+    assert list(t.columns) == ["iteration", "polygon sides", "ellipse area, m²", "polygon area, m²"]
+    assert t["iteration"].tolist() == list(range(1, len(steps) + 1))
+    assert t["polygon sides"].tolist() == [len(r.vertices) for r in steps]
+    ellipse = t["ellipse area, m²"].to_numpy()
+    assert (np.diff(ellipse) >= -1e-4 * ellipse[1:]).all()  # the ellipse grows
+    assert (ellipse < t["polygon area, m²"].to_numpy()).all() and (ellipse > 0).all()
+
+
+def _scenarios_and_buildings() -> tuple[list[Scenario], gpd.GeoDataFrame]:
+    """A 2 km flight at 136 m (two obstacles, tops 150 and 200 m) and at 210 m (with the 50 m vertical
+    buffer, only the 200 m one) over synthetic buildings; two low ones make the data cover both ends."""
+    lat0, lon0, lat1, lon1 = 40.75, -73.99, 40.735, -73.97
+    (x, y), (gx, gy) = ((float(v) for v in to_planar(la, lo)) for la, lo in ((lat0, lon0), (lat1, lon1)))
+    tall = [shapely.box(px - 40, py - 40, px + 40, py + 40)
+            for px, py in ((x + (gx - x) / 3, y + (gy - y) / 3 + 150), (x + 2 * (gx - x) / 3, y + 2 * (gy - y) / 3))]
+    low = [shapely.box(px - 10, py - 10, px + 10, py + 10) for px, py in ((x - 500, y + 500), (gx + 500, gy - 500))]
+    gdf = gpd.GeoDataFrame({"id": ["t150", "t200", "low0", "low1"], "top_amsl_m": [150.0, 200.0, 10.0, 10.0],
+                            "source": "test"}, geometry=[*tall, *low], crs="EPSG:32118").to_crs("EPSG:4326")
+    return [Scenario(lat0, lon0, alt, 10.0, lat1, lon1, origin_id="7") for alt in (136.0, 210.0)], gdf
+
+
+def test_iris_and_gcs_tables_per_scenario() -> None:
+    scenarios, gdf = _scenarios_and_buildings()
+    it = tables.iris_table(scenarios, gdf)
+    assert list(it.columns) == ["origin", "altitude_m", "obstacles", "convex pieces", "regions", "coverage_pct",
+                                "time_s", "median_ms_per_region"]
+    assert it["altitude_m"].tolist() == [136.0, 210.0] and (it["origin"] == "7").all()
+    assert it["obstacles"].tolist() == [2, 1]
+    assert (it["convex pieces"] >= it["obstacles"]).all() and (it["regions"] > 0).all()
+    assert it["coverage_pct"].between(90.0, 100.0 + 1e-9).all()
+    assert (it["time_s"] > 0).all() and (it["median_ms_per_region"] > 0).all()
+    gt = tables.gcs_table(scenarios, gdf, FAST)
+    assert list(gt.columns) == ["origin", "altitude_m", "regions", "edges", "relaxation_s", "best_s", "tightness",
+                                "candidates", "gcs_time_s"]
+    assert gt["regions"].tolist() == it["regions"].tolist()  # the same decomposition
+    assert (gt["relaxation_s"] <= gt["best_s"] * (1 + 1e-6)).all()  # the relaxation is a lower bound
+    np.testing.assert_allclose(gt["tightness"], gt["relaxation_s"] / gt["best_s"])
+    # no flight beats the straight line at the maximum airspeed with the whole wind behind it
+    p = Params()
+    fastest = p.limits.max_horizontal_speed_ms + float(np.hypot(p.wind.east_ms, p.wind.north_ms))
+    assert (gt["relaxation_s"] > 0.999 * scenarios[0].distance_m / fastest).all()
+    assert (gt["candidates"] >= 1).all() and (gt["edges"] > 0).all()
+
+
+def _two_routes() -> list[Region]:
+    """Five boxes: two routes around a block from (100, 100) to (1900, 900), the south-east one (regions
+    10, 11, 12: about 2245 m) shorter than the north-west one (13, 14, 12: about 2331 m)."""
+    return [Region.box(10, 0, 1000, 0, 200), Region.box(11, 800, 1000, 0, 1000), Region.box(12, 800, 2000, 800, 1000),
+            Region.box(13, 0, 300, 0, 1000), Region.box(14, 0, 1000, 800, 1000)]
+
+
+def test_candidates_and_variants_tables() -> None:
+    regions, start, goal = _two_routes(), (100.0, 100.0), (1900.0, 900.0)
+    wind, limits = Wind(0.0, 0.0), Limits()
+    result = find_candidates(regions, start, goal, wind, limits, FAST)
+    ct = tables.candidates_table(result)
+    assert list(ct.columns) == ["rank", "regions", "time_s", "length_m", "sum of edge weights_s", "min flow"]
+    assert ct["rank"].tolist() == list(range(len(result.candidates))) and len(ct) >= 2
+    assert ct["regions"].tolist() == [len(c.region_ids) for c in result.candidates]
+    assert result.candidates[0].region_ids == (10, 11, 12)
+    assert ct["time_s"].is_monotonic_increasing
+    assert (ct["length_m"] >= np.hypot(1800.0, 800.0) - 1e-6).all()
+    variants = {"default": FAST, "constant": replace(FAST, cost_model="constant")}
+    vt = tables.variants_table(regions, start, goal, wind, limits, variants)
+    assert vt["variant"].tolist() == ["default", "constant"]
+    assert vt.loc[0, "best_s"] == pytest.approx(result.best_time_s)
+    assert vt.loc[0, "relaxation_s"] == pytest.approx(result.relaxation_value_s)
+    assert (vt["relaxation / best"] <= 1 + 1e-6).all() and (vt["min flow on best"] > 0).all()
+    # both edge costs find the south-east route, whose exact time does not depend on the edge cost
+    assert vt.loc[1, "best_s"] == pytest.approx(vt.loc[0, "best_s"], rel=1e-6)
+
+
+def test_few_obstacles_table() -> None:
+    r = _results()
+    r.loc[r["method"] == "gcs-ocp", "gap_pct"] = [0.1, 0.2, 0.3, 0.4]
+    side = pd.DataFrame({"origin": ["1", "1", "2", "2"], "altitude_m": [136.0, 150.0, 136.0, 150.0],
+                         "paper obs": [0, 3, 1, 2]})
+    few = tables.few_obstacles_table(side, r)
+    assert few[["origin", "altitude_m"]].values.tolist() == [["1", 136.0], ["2", 136.0]]
+    assert few["ours vs lower bound %"].tolist() == [0.1, 0.3]
+    assert tables.few_obstacles_table(side, r, max_paper_obstacles=2)["ours vs lower bound %"].tolist() == [0.1, 0.3, 0.4]
+    assert "ours vs lower bound %" not in side.columns  # a copy
+
+
+def test_few_obstacles_table_on_the_committed_results() -> None:
+    results = pd.read_csv(REPO / "data" / "results" / "table3.csv", dtype={"origin": str})
+    paper = load_paper_table3()
+    few = tables.few_obstacles_table(tables.table3_side_by_side(results, paper), results)
+    assert len(few) == int((paper["n_obstacles"] <= 1).sum()) > 0
+    g = results[results["method"] == "gcs-ocp"]
+    for o, a, gap in zip(few["origin"], few["altitude_m"], few["ours vs lower bound %"]):
+        assert gap == g[(g["origin"] == o) & (g["altitude_m"] == a)]["gap_pct"].item()

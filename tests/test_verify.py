@@ -175,15 +175,19 @@ def test_only_buildings_within_reach_are_measured_but_far_ones_give_the_clearanc
 @pytest.mark.parametrize("azimuth", [90.0, 0.0])
 def test_straight_20_km_flight_latlon_agrees_with_planar(azimuth: float) -> None:
     """20 km east-west and north-south at 40.7 N in the paper's wind: the lat/lon re-simulation on the
-    ellipsoid (true wind, true heading = grid + convergence) lands within 1 m of the planar one."""
+    ellipsoid (true wind, true heading = grid + convergence) lands within 5 cm of the planar one, which
+    models the grid's scale at the cruise altitude and the wind's turn in grid axes; a flight built
+    with flat-earth kinematics (as here) therefore drifts from it by the scale, 20 km x (1 - s)."""
     wind = Wind(1.6, 4.9)
     start = np.array([_E - 10000.0, _N]) if azimuth == 90.0 else np.array([_E, _N - 10000.0])
     u = np.array([math.sin(math.radians(azimuth)), math.cos(math.radians(azimuth))])
     wg = grid_wind(wind, start, start + 20000.0 * u)
     tr = straight_flight(start, azimuth, 20000.0, wind_grid=wg)
     v = verify(tr, [], VEH, LIM, wind)
-    assert v.frame_error_m < 1.0
-    assert v.integration_drift_m < 0.01
+    assert v.frame_error_m < 0.05   # measured 0.001 m east-west, 0.024 m north-south (k varies with latitude)
+    from uamlit.trajectory.verify import cruise_planar_scale
+
+    assert v.integration_drift_m == pytest.approx(20000.0 * (1.0 - cruise_planar_scale(tr)), rel=0.1, abs=0.02)
     assert v.passed, v.failures
     # the planar re-simulation with the wind left unrotated would drift by the convergence angle
     v_true_as_grid = verify(tr, [], VEH, LIM, true_wind(wind, start, start + 20000.0 * u))

@@ -35,9 +35,9 @@ from uamlit.data.scenarios import Scenario, table3_scenarios
 REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
 #: Chapter notebooks, in reading and execution order.
-CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines", "06_results")
+CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines", "06_results", "07_beyond")
 #: Chapters that also read the Table III results table (run after it).
-TABLE_CHAPTERS: tuple[str, ...] = ("05_baselines", "06_results")
+TABLE_CHAPTERS: tuple[str, ...] = ("05_baselines", "06_results", "07_beyond")
 #: The Table III results table (committed: chapter 6's regression tests read it).
 RESULTS_DIR = REPO / "data" / "results"
 #: Where books for other scenarios are built (one folder each; ignored by git).
@@ -69,9 +69,19 @@ class Stages:
 
     @cached_property
     def candidates(self):
-        from uamlit.planning.gcs import load_result
+        from uamlit.planning.gcs import GcsResult
 
-        return self._load("candidates.json", load_result)
+        return self._load("candidates.json", GcsResult.load)
+
+    @cached_property
+    def flight(self) -> Scenario | None:
+        """The book's flight as chapter 4 planned it (from its ``gcs-ocp/summary.json``)."""
+        def scenario(path: Path) -> Scenario:
+            d = json.loads(path.read_text())
+            o, t = d["origin"], d["dest"]
+            return Scenario(o["lat"], o["lon"], d["altitude_m"], o["elev_m"], t["lat"], t["lon"], t["elev_m"])
+
+        return self._load("gcs-ocp/summary.json", scenario)
 
     def _load(self, name: str, load: Callable[[Path], Any]) -> Any:
         path = self.workdir / name
@@ -242,19 +252,13 @@ def run_table3(buildings: str | None, progress: Callable[[str], None] = print, w
                methods: tuple[str, ...] | None = None, stem: str = "table3") -> Path:
     """Run ``methods`` (default :data:`uamlit.batch.TABLE3_METHODS`) on every Table III row (Dask; cached
     under ``_out/cache``) into ``data/results/<stem>.csv`` (rewritten only when a result changed)."""
-    from uamlit.batch import TABLE3_METHODS, BatchOptions, run_batch, write_table
+    from uamlit.batch import TABLE3_METHODS, BatchOptions, run_batch
     from uamlit.data.buildings import resolve_buildings_path
 
     df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
                    BatchOptions(methods=methods or TABLE3_METHODS, workers=workers,
                                 cache_dir=REPO / "_out" / "cache"), progress=progress)
-    df = df.drop(columns=["cached", "cache_key"], errors="ignore")
-    csv = RESULTS_DIR / f"{stem}.csv"
-    if _same_results(df, csv):
-        progress(f"{stem} unchanged (run times aside): {csv} kept")
-        return csv
-    csv, _ = write_table(df, RESULTS_DIR, stem)
-    return csv
+    return _keep_or_write(df.drop(columns=["cached", "cache_key"], errors="ignore"), stem, progress)
 
 
 def run_protocols(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:
@@ -263,6 +267,35 @@ def run_protocols(buildings: str | None, progress: Callable[[str], None] = print
     from uamlit.batch import PROTOCOL_METHODS
 
     return run_table3(buildings, progress, workers, PROTOCOL_METHODS, "protocols")
+
+
+def run_beyond(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> tuple[Path, ...]:
+    """The studies of chapter 7 (:mod:`uamlit.studies.beyond`; Dask, cached under ``_out/cache``) into
+    ``data/results/pareto.csv``, ``wind.csv`` and ``altitudes.csv`` (each rewritten only when a result
+    changed)."""
+    from uamlit.batch import BatchOptions
+    from uamlit.data.buildings import load_buildings, resolve_buildings_path
+    from uamlit.studies import beyond
+
+    path = resolve_buildings_path(buildings)
+    data = load_buildings(path)
+    opts = BatchOptions(workers=workers, cache_dir=REPO / "_out" / "cache")
+    tables = {"wind": beyond.wind_table(path, opts, progress),
+              "altitudes": beyond.altitude_table(path, data, opts, progress=progress),
+              "pareto": beyond.pareto_table(data, progress=progress)}
+    return tuple(_keep_or_write(df.drop(columns=["cached", "cache_key"], errors="ignore"), stem, progress)
+                 for stem, df in tables.items())
+
+
+def _keep_or_write(df, stem: str, progress: Callable[[str], None]) -> Path:
+    """Write ``data/results/<stem>.csv`` (and .parquet) unless it holds the same results (run times aside)."""
+    from uamlit.batch import write_table
+
+    csv = RESULTS_DIR / f"{stem}.csv"
+    if _same_results(df, csv):
+        progress(f"{stem} unchanged (run times aside): {csv} kept")
+        return csv
+    return write_table(df, RESULTS_DIR, stem)[0]
 
 
 def _same_results(df, csv: Path) -> bool:
@@ -326,6 +359,8 @@ def build_book(options: BookOptions | None = None, *, html: bool = True, table3:
         execute_chapters(options, first, progress)
         if table3 and last:
             run_table3(options.buildings, progress)
+            if "07_beyond" in last:
+                run_beyond(options.buildings, progress)
         if protocols and last:
             run_protocols(options.buildings, progress)
         execute_chapters(options, last, progress)

@@ -110,9 +110,9 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--candidates", type=int, default=d.n_candidates, metavar="K",
                    help="candidate polygon sequences kept (default %(default)s)")
     p.add_argument("--seed", type=int, default=d.seed, metavar="N", help="seed of the randomized rounding")
-    p.add_argument("--max-iter", type=int, default=d.max_iterations, metavar="N",
+    p.add_argument("--max-iter", type=int, default=d.solver.max_iterations, metavar="N",
                    help="IPOPT iteration limit of one solve: the deterministic budget (default %(default)s)")
-    p.add_argument("--max-solve-wall-s", type=float, default=d.max_solve_wall_s, metavar="S",
+    p.add_argument("--max-solve-wall-s", type=float, default=d.solver.max_wall_time_s, metavar="S",
                    help="wall-time safety net of one IPOPT solve, s; a solve stopped by it is 'timeout' "
                         "(default %(default)s)")
     p.add_argument("--exhaustive", action="store_true",
@@ -123,6 +123,21 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--transcription", choices=("ours", "paper"), default=d.transcription,
                    help="'paper': forward Euler, one shared cruise step, equal node split, no verification "
                         "in the selection (the ablation of chapter 6; default %(default)s)")
+    from uamlit.trajectory.ocp import OBJECTIVES
+
+    p.add_argument("--objective", choices=OBJECTIVES, default=d.objective,
+                   help="what the OCP minimises: time (the paper's), energy, or cost-index: t_F + C E "
+                        "(default %(default)s)")
+    p.add_argument("--cost-index", type=float, default=None, metavar="C",
+                   help="the cost index C of --objective cost-index, s/MJ (seconds one MJ is worth)")
+    p.add_argument("--wind", default="paper", metavar="WIND",
+                   help="wind: 'paper' (the paper's constant wind, default), 'calm', 'synthetic-windy' (a "
+                        "synthetic power-law profile), 'open-meteo' (the hour's profile at the origin from "
+                        "Open-Meteo, needs --wind-date) or a JSON file {altitudes_m, east_ms, north_ms}")
+    p.add_argument("--wind-date", default=None, metavar="YYYY-MM-DD", help="date of --wind open-meteo")
+    p.add_argument("--wind-hour", type=int, default=12, metavar="H", help="hour (UTC) of --wind open-meteo")
+    p.add_argument("--wind-url", default=None, metavar="URL",
+                   help="Open-Meteo endpoint of --wind open-meteo (default: its Historical Forecast API)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -162,6 +177,21 @@ def build_parser() -> argparse.ArgumentParser:
         b.add_argument("--force", action="store_true", help="recompute cached results")
         _add_plan_args(b)
         b.set_defaults(func=cmd_batch)
+
+    best = sub.add_parser("best-altitude", help="plan one flight (or every flight of --scenarios) over a grid of "
+                                                 "cruise altitudes (Dask) and report the altitude of least "
+                                                 "objective, with the curve")
+    _add_scenario_args(best, required=False)
+    best.add_argument("--scenarios", type=Path, default=None, metavar="CSV",
+                      help="the batch form: every distinct flight of a CSV in the format of data/scenarios.csv "
+                           "(instead of --origin/--dest)")
+    best.add_argument("--altitudes", type=_altitude_list, default=None, metavar="LIST",
+                      help="cruise altitudes to try, m AMSL, e.g. 136,200,300 (default: from the lowest "
+                           "permitted to where the corridor's obstacles vanish, plus 100 and 250 m above)")
+    best.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
+    best.add_argument("--cache-dir", type=Path, default=None, metavar="DIR", help="result cache (default: DIR/cache)")
+    _add_plan_args(best)
+    best.set_defaults(func=cmd_best_altitude)
 
     data = sub.add_parser("data", help="building data")
     dsub = data.add_subparsers(dest="data_command", required=True)
@@ -245,8 +275,20 @@ def _progress(msg: str) -> None:
     print(f"[uamlit] {msg}", file=sys.stderr, flush=True)
 
 
+def _altitude_list(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"cannot parse {text!r}: expected comma-separated altitudes in m") from None
+    if not values:
+        raise argparse.ArgumentTypeError("--altitudes needs at least one altitude")
+    return values
+
+
 def _config_from_args(args: argparse.Namespace):
-    from uamlit.pipeline import PlanConfig
+    from dataclasses import replace
+
+    from uamlit.pipeline import PLAN_SOLVER, PlanConfig
 
     if getattr(args, "candidates", 1) < 1:
         raise CliError("--candidates must be at least 1")
@@ -256,11 +298,55 @@ def _config_from_args(args: argparse.Namespace):
         raise CliError(f"--max-solve-wall-s must be positive, got {args.max_solve_wall_s:g}")
     if not 0 < args.tolerance < 100:
         raise CliError(f"--tolerance must be between 0 and 100 %, got {args.tolerance:g}")
+    if args.cost_index is not None and args.objective != "cost-index":
+        raise CliError(f"--cost-index needs --objective cost-index (got --objective {args.objective})")
+    if args.objective == "cost-index" and args.cost_index is None:
+        raise CliError("--objective cost-index needs --cost-index C (s/MJ)")
+    cost_index = 0.0 if args.cost_index is None else args.cost_index
+    if not (cost_index >= 0 and cost_index < float("inf")):
+        raise CliError(f"--cost-index must be a finite number >= 0 s/MJ, got {cost_index:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
-    return PlanConfig(params=params, n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
-                      max_iterations=args.max_iter, max_solve_wall_s=args.max_solve_wall_s,
+    return PlanConfig(params=params, objective=args.objective, cost_index_s_per_mj=cost_index,
+                      wind_profile=_wind_from_args(args), n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
+                      solver=replace(PLAN_SOLVER, max_iterations=args.max_iter,
+                                     max_wall_time_s=args.max_solve_wall_s),
                       search="exhaustive" if args.exhaustive else "bound-driven",
                       certificate_tolerance=args.tolerance / 100.0, transcription=args.transcription)
+
+
+def _wind_from_args(args: argparse.Namespace):
+    """The wind profile of ``--wind`` (None: the paper's constant wind)."""
+    from uamlit.data import wind_profile as wp
+    from uamlit.data.wind import WindDataError
+
+    name = args.wind
+    if name == "paper":
+        return None
+    if name == "calm":
+        return wp.calm()
+    if name == "synthetic-windy":
+        return wp.synthetic_windy()
+    if name == "open-meteo":
+        if args.wind_date is None:
+            raise CliError("--wind open-meteo needs --wind-date YYYY-MM-DD")
+        origin = getattr(args, "origin", None)
+        if origin is None:
+            raise CliError("--wind open-meteo needs --origin (the profile is taken there)")
+        kw = {"base_url": args.wind_url} if args.wind_url else {}
+        try:
+            query = wp.ProfileQuery(origin.lat, origin.lon, args.wind_date, args.wind_hour, **kw)
+            return wp.fetch_openmeteo_profile(query)
+        except WindDataError as exc:
+            raise CliError(str(exc), EXIT_EXTERNAL) from None
+    path = Path(name)
+    if not path.is_file():
+        raise CliError(f"--wind {name!r} is not paper, calm, synthetic-windy, open-meteo or a JSON file")
+    try:
+        d = json.loads(path.read_text())
+        return wp.TabulatedWind(d["altitudes_m"], d["east_ms"], d["north_ms"], source=str(d.get("source", path.name)))
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError, UnicodeDecodeError) as exc:
+        raise CliError(f"wind profile {path} is not a JSON object with altitudes_m, east_ms and north_ms: "
+                       f"{exc}") from None
 
 
 EXIT_FOR_STATUS = {"ok": EXIT_OK, "dnc": EXIT_DNC, "timeout": EXIT_TIMEOUT, "failed_verification": EXIT_VERIFY}
@@ -330,6 +416,48 @@ def cmd_batch(args: argparse.Namespace) -> int:
     _progress(f"{len(df)} results in {time.perf_counter() - t0:.1f} s -> {csv}, {pq}")
     counts = df["status"].value_counts().to_dict()
     print(json.dumps({"rows": len(df), "status": counts, "csv": str(csv), "parquet": str(pq)}, indent=2))
+    return EXIT_OK
+
+
+def cmd_best_altitude(args: argparse.Namespace) -> int:
+    from uamlit.batch import BatchOptions
+    from uamlit.data.buildings import load_buildings, resolve_buildings_path
+    from uamlit.data.scenarios import load_scenarios
+    from uamlit.io import atomic_write_text, json_safe, staged_dir
+    from uamlit.studies.altitude import best_altitudes
+
+    if (args.origin is None) == (args.scenarios is None) or args.out is None:
+        raise CliError("best-altitude needs --out and either --origin or --scenarios")
+    if args.workers < 1:
+        raise CliError("--workers must be at least 1")
+    config = _config_from_args(args)
+    for h in args.altitudes or ():
+        config.params.limits.check_altitude(h)
+    lowest = config.params.limits.min_altitude_m
+    if args.scenarios is not None:
+        flights = load_scenarios(args.scenarios)
+    else:
+        flights = [_scenario_from_args(argparse.Namespace(**{**vars(args), "altitude": lowest}))]
+    for f in flights:
+        f.validate()
+    path = resolve_buildings_path(args.buildings)
+    opts = BatchOptions(workers=args.workers, cache_dir=args.cache_dir or args.out / "cache")
+    curves, best = best_altitudes(flights, path, load_buildings(path), args.altitudes, config, opts, _progress)
+    cols = [c for c in ("flight", "origin", "altitude_m", "status", "status_reason", "flight_time_s", "energy_MJ",
+                        "n_obstacles", "lower_bound_s", "runtime_s") if c in curves.columns]
+    if args.scenarios is None and "error" in best.columns and best["error"].notna().all():
+        raise CliError(f"{best['error'].iloc[0]} (statuses: {', '.join(map(str, curves['status']))})", EXIT_VERIFY)
+    summary = {"objective": config.objective, "cost_index_s_per_mj": config.cost_index_s_per_mj, "wind": args.wind,
+               "flights": json_safe(best.to_dict(orient="records")),
+               "curve": json_safe(curves[cols].to_dict(orient="records"))}
+    if args.scenarios is None:
+        summary.update({k: json_safe(best.iloc[0].get(k)) for k in ("best_altitude_m", "flight_time_s", "energy_MJ",
+                                                                      "objective_value")})
+    with staged_dir(args.out) as tmp:
+        atomic_write_text(tmp / "altitudes.csv", curves[cols].to_csv(index=False))
+        atomic_write_text(tmp / "best.csv", best.to_csv(index=False))
+        atomic_write_text(tmp / "summary.json", json.dumps(summary, indent=2))
+    print(json.dumps({k: v for k, v in summary.items() if k != "curve"}, indent=2))
     return EXIT_OK
 
 

@@ -8,7 +8,8 @@ take these dataclasses as arguments and never repeat the numbers. Units are in t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 #: Acceleration due to gravity used by the paper, m/s^2 (Section II-B).
 G_MS2 = 9.8
@@ -110,7 +111,7 @@ class Wind:
 
 @dataclass(frozen=True)
 class Transcription:
-    """Discretisation and NLP-solver settings (Sections IV-B and IV-D)."""
+    """Discretisation settings (Section IV-B); the NLP solver's are :class:`SolverOptions`."""
 
     #: Intervals in vertical ascent N_as.
     n_ascent: int = 10
@@ -118,10 +119,62 @@ class Transcription:
     n_descent: int = 10
     #: Cruise interval counts N_cr tried (the paper varies N_cr between 20 and 100).
     n_cruise: tuple[int, ...] = (20, 40, 60, 80, 100)
-    #: IPOPT convergence tolerance.
-    ipopt_tol: float = 1e-4
-    #: IPOPT iteration limit.
-    ipopt_max_iter: int = 3000
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Every IPOPT setting of one OCP solve, in one place (defaults: the paper's, Section IV-D).
+
+    :class:`uamlit.trajectory.ocp.OcpOptions` carries one (``solver``); the planning pipeline's
+    :class:`uamlit.pipeline.PlanConfig` gives its own budget (200 iterations, a 120 s safety net).
+    """
+
+    #: IPOPT convergence tolerance (the paper's).
+    tol: float = 1e-4
+    #: The tolerance of the energy and cost-index objectives (beyond the paper). Their minimum is flat
+    #: (the energy changes little with the flight time near it): on a 5 km dog-leg IPOPT stopped 0.05 %
+    #: above the minimum energy at 1e-4, on it at 1e-6, for 8 more iterations.
+    energy_tol: float = 1e-6
+    #: IPOPT iteration limit of one solve (the paper's): the deterministic budget, so convergence never
+    #: depends on the machine's speed.
+    max_iterations: int = 3000
+    #: Safety net on the wall time of one solve, s (IPOPT's ``max_wall_time``; inf: none). A solve it
+    #: stops is reported as ``timeout``, its own, machine-dependent status.
+    max_wall_time_s: float = math.inf
+    #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
+    #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
+    #: shorter flight times (0.1-0.5 %).
+    mu_strategy: str = "adaptive"
+    #: IPOPT print level (0: silent).
+    print_level: int = 0
+    #: Further IPOPT options as (name, value) pairs, e.g. (("linear_solver", "mumps"),).
+    extra: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        if not (self.tol > 0 and self.energy_tol > 0):
+            raise ValueError(f"solver tolerances must be positive, got {self.tol:g} and {self.energy_tol:g}")
+        if not self.max_iterations >= 1:
+            raise ValueError(f"solver iteration limit must be at least 1, got {self.max_iterations}")
+        if not self.max_wall_time_s > 0:
+            raise ValueError(f"solver wall-time safety net must be positive, got {self.max_wall_time_s:g}")
+
+    def nlpsol_options(self, objective: str = "time") -> dict[str, Any]:
+        """CasADi ``nlpsol`` options for IPOPT (with CasADi's timing records on) for an OCP minimising
+        ``objective`` (``time``: ``tol``; otherwise the smaller of ``tol`` and ``energy_tol``)."""
+        tol = self.tol if objective == "time" else min(self.tol, self.energy_tol)
+        opts: dict[str, Any] = {"ipopt.tol": tol, "ipopt.max_iter": int(self.max_iterations),
+                                "ipopt.print_level": int(self.print_level), "ipopt.sb": "yes",
+                                "ipopt.mu_strategy": self.mu_strategy, "print_time": False, "record_time": True}
+        if math.isfinite(self.max_wall_time_s):
+            opts["ipopt.max_wall_time"] = float(self.max_wall_time_s)
+        opts.update({f"ipopt.{k}": v for k, v in self.extra})
+        return opts
+
+    def spend(self, spent_s: float) -> "SolverOptions":
+        """These options with ``spent_s`` taken off the wall-time safety net (at least 1 ms left)."""
+        if spent_s <= 0 or not math.isfinite(self.max_wall_time_s):
+            return self
+        return replace(self, max_wall_time_s=max(self.max_wall_time_s - spent_s, 1e-3))
 
 
 @dataclass(frozen=True)
@@ -161,26 +214,35 @@ class Params:
     corridor: CorridorOptions = field(default_factory=CorridorOptions)
 
 
-def parameter_table(params: Params | None = None) -> list[tuple[str, str, str, str]]:
-    """Rows (group, name, value, unit) of every parameter, for the book's parameter table; values are
-    formatted exactly (``%g`` with 6 significant digits), never rounded to a display precision."""
+def parameter_table(params: Params | None = None,
+                    solver: SolverOptions | None = None) -> list[tuple[str, str, str, str]]:
+    """Rows (group, name, value, unit) of every parameter and of the paper's solver settings, for the
+    book's parameter table; numbers are formatted exactly (``%g`` with 6 significant digits), never
+    rounded to a display precision."""
     from dataclasses import fields
 
     params = params or Params()
+    groups = [(f.name, getattr(params, f.name)) for f in fields(params)] + [("solver", solver or SolverOptions())]
     rows: list[tuple[str, str, str, str]] = []
-    for group_field in fields(params):
-        group = getattr(params, group_field.name)
+    for group_name, group in groups:
         for f in fields(group):
             value = getattr(group, f.name)
+            if f.name == "extra" and not value:
+                continue
             name, unit = _split_unit(f.name)
-            text = ", ".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:g}"
-            rows.append((group_field.name, name, text, unit))
+            rows.append((group_name, name, _format_value(value), unit))
     return rows
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, tuple):
+        return ", ".join(_format_value(v) for v in value)
+    return f"{value:g}" if isinstance(value, (int, float)) else str(value)
 
 
 _UNITS = {
     "_kg": "kg", "_m2": "m²", "_ms2": "m/s²", "_ms": "m/s", "_rads": "rad/s", "_degs": "°/s",
-    "_deg": "°", "_kw": "kW", "_mj": "MJ", "_m": "m",
+    "_deg": "°", "_kw": "kW", "_mj": "MJ", "_m": "m", "_s": "s",
 }
 
 

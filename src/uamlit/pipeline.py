@@ -18,7 +18,7 @@ from uamlit.data.buildings import BuildingData
 from uamlit.data.geo import CorridorGeometry, to_planar
 from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.io import rounded
-from uamlit.params import Params
+from uamlit.params import Params, SolverOptions
 from uamlit.data.scenarios import Scenario
 
 if TYPE_CHECKING:
@@ -44,6 +44,9 @@ class Prepared:
     #: the data (:func:`uamlit.data.obstacles.footprints_at_altitude`): what verification measures the exact
     #: clearance against (D-OCP is not confined to the corridor).
     footprints: FootprintSet | None = None
+    #: Wind varying with altitude (:mod:`uamlit.data.wind_profile`), or None for the constant
+    #: ``params.wind``; with a profile, ``params.wind`` is its wind at the cruise altitude.
+    wind_profile: Any = None
 
     @property
     def wind_grid(self):
@@ -52,6 +55,16 @@ class Prepared:
         from uamlit.data.geo import grid_wind
 
         return grid_wind(self.params.wind, self.corridor.start, self.corridor.goal)
+
+    @property
+    def planar_scale(self) -> float:
+        """Grid metres per metre flown at the cruise altitude at the cruise midpoint
+        (:func:`uamlit.trajectory.dynamics.planar_scale`)."""
+        from uamlit.data.geo import reference_point
+        from uamlit.trajectory.dynamics import planar_scale
+
+        lat, lon = reference_point(self.corridor.start, self.corridor.goal)
+        return planar_scale(lat, lon, self.scenario.altitude_m)
 
     @property
     def start_xy(self) -> np.ndarray:
@@ -75,9 +88,12 @@ def check_coverage(scenario: Scenario, buildings: gpd.GeoDataFrame) -> None:
 
 
 def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, params: Params | None = None,
-            obstacle_options: ObstacleOptions | None = None) -> Prepared:
-    """Validate ``scenario`` and compute its corridor and obstacles at the cruise altitude."""
+            obstacle_options: ObstacleOptions | None = None, wind_profile: Any = None) -> Prepared:
+    """Validate ``scenario`` and compute its corridor and obstacles at the cruise altitude. With a
+    ``wind_profile`` the cruise (and the GCS edge costs) see its wind at the cruise altitude."""
     params = params or Params()
+    if wind_profile is not None:
+        params = replace(params, wind=wind_profile.at(scenario.altitude_m))
     gdf = buildings.buildings if isinstance(buildings, BuildingData) else buildings
     params.limits.check_altitude(scenario.altitude_m)
     scenario.validate()
@@ -94,7 +110,7 @@ def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, para
                 f"{scenario.altitude_m:g} m: choose another point or a higher altitude"
             )
     footprints = footprints_at_altitude(gdf, scenario.altitude_m, params.limits, obstacle_options)
-    return check_free_space(Prepared(scenario, params, corridor, obstacles, gdf, footprints))
+    return check_free_space(Prepared(scenario, params, corridor, obstacles, gdf, footprints, wind_profile))
 
 
 def check_free_space(prepared: Prepared) -> Prepared:
@@ -129,19 +145,9 @@ class PlanConfig:
     n_candidates: int = 5
     #: Seed of the randomized rounding.
     seed: int = 0
-    #: Iteration limit of one IPOPT solve: the deterministic budget that decides convergence, so that
-    #: the same inputs give the same statuses on any machine. The paper uses 3000. Every converged solve
-    #: we have recorded needed at most ~170 iterations (GCS-OCP 20-60; D-OCP up to 166, on 73 circles),
-    #: while a D-OCP solve on the densest corridors costs 0.2-1 s per iteration, so 3000 would cost up to
-    #: 50 minutes per solve and 500 about an hour per row of Table III; 200 bounds a non-converging D-OCP
-    #: row to about 10 minutes of worker time. A solve that reaches the limit is ``dnc``.
-    max_iterations: int = 200
-    #: Safety net on the wall time of one IPOPT solve, s (IPOPT's ``max_wall_time``). It decides no
-    #: converged result: a solve stopped by it is reported as its own status, ``timeout`` (machine
-    #: dependent, unlike ``dnc``). On the densest D-OCP corridors (170+ circles) one iteration at
-    #: N_cr >= 60 costs several seconds (IPOPT's KKT factorisation), so 200 iterations would take 15-30
-    #: minutes per solve; those solves end here and their rows read ``timeout``.
-    max_solve_wall_s: float = 120.0
+    #: The IPOPT settings of every solve (:class:`uamlit.params.SolverOptions`): the paper's tolerance,
+    #: with the planning budget :data:`PLAN_SOLVER` instead of the paper's 3000 iterations.
+    solver: SolverOptions = field(default_factory=lambda: PLAN_SOLVER)
     #: Algorithm 1: ``bound-driven`` (:mod:`uamlit.trajectory.algorithm1`: the fewest solves that certify the
     #: answer) or ``exhaustive`` (the paper's: every candidate at every N_cr).
     search: str = "bound-driven"
@@ -150,8 +156,17 @@ class PlanConfig:
     #: The transcription: ``ours`` (Hermite-Simpson, free durations, refined ends; OcpOptions' defaults)
     #: or ``paper`` (:data:`PAPER_TRANSCRIPTION`, the ablation of chapter 6).
     transcription: str = "ours"
+    #: What the OCP minimises: ``time`` (the paper's), ``energy`` or ``cost-index`` (``t_F + c E``).
+    objective: str = "time"
+    #: The cost index c of ``objective="cost-index"``, s/MJ.
+    cost_index_s_per_mj: float = 0.0
+    #: Wind varying with altitude (:mod:`uamlit.data.wind_profile`); None: the constant ``params.wind``.
+    wind_profile: Any = None
 
     def __post_init__(self) -> None:
+        from uamlit.trajectory.ocp.problem import check_objective
+
+        check_objective(self.objective, self.cost_index_s_per_mj)
         if self.search not in SEARCHES:
             raise ValueError(f"unknown search {self.search!r}; choose from {', '.join(SEARCHES)}")
         if self.transcription not in TRANSCRIPTIONS:
@@ -161,10 +176,19 @@ class PlanConfig:
         from uamlit.trajectory.ocp import OcpOptions
 
         extra = PAPER_TRANSCRIPTION if self.transcription == "paper" else {}
-        return OcpOptions(max_iterations=int(self.max_iterations),
-                          ipopt_options=(("max_wall_time", float(self.max_solve_wall_s)),), **extra)
+        return OcpOptions(solver=self.solver, objective=self.objective,
+                          cost_index_s_per_mj=float(self.cost_index_s_per_mj), **extra)
 
 
+#: The planning budget of one IPOPT solve. **200 iterations**, the deterministic budget that decides
+#: convergence, so that the same inputs give the same statuses on any machine (the paper uses 3000).
+#: Every converged solve we have recorded needed at most ~170 iterations (GCS-OCP 20-60; D-OCP up to
+#: 166, on 73 circles), while a D-OCP solve on the densest corridors costs 0.2-1 s per iteration, so
+#: 3000 would cost up to 50 minutes per solve; 200 bounds a non-converging D-OCP row to about 10
+#: minutes of worker time. A solve that reaches the limit is ``dnc``. **A 120 s wall-time safety net**
+#: (IPOPT's ``max_wall_time``) decides no converged result: a solve stopped by it is reported as its
+#: own status, ``timeout`` (machine dependent, unlike ``dnc``).
+PLAN_SOLVER = SolverOptions(max_iterations=200, max_wall_time_s=120.0)
 SEARCHES = ("bound-driven", "exhaustive")
 TRANSCRIPTIONS = ("ours", "paper")
 #: The paper's transcription (Section IV-B) as OcpOptions: forward Euler, one shared cruise step, the
@@ -190,6 +214,10 @@ class PlanResult:
     verification: Any = None
     lower_bound_s: float | None = None
     stage_times_s: dict = field(default_factory=dict)
+    #: A simple lower bound on the battery energy, MJ (:func:`uamlit.trajectory.bounds.energy_lower_bound`).
+    energy_lower_bound_mj: float | None = None
+    #: What the OCP minimised: ``time``, ``energy`` or ``cost-index:<c>`` (c in s/MJ).
+    objective: str = "time"
     #: Why Algorithm 1 stopped (:data:`uamlit.trajectory.algorithm1.STOP_REASONS`; ``all`` for the exhaustive
     #: search, ``first verified`` for D-OCP), None for BL1.
     stop_reason: str | None = None
@@ -256,6 +284,9 @@ class PlanResult:
             out["solves"] = [r.to_dict() for r in self.ocp.records]
             traj = self.ocp.trajectory
             out["energy_MJ"] = rounded(float(traj.energy_MJ[-1])) if traj is not None else None
+        out["objective"] = self.objective
+        if self.energy_lower_bound_mj is not None:
+            out["energy_lower_bound_MJ"] = rounded(self.energy_lower_bound_mj)
         if self.lower_bound_s is not None:
             out["lower_bound_s"] = rounded(self.lower_bound_s)
             out["gap_pct"] = (rounded(100.0 * (self.flight_time_s - self.lower_bound_s) / self.lower_bound_s, 2)
@@ -303,6 +334,7 @@ class PlanResult:
             **{f"{k}_s": val for k, val in s["stage_times_s"].items()},
             "n_obstacles": s["n_obstacles"], "n_regions": s.get("n_regions"),
             "lower_bound_s": s.get("lower_bound_s"), "gap_pct": s.get("gap_pct"), "energy_MJ": s.get("energy_MJ"),
+            "objective": s.get("objective"), "energy_lower_bound_MJ": s.get("energy_lower_bound_MJ"),
             "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
             "planned_clearance_m": v.get("planned_clearance_m"), "flown_clearance_m": v.get("flown_clearance_m"),
             "max_bound_violation_ratio": v.get("max_bound_violation_ratio"),
@@ -340,6 +372,7 @@ def _dnc_reason(records) -> str:
 
 
 def ocp_problem(prepared: Prepared):
+    from uamlit.data.geo import wind_turn
     from uamlit.trajectory.ocp import OcpProblem
 
     s, p = prepared.scenario, prepared.params
@@ -347,6 +380,8 @@ def ocp_problem(prepared: Prepared):
         origin_xy=prepared.corridor.start, destination_xy=prepared.corridor.goal,
         origin_elevation_m=s.origin_elev_m, destination_elevation_m=s.dest_elev_m, cruise_altitude_m=s.altitude_m,
         vehicle=p.vehicle, limits=p.limits, wind=prepared.wind_grid, transcription=p.transcription,
+        wind_profile=prepared.wind_profile, planar_scale=prepared.planar_scale,
+        wind_turn=wind_turn(prepared.corridor.start, prepared.corridor.goal),
     )
 
 
@@ -383,7 +418,7 @@ def _verify(prepared: Prepared, trajectory):
     from uamlit.trajectory.verify import verify
 
     p = prepared.params
-    return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
+    return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind, wind_profile=prepared.wind_profile)
 
 
 def scenario_bound(prepared: Prepared) -> "LowerBound":
@@ -423,7 +458,7 @@ def _prepare_timed(scenario: Scenario, buildings, config: PlanConfig, progress: 
     say = progress or (lambda _msg: None)
     t0 = time.perf_counter()
     times: dict[str, float] = {}
-    prepared = prepare(scenario, buildings, config.params)
+    prepared = prepare(scenario, buildings, config.params, wind_profile=config.wind_profile)
     times["obstacles"] = time.perf_counter() - t0
     say(f"{prepared.obstacles.count} obstacles at {scenario.altitude_m:g} m")
     return prepared, say, t0, times
@@ -446,7 +481,7 @@ def _acceptor(prepared: Prepared, cache: dict):
     return accept
 
 
-def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, lower_bound_s: float | None = None,
+def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, bound: "LowerBound | None" = None,
             **stages) -> PlanResult:
     """Status from the OCP outcome: ``ok`` (the least-time verified solve), ``failed_verification`` (solves
     converged but none passed verification; the least-time one is reported with its findings), ``dnc``
@@ -465,9 +500,20 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, lower_
     flight = ocp_result.flight_time_s if traj is not None else None
     if verification is not None:
         say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")
+    from uamlit.trajectory.bounds import energy_lower_bound
+
+    bound = scenario_bound(prepared) if bound is None else bound
     return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
-                      verification=verification, stage_times_s=times,
-                      lower_bound_s=scenario_bound_s(prepared) if lower_bound_s is None else lower_bound_s, **stages)
+                      verification=verification, stage_times_s=times, lower_bound_s=bound.total_s,
+                      energy_lower_bound_mj=energy_lower_bound(ocp_problem(prepared), bound).total_mj,
+                      objective=config_objective(stages.pop("config", None)), **stages)
+
+
+def config_objective(config: "PlanConfig | None") -> str:
+    """``time``, ``energy`` or ``cost-index:<c>``: the objective of ``config`` as one word."""
+    if config is None or config.objective == "time":
+        return "time"
+    return "energy" if config.objective == "energy" else f"cost-index:{config.cost_index_s_per_mj:g}"
 
 
 def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: PlanConfig | None = None,
@@ -490,7 +536,8 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
     problem = ocp_problem(prepared)
     accept = None if config.transcription == "paper" else _acceptor(prepared, verified)
-    lb = scenario_bound_s(prepared)
+    bound = scenario_bound(prepared)
+    lb = bound.total_s
     if config.search == "bound-driven":
         sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
                               config.ocp_options(), accept, SearchOptions(tolerance=config.certificate_tolerance))
@@ -500,8 +547,8 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
                                 config.ocp_options(), accept=accept), "all"
     times["ocp"] = time.perf_counter() - ts
     say(f"OCP: {len(res.records)} solves, {res.status}, stopped: {stop} ({times['ocp']:.2f} s)")
-    return _finish(method, prepared, res, t0, times, say, verified, lb, decomposition=decomposition,
-                   gcs=gcs_result, stop_reason=stop)
+    return _finish(method, prepared, res, t0, times, say, verified, bound, decomposition=decomposition,
+                   gcs=gcs_result, stop_reason=stop, config=config)
 
 
 def _region_stages(prepared: Prepared, config: PlanConfig, say: Callable[[str], None], times: dict):
@@ -560,7 +607,7 @@ def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
     res = run_d_ocp(ocp_problem(prepared), circles, n_cr, config.ocp_options(), accept=_acceptor(prepared, verified))
     times["ocp"] = time.perf_counter() - ts
     say(f"D-OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
-    return _finish("d-ocp", prepared, res, t0, times, say, verified, stop_reason="first verified")
+    return _finish("d-ocp", prepared, res, t0, times, say, verified, stop_reason="first verified", config=config)
 
 
 def _plan_gcs_ocp_exhaustive(prepared, config, say, t0, times) -> PlanResult:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 from functools import lru_cache
 
 import numpy as np
@@ -219,6 +220,45 @@ def reference_point(start_xy: ArrayLike, goal_xy: ArrayLike) -> tuple[float, flo
     mid = 0.5 * (np.asarray(start_xy, float) + np.asarray(goal_xy, float))
     lat, lon = to_latlon(mid[0], mid[1])
     return float(lat), float(lon)
+
+
+#: A bound on the error of :class:`WindTurn`'s linear model over a route of NYC (measured 2.2e-6 rad at
+#: 17 km from the reference point; the error grows with the square of the distance).
+TURN_MODEL_ERROR_RAD = 1e-5
+
+
+@dataclass(frozen=True)
+class WindTurn:
+    """How a wind of constant *true* direction turns in EPSG:32118's grid axes across a route: by
+    ``delta(e, n) = de (e - e0) + dn (n - n0)`` rad from its grid direction at the reference point
+    ``(e0, n0)``. The meridian convergence changes by about 0.1 deg across 20 km, so a grid wind held
+    constant drifts a flight by metres in a strong wind; its linear model errs by about 2e-6 rad at
+    17 km from the reference (measured; a few centimetres of drift), :data:`TURN_MODEL_ERROR_RAD`."""
+
+    e0: float = 0.0
+    n0: float = 0.0
+    de_rad_per_m: float = 0.0
+    dn_rad_per_m: float = 0.0
+
+    def angle(self, east: Any, north: Any) -> Any:
+        """``delta`` at planar points (numpy or CasADi), rad."""
+        return self.de_rad_per_m * (east - self.e0) + self.dn_rad_per_m * (north - self.n0)
+
+    @property
+    def is_zero(self) -> bool:
+        return self.de_rad_per_m == 0.0 and self.dn_rad_per_m == 0.0
+
+
+def wind_turn(start_xy: ArrayLike, goal_xy: ArrayLike, step_m: float = 1000.0) -> WindTurn:
+    """The :class:`WindTurn` of a route: the gradient of the convergence at :func:`reference_point` by
+    central differences over ``step_m`` (the convergence is the grid's rotation from true north)."""
+    mid = 0.5 * (np.asarray(start_xy, float) + np.asarray(goal_xy, float))
+    e = mid[0] + np.array([step_m, -step_m, 0.0, 0.0])
+    n = mid[1] + np.array([0.0, 0.0, step_m, -step_m])
+    lat, lon = to_latlon(e, n)
+    g = np.radians(meridian_convergence_deg(lat, lon))
+    return WindTurn(float(mid[0]), float(mid[1]), float((g[0] - g[1]) / (2 * step_m)),
+                    float((g[2] - g[3]) / (2 * step_m)))
 
 
 def _rotated_wind(wind: "Wind", start_xy: ArrayLike, goal_xy: ArrayLike, sign: float) -> "Wind":

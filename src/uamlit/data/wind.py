@@ -159,9 +159,9 @@ def _error_reason(body: bytes) -> str | None:
     return None
 
 
-def estimate_from_response(payload: Any, query: WindQuery) -> WindEstimate:
-    """Validate an Open-Meteo archive JSON response and reduce it to a :class:`WindEstimate`."""
-    url = query.url()
+def hourly_of(payload: Any, url: str) -> dict:
+    """The ``hourly`` object of an Open-Meteo response; :class:`WindDataError` if it is not a JSON object,
+    is Open-Meteo's error answer or has none."""
     if not isinstance(payload, dict):
         raise WindDataError(f"Open-Meteo response from {url} is not a JSON object")
     if payload.get("error") is True:
@@ -169,6 +169,13 @@ def estimate_from_response(payload: Any, query: WindQuery) -> WindEstimate:
     hourly = payload.get("hourly")
     if not isinstance(hourly, dict):
         raise WindDataError(f"Open-Meteo response from {url} has no 'hourly' object")
+    return hourly
+
+
+def estimate_from_response(payload: Any, query: WindQuery) -> WindEstimate:
+    """Validate an Open-Meteo archive JSON response and reduce it to a :class:`WindEstimate`."""
+    url = query.url()
+    hourly = hourly_of(payload, url)
     keys = ("time", query.speed_variable, query.direction_variable)
     missing = [k for k in keys if not isinstance(hourly.get(k), list)]
     if missing:
@@ -223,16 +230,21 @@ def fetch_openmeteo_wind(query: WindQuery) -> WindEstimate:
     fails (after retries), when Open-Meteo answers ``{"error": true, "reason": ...}``, or when the
     response is malformed or holds no usable hour.
     """
-    url = query.url()
+    return estimate_from_response(get_open_meteo_json(query.url(), query.retries, query.backoff_s, query.timeout_s),
+                                  query)
+
+
+def get_open_meteo_json(url: str, retries: int, backoff_s: float, timeout_s: float) -> Any:
+    """The JSON body of an Open-Meteo request; :class:`WindDataError` (one line) when the request fails
+    after retries, when Open-Meteo refuses it (with its ``reason``) or when the body is not JSON."""
     try:
-        body = http_get(url, retries=query.retries, backoff_s=query.backoff_s, timeout_s=query.timeout_s)
+        body = http_get(url, retries=retries, backoff_s=backoff_s, timeout_s=timeout_s)
     except HttpError as exc:
         reason = _error_reason(exc.body)
         if reason is not None:
             raise WindDataError(f"Open-Meteo refused {url} (HTTP {exc.status}): {reason}") from None
         raise WindDataError(f"Open-Meteo request failed: {exc}") from None
     try:
-        payload = json.loads(body)
+        return json.loads(body)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise WindDataError(f"Open-Meteo response from {url} is not valid JSON ({exc})") from None
-    return estimate_from_response(payload, query)

@@ -32,13 +32,12 @@ from uamlit.planning.graph import GcsGraph, build_graph, ground_speed, segment_t
 from uamlit.planning.options import CostModel, GcsOptions
 from uamlit.planning.relaxation import Relaxation, solve_relaxation
 from uamlit.planning.rounding import _sequence_edges, round_candidates
-from uamlit.planning.sequences import (Candidate, GcsResult, GcsTimings, load_result, save_result,
-                                       sequence_times)
+from uamlit.planning.sequences import Candidate, GcsResult, GcsTimings, sequence_times
 from uamlit.planning.sparse import _UNIT_M  # noqa: F401  (used as gcs._UNIT_M by benchmarks/bench_gcs.py)
 
 __all__ = [
     "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "Relaxation", "build_graph",
-    "find_candidates", "ground_speed", "load_result", "round_candidates", "save_result", "segment_time",
+    "find_candidates", "ground_speed", "round_candidates", "segment_time",
     "sequence_times", "solve_relaxation",
 ]
 

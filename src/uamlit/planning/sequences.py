@@ -28,7 +28,7 @@ from uamlit.planning.graph import _check_speeds, _wind_vector, segment_time
 from uamlit.planning.options import GcsOptions
 from uamlit.planning.sparse import _UNIT_M, _Stacked
 
-__all__ = ["Candidate", "GcsResult", "GcsTimings", "load_result", "save_result", "sequence_times"]
+__all__ = ["Candidate", "GcsResult", "GcsTimings", "sequence_times"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,16 +128,16 @@ class GcsResult:
             GcsOptions(**d["options"]), int(d.get("n_unique_sequences", 0)), str(d.get("relaxation_status", "")),
         )
 
+    def save(self, path: str | Path) -> None:
+        """Write this result as JSON, atomically (region ids refer to the saved regions)."""
+        from uamlit.io import atomic_write_text
 
-def save_result(result: GcsResult, path: str | Path) -> None:
-    """Write a :class:`GcsResult` as JSON, atomically (region ids refer to the saved regions)."""
-    from uamlit.io import atomic_write_text
+        atomic_write_text(path, json.dumps(self.to_dict(), indent=1))
 
-    atomic_write_text(path, json.dumps(result.to_dict(), indent=1))
-
-
-def load_result(path: str | Path) -> GcsResult:
-    return GcsResult.from_dict(json.loads(Path(path).read_text()))
+    @classmethod
+    def load(cls, path: str | Path) -> "GcsResult":
+        """Read a result written by :meth:`save`."""
+        return cls.from_dict(json.loads(Path(path).read_text()))
 
 
 def _sequence_layout(seqs: Sequence[Sequence[int]], pt_off: NDArray[np.int64]

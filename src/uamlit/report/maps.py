@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import folium
 import geopandas as gpd
@@ -12,6 +12,7 @@ import shapely
 
 from uamlit.data.geo import LONLAT_CRS, PLANAR_CRS, to_latlon
 from uamlit.data.obstacles import ObstacleSet
+from uamlit.data.scenarios import Scenario
 
 HEIGHT_CMAP = "viridis"
 
@@ -101,4 +102,17 @@ def trajectory_map(traj, regions, obstacles: ObstacleSet, highlight: Sequence[in
     } for t, la, lo, h, ph in zip(traj.t_s, traj.lat, traj.lon, traj.alt_m, traj.phase)]
     TimestampedGeoJson({"type": "FeatureCollection", "features": feats}, period="PT10S", duration="PT10S",
                        add_last_point=True, auto_play=False, loop=False, transition_time=100).add_to(m)
+    return m
+
+
+def routes_map(scenarios: Iterable[Scenario], location: Sequence[float] = (40.72, -73.87),
+               zoom_start: int = 11) -> folium.Map:
+    """Each origin of ``scenarios`` (one per ``origin_id``, the last of its scenarios) on a folium map: a
+    marker and the straight line to its destination, both with the origin's id and name as tooltip."""
+    m = folium.Map(location=list(location), zoom_start=zoom_start)
+    for s in {s.origin_id: s for s in scenarios}.values():
+        tip = f"origin {s.origin_id}: {s.name}"
+        folium.PolyLine([(s.origin_lat, s.origin_lon), (s.dest_lat, s.dest_lon)], tooltip=tip,
+                        weight=3).add_to(m)
+        folium.Marker((s.origin_lat, s.origin_lon), tooltip=tip).add_to(m)
     return m

@@ -360,3 +360,71 @@ def candidates_along_track(gcs_result, regions, obstacles: ObstacleSet, ax: Axes
                 label=f"#{cand.rank}: {cand.time_s:.1f} s", zorder=5 if cand.rank == 0 else 4)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return ax
+
+
+# --------------------------------------------------------------------------------------------------
+# Chapter 7: beyond the paper
+# --------------------------------------------------------------------------------------------------
+def pareto_axes(front, ax: Axes | None = None, label: str | None = None) -> Axes:
+    """Flight time against energy along a Pareto front (a table of :meth:`uamlit.studies.pareto.ParetoFront.table`),
+    the minimum-time end (square) and the minimum-energy end (diamond) marked, unverified points hollow."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.5, 4))
+    ok = front["verified"].astype(bool)
+    line, = ax.plot(front["flight_time_s"], front["energy_mj"], "-", lw=1, label=label)
+    c = line.get_color()
+    ax.plot(front["flight_time_s"][ok], front["energy_mj"][ok], "o", color=c, ms=4)
+    ax.plot(front["flight_time_s"][~ok], front["energy_mj"][~ok], "o", mfc="none", color=c, ms=5)
+    ends = {"time": "s", "energy": "D"}
+    for objective, marker in ends.items():
+        end = front[front["objective"] == objective]
+        ax.plot(end["flight_time_s"], end["energy_mj"], marker, color=c, ms=8, mfc="none", mew=1.5)
+    for _, p in front[front["objective"] == "cost-index"].iterrows():
+        ax.annotate(f"{p['cost_index_s_per_mj']:g}", (p["flight_time_s"], p["energy_mj"]), fontsize=7,
+                    xytext=(3, 3), textcoords="offset points", color=c)
+    ax.set_xlabel("flight time, s")
+    ax.set_ylabel("battery energy, MJ")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def wind_profile_axes(profiles: dict, altitudes_m: Sequence[float], ax: Axes | None = None) -> Axes:
+    """Wind speed against altitude for named profiles (None: the paper's constant wind)."""
+    from uamlit.data.wind_profile import TabulatedWind
+    from uamlit.params import Wind
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(4.5, 4))
+    h = np.asarray(altitudes_m, float)
+    for name, prof in profiles.items():
+        prof = prof or TabulatedWind.constant(Wind(), "paper")
+        ax.plot(np.asarray(prof.speed(h), float), h, label=name)
+    ax.set_xlabel("wind speed, m/s")
+    ax.set_ylabel("altitude, m AMSL")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def altitude_curves(altitudes, winds: Sequence[str]):
+    """Per wind, flight time and energy against cruise altitude, one line per origin; verified flights
+    filled, the paper's altitudes ringed (a table of :func:`uamlit.studies.beyond.altitude_table`)."""
+    fig, axes = plt.subplots(2, len(winds), figsize=(5.0 * len(winds), 6.5), sharex=True, squeeze=False)
+    for j, wind in enumerate(winds):
+        for origin, curve in altitudes[altitudes["wind"] == wind].groupby("origin", sort=True):
+            curve = curve.sort_values("altitude_m")
+            ok = curve["status"] == "ok"
+            for i, col in enumerate(("flight_time_s", "energy_MJ")):
+                ax = axes[i, j]
+                line, = ax.plot(curve["altitude_m"][ok], curve[col][ok], "o-", ms=3, lw=1, label=f"origin {origin}")
+                paper = ok & curve["paper_altitude"].astype(bool)
+                ax.plot(curve["altitude_m"][paper], curve[col][paper], "o", ms=8, mfc="none", color=line.get_color())
+        axes[0, j].set_title(f"{wind} wind")
+        axes[0, j].set_ylabel("flight time, s")
+        axes[1, j].set_ylabel("battery energy, MJ")
+        axes[1, j].set_xlabel("cruise altitude, m AMSL")
+        for ax in axes[:, j]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -1,15 +1,23 @@
-"""Tables that put uamlit's numbers next to the paper's (Table III)."""
+"""Tables that put uamlit's numbers next to the paper's (Table III), and the per-row tables of the
+chapters: IRIS growth and coverage (chapter 2), GCS candidates and variants (chapter 3), the wind, altitude
+and hover-power tables beyond the paper (chapter 7)."""
 
 from __future__ import annotations
 
-from typing import Sequence
+from dataclasses import replace
+from typing import Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+import shapely
+from numpy.typing import ArrayLike
 
 from uamlit.data.buildings import BuildingData
-from uamlit.params import Params
-from uamlit.pipeline import prepare, run_bl1
+from uamlit.decomposition.iris import ConvexPieces, Decomposition, IrisOptions, grow_region
+from uamlit.decomposition.regions import Region
+from uamlit.params import Limits, Params, Vehicle, Wind
+from uamlit.pipeline import Prepared, decompose_regions, prepare, run_bl1
+from uamlit.planning.gcs import GcsOptions, GcsResult, find_candidates
 from uamlit.data.scenarios import Scenario, load_paper_table3
 
 
@@ -210,4 +218,154 @@ def findings_table(results: pd.DataFrame) -> pd.DataFrame:
             "(3) GCS-OCP ok, D-OCP not": bool(len(ok_g) == len(gg) and (dd["status"] != "ok").any()),
             "(4) time non-decreasing in altitude": bool(len(times) == len(gg) and (np.diff(times) >= 0).all()),
         })
+    return pd.DataFrame(rows)
+
+
+def growth_steps(seed: ArrayLike, pieces: ConvexPieces | Sequence[shapely.Polygon], corridor_A: ArrayLike,
+                 corridor_b: ArrayLike, options: IrisOptions = IrisOptions()) -> list[Region]:
+    """The IRIS region grown from ``seed`` stopped after 1, 2, ... iterations, up to the iterations the
+    unstopped growth (with ``options``) takes: one region per iteration, the last the final region."""
+    final = grow_region(seed, pieces, corridor_A, corridor_b, options)
+    return [grow_region(seed, pieces, corridor_A, corridor_b, replace(options, max_iterations=k))
+            for k in range(1, final.iterations + 1)]
+
+
+def growth_table(steps: Sequence[Region]) -> pd.DataFrame:
+    """Per step of :func:`growth_steps`: its iteration, the polygon's sides, the inscribed ellipse's
+    area and the polygon's area (m²)."""
+    return pd.DataFrame({"iteration": [r.iterations for r in steps],
+                         "polygon sides": [len(r.b) for r in steps],
+                         "ellipse area, m²": [np.pi * abs(np.linalg.det(r.C)) for r in steps],
+                         "polygon area, m²": [r.area_m2 for r in steps]})
+
+
+def _decomposed(scenarios: Iterable[Scenario], buildings: BuildingData, params: Params | None
+                ) -> Iterator[tuple[Scenario, Prepared, Decomposition]]:
+    """Each scenario, prepared and decomposed into IRIS regions (the pipeline's stages of chapters 1-2)."""
+    for s in scenarios:
+        p = prepare(s, buildings, params)
+        yield s, p, decompose_regions(p)
+
+
+def iris_table(scenarios: Iterable[Scenario], buildings: BuildingData, params: Params | None = None) -> pd.DataFrame:
+    """Per scenario (a Table III row): obstacles, convex obstacle pieces, IRIS regions, the coverage of the
+    free corridor area (%) and the decomposition's time (total s, median ms per region)."""
+    return pd.DataFrame([{"origin": s.origin_id, "altitude_m": s.altitude_m,
+                          "obstacles": p.obstacles.count, "convex pieces": d.n_pieces,
+                          "regions": len(d.regions), "coverage_pct": 100 * d.coverage,
+                          "time_s": d.total_s,
+                          "median_ms_per_region": 1000 * np.median(d.region_times_s)}
+                         for s, p, d in _decomposed(scenarios, buildings, params)])
+
+
+def candidates_table(result: GcsResult) -> pd.DataFrame:
+    """Per candidate sequence of ``result``: its rank, regions, exact minimum time (s), path length (m),
+    the sum of the paper's edge weights (s) and the smallest relaxed flow along it."""
+    return pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s,
+                          "length_m": c.length_m, "sum of edge weights_s": c.weight_sum_s,
+                          "min flow": c.min_flow} for c in result.candidates])
+
+
+def variants_table(regions: Sequence[Region], start: ArrayLike, goal: ArrayLike, wind: Wind | ArrayLike | None,
+                   limits: Limits | None, variants: Mapping[str, GcsOptions]) -> pd.DataFrame:
+    """The GCS planner on the same regions under each named :class:`GcsOptions` of ``variants``: edges,
+    relaxation and best candidate (s), their ratio and the smallest flow along the best candidate."""
+    rows = []
+    for name, o in variants.items():
+        r = find_candidates(regions, start, goal, wind, limits, o)
+        rows.append({"variant": name, "edges": r.n_edges,
+                     "relaxation_s": r.relaxation_value_s, "best_s": r.best_time_s,
+                     "relaxation / best": r.tightness, "min flow on best": r.best_min_flow})
+    return pd.DataFrame(rows)
+
+
+def gcs_table(scenarios: Iterable[Scenario], buildings: BuildingData, options: GcsOptions | None = None,
+              params: Params | None = None) -> pd.DataFrame:
+    """Per scenario (a Table III row): IRIS regions, GCS edges, relaxation and best candidate (s), their
+    ratio, the candidates kept and the planner's time (s), in the scenario's wind and limits."""
+    rows = []
+    for s, p, d in _decomposed(scenarios, buildings, params):
+        r = find_candidates(d.regions, p.start_xy, p.goal_xy, p.wind_grid, p.params.limits, options)
+        rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "regions": len(d.regions),
+                     "edges": r.n_edges, "relaxation_s": r.relaxation_value_s,
+                     "best_s": r.best_time_s, "tightness": r.tightness,
+                     "candidates": len(r.candidates), "gcs_time_s": r.timings.total_s})
+    return pd.DataFrame(rows)
+
+
+def few_obstacles_table(side: pd.DataFrame, results: pd.DataFrame, max_paper_obstacles: int = 1,
+                        method: str = "gcs-ocp") -> pd.DataFrame:
+    """The rows of :func:`table3_side_by_side` with at most ``max_paper_obstacles`` obstacles in the
+    paper's data, with ``method``'s gap to the lower bound (``ours vs lower bound %``) from ``results``."""
+    few = side[side["paper obs"] <= max_paper_obstacles].copy()
+    gap = _method_rows(results, method)["gap_pct"]
+    few["ours vs lower bound %"] = [float(gap.loc[(o, a)]) for o, a in zip(few["origin"], few["altitude_m"])]
+    return few
+
+
+# --------------------------------------------------------------------------------------------------
+# Chapter 7: beyond the paper
+# --------------------------------------------------------------------------------------------------
+def wind_effect_table(wind: pd.DataFrame) -> pd.DataFrame:
+    """Per origin and wind (:func:`uamlit.studies.beyond.wind_table`): status, flight time and energy, and
+    their change from the paper's wind, %."""
+    df = wind[["origin", "name", "wind", "status", "flight_time_s", "energy_MJ"]].copy()
+    ref = df[df["wind"] == "paper"].set_index("origin")
+    df["time vs paper's wind %"] = [_pct(t, ref.loc[o, "flight_time_s"], 2) for o, t in zip(df["origin"], df["flight_time_s"])]
+    df["energy vs paper's wind %"] = [_pct(e, ref.loc[o, "energy_MJ"], 2) for o, e in zip(df["origin"], df["energy_MJ"])]
+    order = {w: i for i, w in enumerate(dict.fromkeys(wind["wind"]))}
+    df["_o"], df["_w"] = df["origin"].astype(int), df["wind"].map(order)
+    return df.sort_values(["_o", "_w"]).drop(columns=["_o", "_w"]).reset_index(drop=True)
+
+
+def best_altitude_table(altitudes: pd.DataFrame) -> pd.DataFrame:
+    """Per origin and wind (:func:`uamlit.studies.beyond.altitude_table`): the verified altitude of least
+    time and that of least energy, against the best of the paper's altitudes (by time)."""
+    from uamlit.studies.altitude import best_altitude
+
+    rows = []
+    for (origin, wind), curve in altitudes.groupby(["origin", "wind"], sort=False):
+        by_time, by_energy = best_altitude(curve, "time"), best_altitude(curve, "energy")
+        paper = best_altitude(curve[curve["paper_altitude"]], "time")
+        rows.append({"origin": origin, "wind": wind, "grid": ", ".join(f"{h:g}" for h in curve["altitude_m"]),
+                     "verified": f"{int((curve['status'] == 'ok').sum())}/{len(curve)}",
+                     "best for time, m": by_time.altitude_m, "its time s": by_time.flight_time_s,
+                     "its energy MJ": by_time.energy_mj,
+                     "best for energy, m": by_energy.altitude_m, "its energy, MJ": by_energy.energy_mj,
+                     "its time, s": by_energy.flight_time_s,
+                     "paper's best, m": paper.altitude_m, "paper's time s": paper.flight_time_s,
+                     "paper's energy MJ": paper.energy_mj,
+                     "time vs paper's best %": _pct(by_time.flight_time_s, paper.flight_time_s, 2)})
+    return pd.DataFrame(rows)
+
+
+def altitude_slopes(altitudes: pd.DataFrame) -> pd.DataFrame:
+    """Per origin and wind, the least-squares slope of the verified flights' time and energy against the
+    cruise altitude, per 100 m."""
+    rows = []
+    for (origin, wind), curve in altitudes[altitudes["status"] == "ok"].groupby(["origin", "wind"], sort=False):
+        h = curve["altitude_m"].to_numpy(float) / 100.0
+        rows.append({"origin": origin, "wind": wind,
+                     "s per 100 m": float(np.polyfit(h, curve["flight_time_s"].to_numpy(float), 1)[0]),
+                     "MJ per 100 m": float(np.polyfit(h, curve["energy_MJ"].to_numpy(float), 1)[0])})
+    return pd.DataFrame(rows)
+
+
+def hover_power_table(profiles: dict, altitudes_m: Sequence[float], vehicle: Vehicle | None = None) -> pd.DataFrame:
+    """The battery power of a steady hover (Eq. 1, hovering in the wind: ``V_l = |W(h)|``) at the given
+    altitudes, per named profile (None: the paper's constant wind), kW."""
+    from uamlit.data.wind_profile import TabulatedWind
+    from uamlit.trajectory import dynamics as dyn
+
+    veh = vehicle or Vehicle()
+    rows = []
+    for name, prof in profiles.items():
+        prof = prof or TabulatedWind.constant(Wind(), "paper")
+        for h in altitudes_m:
+            w = prof.at(float(h))
+            thrust, theta = dyn.hover_thrust_n(veh, w)
+            vl = dyn.hover_airspeed(w)
+            vi = dyn.induced_velocity(thrust, theta, vl, 0.0, veh)
+            rows.append({"wind": name, "altitude_m": float(h), "wind_ms": w.speed_ms,
+                         "hover power kW": float(dyn.power_w(thrust, vi, theta, vl, 0.0, veh)) / 1e3})
     return pd.DataFrame(rows)

@@ -23,7 +23,13 @@ the acceptance test (verification as flown) and, after a verified solve, while r
   (``b_c >= t_inc / (1 + tolerance)``);
 * ``exhausted``: every candidate was tried (no verified solve, or none certified).
 
-The reported flight is therefore within ``tolerance`` of the best that the remaining candidates could
+**Energy and cost-index objectives** (``OcpOptions.objective``) have no certificate: the lower bound
+is on time. Every candidate whose bound is within ``tie_tolerance`` (0.1 %) of the smallest bound (the
+near-ties, among which the energy ranking may differ from the time ranking) is solved the same way, and the least
+objective among the verified solves is kept (stop reason ``near-ties``); if none of them verifies, the
+next candidates are tried in order until one does.
+
+The reported minimum-time flight is therefore within ``tolerance`` of the best that the remaining candidates could
 give, and, when ``certified``, within ``tolerance`` of any flight at all. Everything is deterministic:
 the same inputs give the same solves in the same order on any machine.
 
@@ -39,11 +45,12 @@ from typing import Sequence
 
 import numpy as np
 
-from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s
-from uamlit.trajectory.ocp import Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, solve_gcs_ocp
+from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s, wind_slack_ms
+from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, objective_key,
+                                   solve_gcs_ocp)
 from uamlit.decomposition.regions import Region
 
-STOP_REASONS = ("certified", "bounds", "exhausted")
+STOP_REASONS = ("certified", "bounds", "exhausted", "near-ties")
 
 
 @dataclass(frozen=True)
@@ -57,6 +64,10 @@ class SearchOptions:
     #: Refine a verified candidate to the next N_cr only while the last refinement gained more than
     #: this fraction of the flight time.
     refine_gain: float = 0.001
+    #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
+    #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
+    #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
+    tie_tolerance: float = 0.001
 
 
 @dataclass(frozen=True)
@@ -75,7 +86,10 @@ def candidate_bounds_s(problem: OcpProblem, candidates: Sequence[CandidateLike])
     env = speed_envelope(problem.vehicle, problem.limits, problem.wind)
     up, down = vertical_phase_bounds_s(problem.origin_elevation_m, problem.destination_elevation_m,
                                        problem.cruise_altitude_m, problem.limits)
-    return tuple(up + down + path_cruise_time_s(float(c.time_s), problem.wind, env) for c in candidates)
+    s = float(getattr(problem, "planar_scale", 1.0))   # the candidates' times are over planar metres
+    eps = wind_slack_ms(problem)
+    return tuple(up + down + path_cruise_time_s(float(c.time_s) / s, problem.wind, env, wind_slack_ms=eps)
+                 for c in candidates)
 
 
 def certified(flight_time_s: float, lower_bound_s: float, tolerance: float) -> bool:
@@ -106,11 +120,18 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
             verdicts[id(trajectory)] = True if accept is None else bool(accept(trajectory))
         return verdicts[id(trajectory)]
 
+    key = objective_key(options)
+    ranked = (options or OcpOptions()).objective != "time"
+    ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
     incumbent = math.inf
     reason = "exhausted"
     for ci in np.argsort(bounds, kind="stable"):
-        if math.isfinite(incumbent) and not next_candidate_can_improve(bounds[ci], incumbent, search.tolerance):
+        if ranked and math.isfinite(incumbent) and bounds[ci] > ties:
+            reason = "near-ties"
+            break
+        if not ranked and math.isfinite(incumbent) and not next_candidate_can_improve(bounds[ci], incumbent,
+                                                                                       search.tolerance):
             reason = "bounds"
             break
         cand = candidates[int(ci)]
@@ -121,13 +142,16 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
             results.append(res)
             if not (res.ok and approved(res.trajectory)):
                 continue
-            t = res.flight_time_s
-            incumbent = min(incumbent, t)
-            if certified(incumbent, lower_bound_s, search.tolerance) or last - t <= search.refine_gain * t:
+            v = key(res)
+            incumbent = min(incumbent, v)
+            if (not ranked and certified(incumbent, lower_bound_s, search.tolerance)) or \
+                    last - v <= search.refine_gain * abs(v):
                 break
-            last = t
-        if math.isfinite(incumbent) and certified(incumbent, lower_bound_s, search.tolerance):
+            last = v
+        if not ranked and math.isfinite(incumbent) and certified(incumbent, lower_bound_s, search.tolerance):
             reason = "certified"
             break
-    best = _best(results, approved if accept is not None else None, verdicts)
+    if ranked and reason == "exhausted" and math.isfinite(incumbent):
+        reason = "near-ties"
+    best = _best(results, approved if accept is not None else None, verdicts, key=key)
     return SearchResult(best, reason, bounds, float(lower_bound_s))

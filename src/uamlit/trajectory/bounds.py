@@ -274,13 +274,17 @@ TURN_WINDOW_S = 30.0
 
 
 def wind_cruise_time_s(delta_m: tuple[float, float], wind: Wind, env: SpeedEnvelope,
-                       tol_s: float = 1e-6, turn_windows: int = 20) -> float:
+                       tol_s: float = 1e-6, turn_windows: int = 20, wind_slack_ms: float = 0.0) -> float:
     """Cruise bound 1: the least ``T`` with ``R(T) >= |Delta - W T|`` (see the module docstring),
     raised by the turn out of the hover: ``u.e`` starts and ends at ``c(T) = -W.e(T)``, so it is also
     at most ``c + Lambda(t)`` and ``c + Lambda(T - t)``. ``c(T)`` rises with ``T`` (``Delta - W T`` turns
     monotonically towards ``-W``), so over a window ``[T_0, T_1]`` the value ``c(T_1)`` bounds it, and
     the condition with that ``c`` is monotone in ``T``: the least feasible ``T`` in the window, or its
-    end if there is none, is a bound. Windows of ``TURN_WINDOW_S`` are tried up to ``turn_windows``."""
+    end if there is none, is a bound. Windows of ``TURN_WINDOW_S`` are tried up to ``turn_windows``.
+
+    ``wind_slack_ms`` (epsilon): the wind may differ from ``wind`` by up to epsilon along the flight (it
+    turns in grid axes, :class:`uamlit.data.geo.WindTurn`); then ``|Delta - W T| <= R(T) + epsilon T``,
+    and the hover ends' ``c`` is uncertain by epsilon too, so the turn condition takes ``2 epsilon T``."""
     dx, dy = float(delta_m[0]), float(delta_m[1])
     wx, wy = wind.east_ms, wind.north_ms
 
@@ -292,23 +296,31 @@ def wind_cruise_time_s(delta_m: tuple[float, float], wind: Wind, env: SpeedEnvel
         r = math.hypot(ax, ay)
         return wind.speed_ms if r == 0.0 else -(wx * ax + wy * ay) / r
 
-    t0 = _least_time(lambda t: env.reach_m(t) < gap(t), tol_s=tol_s)
+    eps = float(wind_slack_ms)
+    t0 = _least_time(lambda t: env.reach_m(t) + eps * t < gap(t), tol_s=tol_s)
     for _ in range(turn_windows):
         t1 = t0 + TURN_WINDOW_S
         c = min(c_of(t1), wind.speed_ms)
-        t = _least_time(lambda x: env.reach_m(x, c) < gap(x), t0, t1, tol_s)
+        t = _least_time(lambda x: env.reach_m(x, c) + 2.0 * eps * x < gap(x), t0, t1, tol_s)
         if t < t1:
             return t
         t0 = t1
     return t0
 
 
-def path_cruise_time_s(path_time_s: float, wind: Wind, env: SpeedEnvelope, tol_s: float = 1e-6) -> float:
+def path_cruise_time_s(path_time_s: float, wind: Wind, env: SpeedEnvelope, tol_s: float = 1e-6,
+                       wind_slack_ms: float = 0.0) -> float:
     """Cruise bound 2: least ``T`` with ``R(T) + |W| T >= tau_W (V + |W|)``, ``tau_W`` (``path_time_s``)
-    the least time of the cruise path at ``V_l,max`` in the wind (see the module docstring)."""
+    the least time of the cruise path at ``V_l,max`` in the wind (see the module docstring).
+
+    ``wind_slack_ms`` (epsilon): when the wind differs from ``wind`` by up to epsilon along the flight,
+    the gauge of a ground velocity grows by at most ``epsilon / r`` (``r = V - |W|``, the inradius of
+    the ground-velocity disc ``B_V + W``: ``K + epsilon B`` lies in ``(1 + epsilon / r) K``), so the
+    condition takes ``epsilon T (V + |W|) / r`` more on the left."""
     w = wind.speed_ms
     need = path_time_s * (env.v_max_ms + w)
-    return _least_time(lambda t: env.reach_m(t) < need - w * t, tol_s=tol_s)
+    extra = float(wind_slack_ms) * (env.v_max_ms + w) / max(env.v_max_ms - w, 1e-9)
+    return _least_time(lambda t: env.reach_m(t) < need - (w + extra) * t, tol_s=tol_s)
 
 
 @dataclass(frozen=True)
@@ -352,13 +364,14 @@ def vertical_phase_bounds_s(origin_elevation_m: float, destination_elevation_m: 
 def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destination_elevation_m: float,
                       cruise_altitude_m: float, vehicle: Vehicle | None = None, limits: Limits | None = None,
                       wind: Wind | None = None, displacement_m: tuple[float, float] | None = None,
-                      path_time_s: float | None = None) -> LowerBound:
+                      path_time_s: float | None = None, wind_slack_ms: float = 0.0) -> LowerBound:
     """The three-term lower bound (see the module docstring) from plain numbers.
 
     ``path_time_s``, when given, is the least time of the cruise path at ``V_l,max`` in the wind among
     the obstacles (:func:`uamlit.decomposition.visibility.shortest_path` with travel-time weights); otherwise
     ``path_length_m``, a lower bound on the horizontal distance flown, gives ``L / (V + |W|)``.
-    ``displacement_m`` (east, north), when given, adds the wind-direction bound."""
+    ``displacement_m`` (east, north), when given, adds the wind-direction bound. ``wind_slack_ms``: how
+    far the wind may differ from ``wind`` along the flight (:func:`wind_slack_ms`)."""
     vehicle = vehicle or Vehicle()
     limits = limits or Limits()
     wind = wind or Wind()
@@ -366,22 +379,87 @@ def lower_bound_terms(path_length_m: float, origin_elevation_m: float, destinati
     env = speed_envelope(vehicle, limits, wind)
     tau = (path_time_s if path_time_s is not None
            else path_length_m / (limits.max_horizontal_speed_ms + wind.speed_ms))
-    by_path = path_cruise_time_s(tau, wind, env)
-    by_wind = wind_cruise_time_s(displacement_m, wind, env) if displacement_m is not None else 0.0
+    by_path = path_cruise_time_s(tau, wind, env, wind_slack_ms=wind_slack_ms)
+    by_wind = (wind_cruise_time_s(displacement_m, wind, env, wind_slack_ms=wind_slack_ms)
+               if displacement_m is not None else 0.0)
     return LowerBound(up, max(by_path, by_wind), down, by_path, by_wind, tau)
 
 
 def lower_bound(problem: _ProblemLike, path_length_m: float, path_time_s: float | None = None) -> LowerBound:
     """The bound for an :class:`uamlit.trajectory.ocp.OcpProblem` (elevations, cruise altitude, vehicle, limits,
     wind), a lower bound ``path_length_m`` on the cruise distance and, optionally, the least time
-    ``path_time_s`` of the cruise path at ``V_l,max`` in the wind."""
+    ``path_time_s`` of the cruise path at ``V_l,max`` in the wind, both in planar metres (turned into
+    metres flown by the problem's ``planar_scale``)."""
     delta = getattr(problem, "destination_xy", None), getattr(problem, "origin_xy", None)
-    disp = None if None in delta else (delta[0][0] - delta[1][0], delta[0][1] - delta[1][1])
-    return lower_bound_terms(path_length_m, problem.origin_elevation_m, problem.destination_elevation_m,
+    s = float(getattr(problem, "planar_scale", 1.0))   # planar metres per metre flown
+    disp = None if None in delta else ((delta[0][0] - delta[1][0]) / s, (delta[0][1] - delta[1][1]) / s)
+    return lower_bound_terms(path_length_m / s, problem.origin_elevation_m, problem.destination_elevation_m,
                              problem.cruise_altitude_m, problem.vehicle, problem.limits, problem.wind, disp,
-                             path_time_s)
+                             None if path_time_s is None else path_time_s / s, wind_slack_ms(problem))
+
+
+def wind_slack_ms(problem: _ProblemLike, margin_m: float = 5000.0) -> float:
+    """How far the cruise wind may differ from ``problem.wind`` along a flight that stays within
+    ``margin_m`` (5 km, beyond the corridors' 1 km half-width) of the straight origin-destination
+    segment: ``|W| 2 sin(delta_max / 2)`` with ``delta_max`` the largest turn of
+    ``problem.wind_turn`` (linear in position: at the ends of that reach) plus the linear model's error
+    bound :data:`uamlit.data.geo.TURN_MODEL_ERROR_RAD`; 0 without a turn."""
+    from uamlit.data.geo import TURN_MODEL_ERROR_RAD
+
+    turn = getattr(problem, "wind_turn", None)
+    if turn is None or turn.is_zero:
+        return 0.0
+    (x0, y0), (x1, y1) = problem.origin_xy, problem.destination_xy
+    grad = math.hypot(turn.de_rad_per_m, turn.dn_rad_per_m)
+    far = max(math.hypot(x - turn.e0, y - turn.n0) for x, y in ((x0, y0), (x1, y1))) + margin_m
+    return problem.wind.speed_ms * 2.0 * math.sin(min(grad * far + TURN_MODEL_ERROR_RAD, math.pi) / 2.0)
 
 
 def lower_bound_s(problem: _ProblemLike, path_length_m: float, path_time_s: float | None = None) -> float:
     """Flight time (s) that no feasible trajectory of ``problem`` can beat; see :func:`lower_bound`."""
     return lower_bound(problem, path_length_m, path_time_s).total_s
+
+
+# --------------------------------------------------------------------------------------------------
+# A simple lower bound on the battery energy
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EnergyBound:
+    """A lower bound on E(t_F), MJ, as the sum of three terms that hold pointwise in the model (Eq. 1):
+
+    * **profile**: ``F_p >= 1``, so the profile power is at least ``P_0 = 1/8 rho pi Omega^3 R^5 sigma
+      C_dr`` at every instant, over at least the flight-time bound ``T_LB``;
+    * **climb**: in a vertical phase ``T V sin(alpha) = k V^3 + d/dt(m V_v^2 / 2) + m g V_v`` (the
+      horizontal force balance and Eq. 7), so over the ascent, rest to rest, the climb power
+      integrates to at least ``m g (h_c - h_0)``; it is never negative (the ``max(., 0)``);
+    * **cruise induced**: level flight needs ``T >= m g``; ``u^2 + (w + v_i)^2 <= (V + v_i)^2`` with
+      ``u^2 + w^2 = V^2`` turns Eq. 2 into ``v_i (V + v_i) >= v_h^2(m g)``, so at ``V <= V_l,max``
+      ``v_i >= (sqrt(V_max^2 + 4 v_h^2) - V_max) / 2``, over at least the cruise bound.
+
+    Each term is divided by the efficiency eta. It ignores the induced power of the vertical phases and
+    the drag, so it is loose (chapter 7 gives its ratio to the flights).
+    """
+
+    profile_mj: float
+    climb_mj: float
+    cruise_induced_mj: float
+
+    @property
+    def total_mj(self) -> float:
+        return self.profile_mj + self.climb_mj + self.cruise_induced_mj
+
+
+def energy_lower_bound(problem: _ProblemLike, time_bound: LowerBound) -> EnergyBound:
+    """The :class:`EnergyBound` of ``problem`` from its flight-time bound's terms."""
+    from uamlit.params import G_MS2
+    from uamlit.trajectory import dynamics as dyn
+
+    veh, lim = problem.vehicle, problem.limits
+    eta = veh.efficiency
+    p0 = float(dyn.profile_power_w(0.0, 0.0, 0.0, veh))   # F_p = 1 without flow through the disc
+    climb = veh.mass_kg * G_MS2 * max(problem.cruise_altitude_m - problem.origin_elevation_m, 0.0)
+    vh2 = float(dyn.hover_induced_velocity_sq(veh.weight_n, veh))
+    v_max = lim.max_horizontal_speed_ms
+    vi_min = (math.sqrt(v_max**2 + 4.0 * vh2) - v_max) / 2.0
+    induced = veh.induced_power_factor * veh.weight_n * vi_min * time_bound.cruise_s
+    return EnergyBound(p0 * time_bound.total_s / eta / 1e6, climb / eta / 1e6, induced / eta / 1e6)

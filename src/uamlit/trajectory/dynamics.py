@@ -244,6 +244,19 @@ def planar_velocity(vl: Any, psi: Any, wind: Wind) -> tuple[Any, Any]:
     return vl * m.sin(psi) + wind.east_ms, vl * m.cos(psi) + wind.north_ms
 
 
+def planar_velocity_turned(vl: Any, psi: Any, wind: Wind, turn: Any, east: Any, north: Any) -> tuple[Any, Any]:
+    """:func:`planar_velocity` with the grid wind turned by ``turn.angle(east, north)`` rad
+    (:class:`uamlit.data.geo.WindTurn`: a wind of constant true direction seen in grid axes); the plain
+    grid wind when ``turn`` is None or zero."""
+    if turn is None or turn.is_zero:
+        return planar_velocity(vl, psi, wind)
+    m = _ns(vl, psi, east, north)
+    d = turn.angle(east, north)
+    we = wind.east_ms * m.cos(d) - wind.north_ms * m.sin(d)
+    wn = wind.east_ms * m.sin(d) + wind.north_ms * m.cos(d)
+    return vl * m.sin(psi) + we, vl * m.cos(psi) + wn
+
+
 def latlon_rates(lat_rad: Any, vl: Any, psi: Any, alt_m: Any, wind: Wind) -> tuple[Any, Any]:
     """The paper's ``(dlambda/dt, dtau/dt)`` in rad/s (Eq. 8, sphere of radius ``R_e + h``)."""
     m = _ns(lat_rad, vl, psi, alt_m)
@@ -323,3 +336,16 @@ def latlon_rates_ellipsoid(lat_rad: Any, east_ms: Any, north_ms: Any, alt_m: Any
     paper's Eq. 8 with the ellipsoid's radii of curvature in place of the sphere's ``R_e``."""
     m_r, n_r = radii_of_curvature(lat_rad, a_m, e2)
     return north_ms / (m_r + alt_m), east_ms / ((n_r + alt_m) * _ns(lat_rad).cos(lat_rad))
+
+
+def planar_scale(lat_deg: float, lon_deg: float, altitude_m: float) -> float:
+    """Grid metres of EPSG:32118 per metre flown at ``altitude_m`` (level, over (lat, lon)): the
+    projection's point scale factor ``k`` times ``R / (R + h)`` with the Gaussian radius ``R = sqrt(M N)``
+    (a flight at height ``h`` sweeps a smaller angle per metre than the ground does). At 136 m it is
+    ``1 - 2e-5``, at 1225 m ``1 - 1.9e-4``: 0.6 m and 5.8 m over a 30 km cruise, which a planar
+    transcription without it leaves between the planned flight and the one flown over the ellipsoid."""
+    from uamlit.data.geo import scale_factor
+
+    m_r, n_r = radii_of_curvature(math.radians(lat_deg))
+    r = math.sqrt(m_r * n_r)
+    return float(scale_factor(lat_deg, lon_deg)) * r / (r + altitude_m)

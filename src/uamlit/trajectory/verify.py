@@ -251,7 +251,27 @@ def _cruise_range(traj: Trajectory) -> tuple[int, int]:
     return s.start, s.stop - 1          # first cruise point, first descent point
 
 
-def planned_curve(traj: Trajectory, wind_grid: Wind, options: VerifyOptions | None = None) -> SampledCurve:
+def cruise_planar_scale(traj: Trajectory) -> float:
+    """Grid metres per metre flown in the trajectory's cruise (its midpoint and altitude;
+    :func:`uamlit.trajectory.dynamics.planar_scale`), from the trajectory itself."""
+    from uamlit.data.geo import reference_point
+
+    i0, i1 = _cruise_range(traj)
+    lat, lon = reference_point((traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
+    return dyn.planar_scale(lat, lon, float(traj.alt_m[i0]))
+
+
+def cruise_wind_turn(traj: Trajectory):
+    """How the grid wind turns across the trajectory's cruise (:func:`uamlit.data.geo.wind_turn` between
+    its first and last cruise points), from the trajectory itself."""
+    from uamlit.data.geo import wind_turn
+
+    i0, i1 = _cruise_range(traj)
+    return wind_turn((traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
+
+
+def planned_curve(traj: Trajectory, wind_grid: Wind, options: VerifyOptions | None = None,
+                  planar_scale: float = 1.0, turn: Any = None) -> SampledCurve:
     """The continuous cruise curve the transcription planned: on each Hermite-Simpson interval (nodes at
     the even points) the cubic Hermite interpolant of position with the node ground velocities
     ``(V_l sin psi + W_E, V_l cos psi + W_N)`` (grid heading, grid wind), i.e. the Bezier curve with
@@ -264,8 +284,9 @@ def planned_curve(traj: Trajectory, wind_grid: Wind, options: VerifyOptions | No
     xy = np.column_stack([traj.east_m, traj.north_m])
     if traj.scheme != "hermite-simpson":
         return SampledCurve(xy[i0:i1 + 1].copy(), 0.0)
-    ve, vn = dyn.planar_velocity(traj.airspeed_h_ms, np.radians(traj.heading_deg), wind_grid)
-    vel = np.column_stack([ve, vn])
+    ve, vn = dyn.planar_velocity_turned(traj.airspeed_h_ms, np.radians(traj.heading_deg), wind_grid, turn,
+                                        traj.east_m, traj.north_m)
+    vel = planar_scale * np.column_stack([ve, vn])
     t = traj.t_s
     parts = [xy[i0:i0 + 1]]
     dev = 0.0
@@ -411,9 +432,14 @@ def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms
 
 
 def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOptions | None = None,
-               wind_grid: Wind | None = None) -> dict[str, NDArray[np.float64]]:
-    """Re-simulate the solved controls. ``wind`` is the true wind; ``wind_grid`` its grid components
-    (default :func:`uamlit.data.geo.grid_wind` between the first and last cruise points).
+               wind_grid: Wind | None = None, wind_profile: Any = None,
+               planar_scale: float | None = None, turn: Any = None) -> dict[str, NDArray[np.float64]]:
+    """Re-simulate the solved controls. ``wind`` is the true wind of the cruise; ``wind_grid`` its grid
+    components (default :func:`uamlit.data.geo.grid_wind` between the first and last cruise points);
+    ``wind_profile`` (:mod:`uamlit.data.wind_profile`), if given, the wind of the vertical phases, which
+    hover in ``|W(h)|`` at the *re-simulated* altitude ``h``; ``planar_scale`` the grid metres per metre
+    flown of the planar equations (default :func:`cruise_planar_scale`); ``turn`` how the grid wind turns
+    across the route (default :func:`cruise_wind_turn`).
 
     Returns per-point arrays ``alt`` and ``vv`` (vertical phases re-simulated, cruise copied),
     ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise, planar grid equations), ``east_ll, north_ll``
@@ -422,101 +448,124 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
     planar cruise as a dense polyline ``flown_xy`` (k, 2) with ``flown_deviation_m``, a bound on the
     flight's distance from it (``1.5 max|x''| dt^2 / 8`` with ``|x''|`` sampled on the re-simulation)."""
     o = options or VerifyOptions()
-    t = traj.t_s
-    n = t.size
-    scheme = traj.scheme
-    th, phi = np.radians(traj.pitch_deg), np.radians(traj.roll_deg)
-    T = traj.thrust_N
-    vl_n = traj.airspeed_h_ms
     if wind_grid is None:
         i0, i1 = _cruise_range(traj)
         wind_grid = grid_wind(wind, (traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
-    wg = wind_grid
-    out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl", "psi_pl",
-                                           "vl_pl", "vv_min", "vv_max", "vl_max")}
-    lat_ll, lon_ll = np.full(n, np.nan), np.full(n, np.nan)
-    flown: list[NDArray[np.float64]] = []
-    flown_dev = 0.0
-    samples = o.samples_per_interval
-    vmin = o.min_airspeed_ms
-    phases = traj.phase
-    k = 0
+    sim = _Resim(traj, vehicle, wind, wind_grid, wind_profile, o,
+                 cruise_planar_scale(traj) if planar_scale is None else planar_scale,
+                 cruise_wind_turn(traj) if turn is None else turn)
+    k, n = 0, traj.t_s.size
     while k < n - 1:
-        p = phases[k]
         k_end = k
-        while k_end < n - 1 and phases[k_end] == p:
+        while k_end < n - 1 and traj.phase[k_end] == traj.phase[k]:
             k_end += 1
-        # intervals k..k_end-1 belong to phase p; nodes k..k_end
-        if p in ("ascent", "descent"):
-            y = np.array([traj.alt_m[k], traj.airspeed_v_ms[k]])
-            out["alt"][k] = y[0]
-            for j in range(k, k_end):
-                u = _control_fn(t, [T, th], j, scheme)
-                vlj = float(vl_n[j])
-
-                def rhs(tt, yy, u=u, vlj=vlj):
-                    Tj, thj = u(tt)
-                    return [yy[1], dyn.vertical_acceleration(Tj, thj, vlj, yy[1], vehicle)]
-
-                if t[j + 1] > t[j]:
-                    ys = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol,
-                                   t_eval=np.linspace(t[j], t[j + 1], samples)).y
-                    y = ys[:, -1]
-                    out["vv_min"][j + 1], out["vv_max"][j + 1] = ys[1].min(), ys[1].max()
-                out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
-        else:
-            h = float(traj.alt_m[k])
-            psi0 = math.radians(traj.heading_deg[k])
-            y_ll = np.array([math.radians(traj.lat[k]), math.radians(traj.lon[k]), psi0, vl_n[k]])
-            y_pl = np.array([traj.east_m[k], traj.north_m[k], psi0, vl_n[k]])
-            lat_ll[k], lon_ll[k] = traj.lat[k], traj.lon[k]
-            out["east_pl"][k], out["north_pl"][k] = traj.east_m[k], traj.north_m[k]
-            out["psi_pl"][k], out["vl_pl"][k] = psi0, vl_n[k]
-            flown.append(y_pl[None, :2].copy())
-            for j in range(k, k_end):
-                u = _control_fn(t, [T, th, phi], j, scheme)
-
-                def common(tt, vl, u=u):
-                    Tj, thj, phj = u(tt)
-                    return dyn.lateral_force_per_mass(Tj, phj, vehicle) / max(vl, vmin), \
-                        dyn.horizontal_acceleration(Tj, thj, phj, vl, vehicle)
-
-                def rhs_ll(tt, yy, common=common):
-                    dpsi, dvl = common(tt, yy[3])
-                    dlat, dlon = latlon_rates_true(yy[0], yy[1], yy[2], yy[3], h, wind)
-                    return [dlat, dlon, dpsi, dvl]
-
-                def rhs_pl(tt, yy, common=common):
-                    dpsi, dvl = common(tt, yy[3])
-                    ve, vn = dyn.planar_velocity(yy[3], yy[2], wg)
-                    return [ve, vn, dpsi, dvl]
-
-                if t[j + 1] > t[j]:
-                    span = (t[j], t[j + 1])
-                    y_ll = solve_ivp(rhs_ll, span, y_ll, method="DOP853", rtol=o.rtol, atol=1e-12).y[:, -1]
-                    sol = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol,
-                                    dense_output=True)
-                    y_pl = sol.y[:, -1]
-                    ts = np.linspace(*span, samples)
-                    ys = sol.sol(ts)
-                    out["vl_max"][j + 1] = ys[3].max()
-                    # |x''| = |(dV_l, V_l dpsi)| on the samples, with a safety factor, to size the polyline
-                    Tj, thj, phj = u(ts)
-                    lat_acc = dyn.lateral_force_per_mass(Tj, phj, vehicle) * ys[3] / np.maximum(ys[3], vmin)
-                    acc = np.hypot(dyn.horizontal_acceleration(Tj, thj, phj, ys[3], vehicle), lat_acc)
-                    m, d = _n_samples(1.5 * float(np.max(acc)) * (span[1] - span[0]) ** 2, o)
-                    flown_dev = max(flown_dev, d)
-                    flown.append(sol.sol(np.linspace(*span, m + 1)[1:])[:2].T)
-                lat_ll[j + 1], lon_ll[j + 1] = math.degrees(y_ll[0]), math.degrees(y_ll[1])
-                out["east_pl"][j + 1], out["north_pl"][j + 1] = y_pl[0], y_pl[1]
-                out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl[2], y_pl[3]
-                out["alt"][j + 1] = h
+        # intervals k..k_end-1 belong to one phase; nodes k..k_end
+        (sim.vertical if traj.phase[k] in ("ascent", "descent") else sim.cruise)(k, k_end)
         k = k_end
-    ok = np.isfinite(lat_ll)
-    out["east_ll"][ok], out["north_ll"][ok] = to_planar(lat_ll[ok], lon_ll[ok])
-    out["flown_xy"] = np.vstack(flown) if flown else np.zeros((0, 2))
-    out["flown_deviation_m"] = np.asarray(flown_dev)
-    return out
+    return sim.result()
+
+
+class _Resim:
+    """The state of one re-simulation (:func:`resimulate`): the inputs, and the per-point outputs that
+    each phase fills in."""
+
+    def __init__(self, traj: Trajectory, vehicle: Vehicle, wind: Wind, wind_grid: Wind, wind_profile: Any,
+                 options: VerifyOptions, scale: float, turn: Any) -> None:
+        self.traj, self.vehicle, self.wind, self.wg, self.profile = traj, vehicle, wind, wind_grid, wind_profile
+        self.o, self.scale, self.turn = options, scale, turn
+        n = traj.t_s.size
+        self.controls = (traj.thrust_N, np.radians(traj.pitch_deg), np.radians(traj.roll_deg))
+        self.out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl",
+                                                     "psi_pl", "vl_pl", "vv_min", "vv_max", "vl_max")}
+        self.lat_ll, self.lon_ll = np.full(n, np.nan), np.full(n, np.nan)
+        self.flown: list[NDArray[np.float64]] = []
+        self.flown_dev = 0.0
+
+    def vertical(self, k: int, k_end: int) -> None:
+        """Altitude and vertical speed over intervals ``k..k_end-1``, hovering in the wind (of each
+        re-simulated altitude with a profile)."""
+        traj, out, o, veh, t = self.traj, self.out, self.o, self.vehicle, self.traj.t_s
+        T, th, _ = self.controls
+        y = np.array([traj.alt_m[k], traj.airspeed_v_ms[k]])
+        out["alt"][k] = y[0]
+        for j in range(k, k_end):
+            u = _control_fn(t, [T, th], j, traj.scheme)
+            vlj = float(traj.airspeed_h_ms[j])
+
+            def rhs(tt, yy, u=u, vlj=vlj):
+                Tj, thj = u(tt)
+                vl = vlj if self.profile is None else float(self.profile.speed(yy[0]))
+                return [yy[1], dyn.vertical_acceleration(Tj, thj, vl, yy[1], veh)]
+
+            if t[j + 1] > t[j]:
+                ys = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol,
+                               t_eval=np.linspace(t[j], t[j + 1], o.samples_per_interval)).y
+                y = ys[:, -1]
+                out["vv_min"][j + 1], out["vv_max"][j + 1] = ys[1].min(), ys[1].max()
+            out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
+
+    def cruise(self, k: int, k_end: int) -> None:
+        """The cruise over intervals ``k..k_end-1`` twice: on the ellipsoid in latitude/longitude (true
+        wind and heading) and in the planar grid equations (grid wind, turned across the route, and the
+        grid's scale), with the flown planar curve as a dense polyline."""
+        traj, out, o, veh, t = self.traj, self.out, self.o, self.vehicle, self.traj.t_s
+        h = float(traj.alt_m[k])
+        vmin = o.min_airspeed_ms
+        psi0 = math.radians(traj.heading_deg[k])
+        vl0 = traj.airspeed_h_ms[k]
+        y_ll = np.array([math.radians(traj.lat[k]), math.radians(traj.lon[k]), psi0, vl0])
+        y_pl = np.array([traj.east_m[k], traj.north_m[k], psi0, vl0])
+        self.lat_ll[k], self.lon_ll[k] = traj.lat[k], traj.lon[k]
+        out["east_pl"][k], out["north_pl"][k], out["psi_pl"][k], out["vl_pl"][k] = y_pl
+        self.flown.append(y_pl[None, :2].copy())
+        for j in range(k, k_end):
+            u = _control_fn(t, list(self.controls), j, traj.scheme)
+
+            def common(tt, vl, u=u):
+                Tj, thj, phj = u(tt)
+                return dyn.lateral_force_per_mass(Tj, phj, veh) / max(vl, vmin), \
+                    dyn.horizontal_acceleration(Tj, thj, phj, vl, veh)
+
+            def rhs_ll(tt, yy, common=common):
+                dpsi, dvl = common(tt, yy[3])
+                dlat, dlon = latlon_rates_true(yy[0], yy[1], yy[2], yy[3], h, self.wind)
+                return [dlat, dlon, dpsi, dvl]
+
+            def rhs_pl(tt, yy, common=common):
+                dpsi, dvl = common(tt, yy[3])
+                ve, vn = dyn.planar_velocity_turned(yy[3], yy[2], self.wg, self.turn, yy[0], yy[1])
+                return [self.scale * ve, self.scale * vn, dpsi, dvl]
+
+            if t[j + 1] > t[j]:
+                span = (t[j], t[j + 1])
+                y_ll = solve_ivp(rhs_ll, span, y_ll, method="DOP853", rtol=o.rtol, atol=1e-12).y[:, -1]
+                sol = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol, dense_output=True)
+                y_pl = sol.y[:, -1]
+                self._flown_piece(sol, span, u, j + 1)
+            self.lat_ll[j + 1], self.lon_ll[j + 1] = math.degrees(y_ll[0]), math.degrees(y_ll[1])
+            out["east_pl"][j + 1], out["north_pl"][j + 1], out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl
+            out["alt"][j + 1] = h
+
+    def _flown_piece(self, sol, span: tuple[float, float], u, end: int) -> None:
+        """One interval of the flown planar curve, sampled so that the flight stays within the recorded
+        deviation of the polyline (``|x''| = |(dV_l, V_l dpsi)|`` on the samples, with a safety factor)."""
+        o, veh = self.o, self.vehicle
+        ys = sol.sol(np.linspace(*span, o.samples_per_interval))
+        self.out["vl_max"][end] = ys[3].max()
+        Tj, thj, phj = u(np.linspace(*span, o.samples_per_interval))
+        lat_acc = dyn.lateral_force_per_mass(Tj, phj, veh) * ys[3] / np.maximum(ys[3], o.min_airspeed_ms)
+        acc = np.hypot(dyn.horizontal_acceleration(Tj, thj, phj, ys[3], veh), lat_acc)
+        m, d = _n_samples(1.5 * float(np.max(acc)) * (span[1] - span[0]) ** 2, o)
+        self.flown_dev = max(self.flown_dev, d)
+        self.flown.append(sol.sol(np.linspace(*span, m + 1)[1:])[:2].T)
+
+    def result(self) -> dict[str, NDArray[np.float64]]:
+        out = self.out
+        ok = np.isfinite(self.lat_ll)
+        out["east_ll"][ok], out["north_ll"][ok] = to_planar(self.lat_ll[ok], self.lon_ll[ok])
+        out["flown_xy"] = np.vstack(self.flown) if self.flown else np.zeros((0, 2))
+        out["flown_deviation_m"] = np.asarray(self.flown_dev)
+        return out
 
 
 def _footprint_set(footprints: FootprintSet | Sequence[shapely.Geometry], limits: Limits) -> FootprintSet:
@@ -530,7 +579,7 @@ def _nanmax(x: NDArray[np.float64]) -> float:
 
 
 def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.Geometry], vehicle: Vehicle,
-           limits: Limits, wind: Wind, options: VerifyOptions | None = None) -> Verification:
+           limits: Limits, wind: Wind, options: VerifyOptions | None = None, wind_profile: Any = None) -> Verification:
     """Verify a trajectory (see the module docstring).
 
     ``footprints``: the raw building footprints that are obstacles at the cruise altitude, as a
@@ -538,7 +587,8 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     building frame), or a sequence of raw planar footprint polygons (buffer ``limits.lateral_buffer_m``).
     Not buffered polygons: the exact buffer is measured here. ``wind`` is the *true* wind (east/north);
     the grid wind is derived from it (:func:`uamlit.data.geo.grid_wind` between the first and last cruise
-    points, the corridor's start and goal)."""
+    points, the corridor's start and goal). ``wind_profile``: the wind of the vertical phases when it varies
+    with altitude (:func:`resimulate`)."""
     o = options or VerifyOptions()
     traj = trajectory
     fp = _footprint_set(footprints, limits)
@@ -546,9 +596,10 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     if math.isfinite(fp.altitude_m) and abs(fp.altitude_m - float(traj.alt_m[i0])) > 1e-6:
         raise ValueError(f"footprints are for {fp.altitude_m:g} m, the trajectory cruises at {traj.alt_m[i0]:g} m")
     wg = grid_wind(wind, (traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
-    sim = resimulate(traj, vehicle, wind, o, wind_grid=wg)
+    scale, turn = cruise_planar_scale(traj), cruise_wind_turn(traj)
+    sim = resimulate(traj, vehicle, wind, o, wind_grid=wg, wind_profile=wind_profile, planar_scale=scale, turn=turn)
     bounds = check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, limits, o)
-    planned = curve_clearance(planned_curve(traj, wg, o), fp, o)
+    planned = curve_clearance(planned_curve(traj, wg, o, scale, turn), fp, o)
     flown = curve_clearance(SampledCurve(sim["flown_xy"], float(sim["flown_deviation_m"])), fp, o)
     drift = _nanmax(np.hypot(sim["east_pl"] - traj.east_m, sim["north_pl"] - traj.north_m))
     frame = _nanmax(np.hypot(sim["east_ll"] - sim["east_pl"], sim["north_ll"] - sim["north_pl"]))

@@ -130,11 +130,12 @@ from uamlit.trajectory.ocp.obstacles import (BETA, CURVE_NAMES, HalfSpaces, _all
                                              obstacle_constraints)
 from uamlit.trajectory.ocp.phases import (ASCENT, CRUISE, DESCENT, CruisePhase, EnergyChain, Scales, VerticalPhase,
                                           cruise_phase, link_phases, vertical_phase)
-from uamlit.trajectory.ocp.problem import (CONVERGED_STATUSES, TIMEOUT_STATUSES, NodeAllocation, OcpOptions,
+from uamlit.trajectory.ocp.problem import (CONVERGED_STATUSES, OBJECTIVES, TIMEOUT_STATUSES, NodeAllocation, Objective,
+                                           OcpOptions,
                                            OcpProblem, OcpResult, Scheme, SegmentDurations, SolveRecord, Trajectory,
-                                           _calm, json_safe)
+                                           _calm, check_objective, json_safe)
 from uamlit.trajectory.ocp.solve import (Accept, CandidateLike, _best, _result, _solve, _spend_wall_time,
-                                         _unconverged_status, run_d_ocp, run_gcs_ocp, solve_d_ocp, solve_gcs_ocp)
+                                         _unconverged_status, objective_key, run_d_ocp, run_gcs_ocp, solve_d_ocp, solve_gcs_ocp)
 from uamlit.trajectory.ocp.transcription import (_BOOLE_S, _BOOLE_W, _block_steps_mx, _cubic_at, _hs_indices, _Nlp,
                                                  _quadratic_at, _quadrature, _quadrature_error_guard, block_steps,
                                                  control_hull, cumulative_integral, points_per_interval, rate_limits,
@@ -143,7 +144,7 @@ from uamlit.trajectory.ocp.transcription import (_BOOLE_S, _BOOLE_W, _block_step
 __all__ = [
     # problem and results
     "OcpProblem", "OcpOptions", "SolveRecord", "OcpResult", "Trajectory", "json_safe", "Scheme", "NodeAllocation",
-    "SegmentDurations", "CONVERGED_STATUSES", "TIMEOUT_STATUSES",
+    "SegmentDurations", "CONVERGED_STATUSES", "TIMEOUT_STATUSES", "OBJECTIVES", "Objective", "objective_key", "check_objective",
     # guess
     "time_parametrise", "ground_speed_along", "CruiseGuess", "VerticalGuess",
     # transcription

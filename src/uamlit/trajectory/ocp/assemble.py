@@ -46,6 +46,13 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, options: O
     psi_start = val(cruise.psi)[0]
     psi = np.concatenate([np.full(na, psi_start), val(cruise.psi)[:-1], np.full(nd + 1, psi_end)])
     vl = np.concatenate([np.full(na, vw), val(cruise.vl)[:-1], np.full(nd + 1, vw)])
+    we, wn = np.full(t.size, wind.east_ms), np.full(t.size, wind.north_ms)
+    if problem.wind_profile is not None:      # the vertical phases hover in the wind of their altitude
+        vert = phase != "cruise"
+        winds = [problem.wind_profile.at(float(h)) for h in alt[vert]]
+        vl[vert] = problem.vertical_airspeed_ms(alt[vert])
+        we[vert], wn[vert] = [w.east_ms for w in winds], [w.north_ms for w in winds]
+        psi[vert] = np.where(vl[vert] > dyn.CALM_WIND_MS, [dyn.hover_heading(w) for w in winds], psi[vert])
     T = np.concatenate([val(ascent.T)[:-1], val(cruise.T)[:-1], val(descent.T)])
     th = np.concatenate([val(ascent.th)[:-1], val(cruise.th)[:-1], val(descent.th)])
     ph = np.concatenate([np.zeros(na), val(cruise.ph)[:-1], np.zeros(nd + 1)])
@@ -53,7 +60,7 @@ def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, options: O
     vi = dyn.induced_velocity(T, th, vl, vv, veh)
     P = dyn.power_w(T, vi, th, vl, vv, veh)
     e = cumulative_integral(t, P, options.scheme)
-    ge, gn = dyn.planar_velocity(vl, psi, wind)
+    ge, gn = vl * np.sin(psi) + we, vl * np.cos(psi) + wn
     lat, lon = to_latlon(east, north)
     return Trajectory(
         t_s=t, phase=phase, east_m=east, north_m=north, alt_m=alt, lat=lat, lon=lon,

@@ -147,7 +147,7 @@ def vertical_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: 
     c = nlp.var(f"{prefix}_c", npt, s.p_max, g.c, 0.0)
     dur = nlp.var(f"{prefix}_dur", len(blocks), s.t_ref, g.block_durations, 1e-2 * np.asarray(blocks, float))
     dt, dt_pt = _block_steps_mx(dur, blocks, m)
-    vl = s.vw
+    vl = problem.vertical_airspeed_ms(h)   # hover in the wind of each altitude
     av = dyn.vertical_acceleration(T, th, vl, vv, veh)
     nlp.eq(_quadrature(options.scheme, h, vv, dt), s.h_scale)
     nlp.eq(_quadrature(options.scheme, vv, av, dt), lim.max_vertical_speed_ms)
@@ -268,7 +268,9 @@ def cruise_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: Sc
     T, th, ph, vi, c, om = _cruise_controls(nlp, options, scales, g, npc)
     blocks, dur = _cruise_durations(nlp, options, spec, scales)
     dt, dt_pt = _block_steps_mx(dur, blocks, m)
-    ve, vn = dyn.planar_velocity(vl, psi, wind)
+    ve, vn = dyn.planar_velocity_turned(vl, psi, wind, problem.wind_turn, E, N)
+    if problem.planar_scale != 1.0:   # grid metres per metre flown at the cruise altitude
+        ve, vn = ve * problem.planar_scale, vn * problem.planar_scale
     al = dyn.horizontal_acceleration(T, th, ph, vl, veh)
     P = dyn.power_from_parts_w(T, vi, th, vl, 0.0, c, veh)
     cr = CruisePhase(tuple(blocks), E, N, psi, vl, T, th, ph, vi, c, om, dur, ca.sum1(dur), dt, dt_pt, ve, vn, al, P)

@@ -7,6 +7,7 @@ The transcription they configure is described in the package docstring (:mod:`ua
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -14,17 +15,28 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uamlit.io import json_safe  # noqa: F401 - re-exported: the one JSON conversion
-from uamlit.params import Limits, Transcription, Vehicle, Wind
+from uamlit.params import Limits, SolverOptions, Transcription, Vehicle, Wind
 from uamlit.trajectory import dynamics as dyn
 
 Scheme = Literal["euler", "trapezoid", "hermite-simpson"]
 NodeAllocation = Literal["equal", "time"]
 SegmentDurations = Literal["free", "shared"]
+Objective = Literal["time", "energy", "cost-index"]
+#: The objectives an OCP can minimise (:attr:`OcpOptions.objective`).
+OBJECTIVES: tuple[str, ...] = ("time", "energy", "cost-index")
 
 #: IPOPT return statuses counted as converged.
 CONVERGED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: IPOPT return statuses of a solve stopped by the wall-time safety net (machine dependent).
 TIMEOUT_STATUSES = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
+
+
+def check_objective(objective: str, cost_index_s_per_mj: float) -> None:
+    """Raise ``ValueError`` (one line) for an unknown objective or a cost index that is not >= 0 s/MJ."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"unknown objective {objective!r}; choose from {', '.join(OBJECTIVES)}")
+    if not (math.isfinite(cost_index_s_per_mj) and cost_index_s_per_mj >= 0):
+        raise ValueError(f"the cost index must be a finite number >= 0 s/MJ, got {cost_index_s_per_mj:g}")
 
 
 def _calm(wind: Wind) -> bool:
@@ -51,6 +63,16 @@ class OcpProblem:
     limits: Limits = field(default_factory=Limits)
     wind: Wind = field(default_factory=Wind)
     transcription: Transcription = field(default_factory=Transcription)
+    #: Wind that varies with altitude (:mod:`uamlit.data.wind_profile`), or None for the constant ``wind``.
+    #: The vertical phases hover in ``W(h)`` (``V_l = |W(h)|``); the cruise flies in ``wind``, which must
+    #: then be the profile's wind at the cruise altitude (:meth:`with_profile` makes such a problem).
+    wind_profile: Any = None
+    #: Planar metres per metre flown in cruise (:func:`uamlit.trajectory.dynamics.planar_scale`: the
+    #: projection's scale factor and the cruise altitude's); 1 for a flat-earth problem.
+    planar_scale: float = 1.0
+    #: How the cruise wind turns in grid axes across the route (:class:`uamlit.data.geo.WindTurn`; None:
+    #: a constant grid wind, the flat-earth problem).
+    wind_turn: Any = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "origin_xy", tuple(float(v) for v in self.origin_xy))
@@ -64,6 +86,27 @@ class OcpProblem:
             raise ValueError("origin and destination coincide")
         if self.wind.speed_ms >= self.limits.max_horizontal_speed_ms:
             raise ValueError("wind speed is not below the maximum horizontal airspeed: cannot hover")
+        if self.wind_profile is not None:   # (the cruise wind may be in grid axes, the profile in true ones)
+            if abs(float(self.wind_profile.speed(self.cruise_altitude_m)) - self.wind.speed_ms) > 1e-9:
+                raise ValueError("the cruise wind is not the wind profile's wind at the cruise altitude")
+            lo = min(self.origin_elevation_m, self.destination_elevation_m)
+            h = np.linspace(lo, self.cruise_altitude_m, 200)
+            if float(np.max(self.wind_profile.speed(h))) >= self.limits.max_horizontal_speed_ms:
+                raise ValueError("the wind profile reaches the maximum horizontal airspeed: cannot hover")
+
+    def with_profile(self, profile: Any, cruise_wind: Wind | None = None) -> "OcpProblem":
+        """This problem in the wind profile ``profile``: the cruise in ``cruise_wind`` (default: the
+        profile's wind at the cruise altitude; the pipeline passes it in EPSG:32118 grid axes)."""
+        from dataclasses import replace
+
+        return replace(self, wind=cruise_wind or profile.at(self.cruise_altitude_m), wind_profile=profile)
+
+    def vertical_airspeed_ms(self, altitude_m: Any) -> Any:
+        """The hover airspeed ``|W(h)|`` of the vertical phases (numpy or CasADi; the constant hover
+        airspeed of ``wind`` without a profile)."""
+        if self.wind_profile is None:
+            return dyn.hover_airspeed(self.wind)
+        return self.wind_profile.speed(altitude_m)
 
     @property
     def distance_m(self) -> float:
@@ -178,17 +221,26 @@ class OcpOptions:
     #: re-simulated flight exceeded V_v,max by 40 % and V_l,max by 9 % between the points of otherwise
     #: feasible solutions (``benchmarks/bench_ocp.py``).
     continuous_bounds: bool = True
-    #: IPOPT barrier-parameter strategy. ``"adaptive"`` needed ~40 % fewer iterations than IPOPT's
-    #: default ``"monotone"`` in the benchmark and, at the paper's tol = 1e-4, stopped at slightly
-    #: shorter flight times (0.1-0.5 %).
-    mu_strategy: str = "adaptive"
-    #: IPOPT iteration limit of one solve (``None``: ``Transcription.ipopt_max_iter``, the paper's 3000).
-    #: The deterministic budget: convergence never depends on the machine's speed.
-    max_iterations: int | None = None
-    #: IPOPT print level.
-    print_level: int = 0
-    #: Extra IPOPT options as (name, value) pairs, e.g. (("mu_strategy", "adaptive"),).
-    ipopt_options: tuple[tuple[str, Any], ...] = ()
+    #: The IPOPT settings (:class:`uamlit.params.SolverOptions`; default: the paper's tolerance and
+    #: iteration limit).
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    #: What is minimised: ``"time"`` (the paper's t_F, with the tiny ``energy_weight`` tie-break),
+    #: ``"energy"`` (the battery energy E(t_F)) or ``"cost-index"`` (``t_F + c E(t_F)``, ``c`` =
+    #: ``cost_index_s_per_mj`` seconds per MJ: what one MJ is worth in seconds of flight).
+    objective: Objective = "time"
+    #: The cost index c of ``objective="cost-index"``, s/MJ (0: minimum time; large: minimum energy).
+    cost_index_s_per_mj: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_objective(self.objective, self.cost_index_s_per_mj)
+
+    def objective_value(self, flight_time_s: float, energy_mj: float) -> float:
+        """The value this objective gives a flight (s for time and cost index, MJ for energy)."""
+        if self.objective == "energy":
+            return float(energy_mj)
+        if self.objective == "cost-index":
+            return float(flight_time_s) + self.cost_index_s_per_mj * float(energy_mj)
+        return float(flight_time_s)
 
 
 @dataclass(frozen=True)
@@ -293,6 +345,33 @@ class Trajectory:
         from dataclasses import replace
 
         return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every column as a list (exact floats; JSON-safe) and the scheme."""
+        return {"kind": "uamlit.Trajectory", "scheme": self.scheme,
+                "columns": {c: json_safe(np.asarray(getattr(self, c)).tolist()) for c in self.COLUMNS}}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Trajectory":
+        if d.get("kind") != "uamlit.Trajectory":
+            raise ValueError(f"not a saved trajectory (kind {d.get('kind')!r})")
+        cols = d["columns"]
+        return cls(**{c: np.asarray(cols[c], str if c == "phase" else float) for c in cls.COLUMNS},
+                   scheme=str(d["scheme"]))
+
+    def save(self, path: str | Path) -> None:
+        """Write this trajectory as JSON, atomically (:meth:`load` reads it back exactly)."""
+        import json
+
+        from uamlit.io import atomic_write_text
+
+        atomic_write_text(path, json.dumps(self.to_dict()))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Trajectory":
+        import json
+
+        return cls.from_dict(json.loads(Path(path).read_text()))
 
     def to_dataframe(self):  # -> pandas.DataFrame
         import pandas as pd

@@ -61,7 +61,7 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     obstacle_constraints(nlp, cruise, spec, options, scales.L)
     objective = _objective(options, scales, energy, ascent, cruise, descent)
     build_s = time.perf_counter() - t_build
-    x, stats = nlp.solve(objective, _ipopt_options(problem, options))
+    x, stats = nlp.solve(objective, options.solver.nlpsol_options(options.objective))
     build_s += float(stats["create_s"])   # the transcription plus CasADi's derivatives
     record = _record(label, spec, options, nlp, x, stats, build_s, (ascent, cruise, descent))
     values = {k: nlp.value(x, k) for k in nlp.layout}
@@ -70,21 +70,11 @@ def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: s
     return record, _assemble(nlp, x, problem, options, ascent, cruise, descent), values
 
 
-def _ipopt_options(problem: OcpProblem, options: OcpOptions) -> dict[str, Any]:
-    """The ``nlpsol`` options: the paper's tolerance and iteration limit, ``options``' IPOPT settings."""
-    tr = problem.transcription
-    max_iter = tr.ipopt_max_iter if options.max_iterations is None else int(options.max_iterations)
-    ipopt = {"ipopt.tol": tr.ipopt_tol, "ipopt.max_iter": max_iter,
-             "ipopt.print_level": options.print_level, "ipopt.sb": "yes", "print_time": False,
-             "ipopt.mu_strategy": options.mu_strategy,
-             "record_time": True}
-    ipopt.update({f"ipopt.{k}": v for k, v in options.ipopt_options})
-    return ipopt
-
-
 def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent: VerticalPhase, cruise: CruisePhase,
                descent: VerticalPhase) -> ca.MX:
-    """``t_F / t_ref``, plus the control smoothing and the energy term of ``options``.
+    """The scaled objective of ``options.objective``: ``t_F / t_ref`` (time, with the energy tie-break
+    ``energy_weight``), ``E(t_F) / E_guess`` (energy) or ``(t_F + c E(t_F)) / t_ref`` (cost index, ``c``
+    in s/MJ), plus the control smoothing.
 
     Control smoothing: the transcribed t_F does not depend on how the controls vary *between* nodes
     (e.g. thrust alternating about the same mean), so the NLP can have near-free "ringing"
@@ -92,10 +82,18 @@ def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent:
     representative (on the real rows the roll ringing cost several hundred metres of re-simulation
     drift; the penalty ~0.1 % of t_F)."""
     t_f = ascent.duration + cruise.duration + descent.duration
-    mg, th_max = scales.mg, scales.th_max
+    e_ref = max(energy.guess_end, 1.0)
+    if options.objective == "energy":
+        objective = energy.final / e_ref
+    elif options.objective == "cost-index":
+        objective = (t_f + options.cost_index_s_per_mj * energy.final / 1e6) / scales.t_ref
+    else:
+        objective = t_f / scales.t_ref
+        if options.energy_weight > 0:
+            objective = objective + options.energy_weight * energy.final / e_ref
     w = options.control_smoothing
-    objective = t_f / scales.t_ref
     if w > 0:
+        mg, th_max = scales.mg, scales.th_max
         reg = 0
         n_diffs = 0
         for u_, sc in ((ascent.T, mg), (cruise.T, mg), (descent.T, mg), (ascent.th, th_max), (cruise.th, th_max),
@@ -104,8 +102,6 @@ def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent:
             reg += ca.sumsqr(d_)
             n_diffs += d_.shape[0]
         objective = objective + w * reg / n_diffs
-    if options.energy_weight > 0:
-        objective = objective + options.energy_weight * energy.final / max(energy.guess_end, 1.0)
     return objective
 
 
@@ -191,7 +187,7 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     is the result's: ``dnc`` or ``timeout``).
 
     The single record totals the iterations, IPOPT and build times of all solves (the wall-time
-    safety net ``max_wall_time`` of ``options.ipopt_options`` bounds their sum: each solve gets what the
+    safety net ``options.solver.max_wall_time_s`` bounds their sum: each solve gets what the
     previous left); ``circle_rounds``, ``circle_pairs`` and ``circle_pairs_all`` say how many solves and
     pairs it took."""
     options = options or OcpOptions()
@@ -230,16 +226,21 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
 
 
 def _spend_wall_time(options: OcpOptions, spent_s: float) -> OcpOptions:
-    """``options`` with IPOPT's ``max_wall_time`` (if set) reduced by ``spent_s`` (at least 1 ms)."""
-    if spent_s <= 0 or not any(k == "max_wall_time" for k, _ in options.ipopt_options):
-        return options
-    opts = tuple((k, max(float(v) - spent_s, 1e-3) if k == "max_wall_time" else v) for k, v in options.ipopt_options)
-    return replace(options, ipopt_options=opts)
+    """``options`` with ``spent_s`` taken off the solver's wall-time safety net."""
+    return replace(options, solver=options.solver.spend(spent_s))
+
+
+def objective_key(options: OcpOptions | None) -> Callable[[OcpResult], float]:
+    """A result's value under ``options.objective`` (its flight time for the paper's minimum time)."""
+    o = options or OcpOptions()
+    if o.objective == "time":
+        return lambda r: r.flight_time_s
+    return lambda r: o.objective_value(r.flight_time_s, float(r.trajectory.energy_MJ[-1]))
 
 
 def _best(results: Sequence[OcpResult], accept: Accept | None = None,
-          known: dict[int, bool] | None = None) -> OcpResult:
-    """The least flight time among the converged solves of ``results`` that ``accept`` approves (all
+          known: dict[int, bool] | None = None, key: Callable[[OcpResult], float] | None = None) -> OcpResult:
+    """The least objective (``key``; default the flight time) among the converged solves of ``results`` that ``accept`` approves (all
     converged solves if ``accept`` is None); "rejected" with the least-time rejected trajectory if the test
     rejected every converged solve, "dnc" if none converged. Every record is kept.
 
@@ -250,7 +251,7 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None,
     verdicts of ``accept`` reached before (counted and recorded even if the loop stops earlier)."""
     n_rejected = sum(res.n_rejected for res in results)
     candidates = sorted((res for res in results if res.trajectory is not None),
-                        key=lambda r: r.flight_time_s)
+                        key=key or (lambda r: r.flight_time_s))
     verdict: dict[int, bool] = {}
     chosen: OcpResult | None = None
     for res in candidates:
@@ -298,7 +299,7 @@ def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequ
         regs = [by_id[int(i)] for i in cand.region_ids]
         for n_cr in n_set:
             results.append(solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{ci}/N{n_cr}"))
-    return _best(results, accept)
+    return _best(results, accept, key=objective_key(options))
 
 
 def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[int] | None = None,
@@ -324,4 +325,4 @@ def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[in
         results.append(res)
         if until_accepted and res.ok and approved(res.trajectory):
             break
-    return _best(results, approved if accept is not None else None, verdicts)
+    return _best(results, approved if accept is not None else None, verdicts, key=objective_key(options))
