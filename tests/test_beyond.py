@@ -292,3 +292,26 @@ def test_solver_options_tighten_only_the_energy_objectives() -> None:
     assert s.nlpsol_options("energy")["ipopt.tol"] == 1e-6 == s.nlpsol_options("cost-index")["ipopt.tol"]
     with pytest.raises(ValueError, match="tolerances must be positive"):
         SolverOptions(energy_tol=0.0)
+
+
+@pytest.mark.realdata
+def test_altitude_grid_for_an_origin_inside_an_obstacle_at_136_m(buildings) -> None:
+    from uamlit.data.scenarios import Scenario
+    from uamlit.pipeline import PlanningError, prepare
+    from uamlit.studies.altitude import altitude_grid, obstacle_free_altitude_m
+
+    esb = Scenario(40.74844, -73.98566, 136.0)      # the Empire State Building: inside an obstacle at 136 m
+    with pytest.raises(PlanningError, match="inside obstacle"):
+        prepare(esb, buildings)
+    free = obstacle_free_altitude_m(esb, buildings)
+    assert free > 443.0 + 50.0                       # above its own roof and the 50 m buffer
+    grid = altitude_grid(esb, buildings)
+    assert grid[0] == 136.0 and math.ceil(free) in grid and len(grid) == 7
+
+
+def test_profile_client_rejects_units_that_are_not_an_object() -> None:
+    body = json.loads(forecast(SAMPLE))
+    body["hourly_units"] = "m/s"
+    with LocalServer(lambda p, q, n: (200, json.dumps(body).encode()), base_path="/v1/forecast") as srv:
+        with pytest.raises(WindDataError, match="hourly_units"):
+            wp.fetch_openmeteo_profile(_query(srv))

@@ -258,6 +258,8 @@ def profile_from_response(payload: Any, query: ProfileQuery) -> TabulatedWind:
     if not isinstance(hourly.get("time"), list):
         raise WindDataError(f"Open-Meteo response from {url} has no hourly times")
     units = payload.get("hourly_units") or {}
+    if not isinstance(units, dict):
+        raise WindDataError(f"Open-Meteo response from {url} has 'hourly_units' that is not an object")
     bad = sorted({u for k, u in units.items() if k.startswith("wind_speed") and u != "m/s"})
     if bad:
         raise WindDataError(f"Open-Meteo response from {url} gives wind speeds in {', '.join(bad)}, expected m/s")

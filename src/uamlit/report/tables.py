@@ -326,16 +326,17 @@ def best_altitude_table(altitudes: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (origin, wind), curve in altitudes.groupby(["origin", "wind"], sort=False):
         by_time, by_energy = best_altitude(curve, "time"), best_altitude(curve, "energy")
-        paper = best_altitude(curve[curve["paper_altitude"]], "time")
+        paper_rows = curve[curve["paper_altitude"] & (curve["status"] == "ok")]
+        paper = best_altitude(paper_rows, "time") if len(paper_rows) else None
         rows.append({"origin": origin, "wind": wind, "grid": ", ".join(f"{h:g}" for h in curve["altitude_m"]),
                      "verified": f"{int((curve['status'] == 'ok').sum())}/{len(curve)}",
                      "best for time, m": by_time.altitude_m, "its time s": by_time.flight_time_s,
                      "its energy MJ": by_time.energy_mj,
                      "best for energy, m": by_energy.altitude_m, "its energy, MJ": by_energy.energy_mj,
                      "its time, s": by_energy.flight_time_s,
-                     "paper's best, m": paper.altitude_m, "paper's time s": paper.flight_time_s,
-                     "paper's energy MJ": paper.energy_mj,
-                     "time vs paper's best %": _pct(by_time.flight_time_s, paper.flight_time_s, 2)})
+                     "paper's best, m": paper and paper.altitude_m, "paper's time s": paper and paper.flight_time_s,
+                     "paper's energy MJ": paper and paper.energy_mj,
+                     "time vs paper's best %": paper and _pct(by_time.flight_time_s, paper.flight_time_s, 2)})
     return pd.DataFrame(rows)
 
 

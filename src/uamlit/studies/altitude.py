@@ -24,14 +24,20 @@ ABOVE_FREE_M: tuple[float, ...] = (100.0, 250.0)
 
 def obstacle_free_altitude_m(scenario, buildings, params=None) -> float:
     """The lowest cruise altitude (m AMSL) without obstacles in the scenario's corridor: the tallest
-    obstacle top at the lowest permitted altitude plus the vertical buffer (at least the lowest altitude)."""
+    obstacle top at the lowest permitted altitude plus the vertical buffer (at least the lowest altitude).
+    The end points are not checked here (an origin inside an obstacle at 136 m is the case a higher
+    altitude may solve; each altitude's plan checks them)."""
+    from uamlit.data.buildings import BuildingData
+    from uamlit.data.geo import CorridorGeometry, to_planar
+    from uamlit.data.obstacles import obstacles_at_altitude
     from uamlit.params import Params
-    from uamlit.pipeline import prepare
 
     p = params or Params()
     lo = p.limits.min_altitude_m
-    prep = prepare(replace(scenario, altitude_m=lo), buildings, p)
-    tops = prep.obstacles.gdf["top_amsl_m"].to_numpy(float)
+    gdf = buildings.buildings if isinstance(buildings, BuildingData) else buildings
+    corridor = CorridorGeometry.from_points(to_planar(scenario.origin_lat, scenario.origin_lon),
+                                            to_planar(scenario.dest_lat, scenario.dest_lon), p.corridor)
+    tops = obstacles_at_altitude(gdf, corridor, lo, p.limits).gdf["top_amsl_m"].to_numpy(float)
     tops = tops[np.isfinite(tops)]
     return max(lo, float(tops.max()) + p.limits.vertical_buffer_m) if tops.size else lo
 

@@ -579,7 +579,8 @@ def _nanmax(x: NDArray[np.float64]) -> float:
 
 
 def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.Geometry], vehicle: Vehicle,
-           limits: Limits, wind: Wind, options: VerifyOptions | None = None, wind_profile: Any = None) -> Verification:
+           limits: Limits, wind: Wind, options: VerifyOptions | None = None, wind_profile: Any = None,
+           planar_scale: float | None = None, turn: Any = None) -> Verification:
     """Verify a trajectory (see the module docstring).
 
     ``footprints``: the raw building footprints that are obstacles at the cruise altitude, as a
@@ -588,7 +589,9 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     Not buffered polygons: the exact buffer is measured here. ``wind`` is the *true* wind (east/north);
     the grid wind is derived from it (:func:`uamlit.data.geo.grid_wind` between the first and last cruise
     points, the corridor's start and goal). ``wind_profile``: the wind of the vertical phases when it varies
-    with altitude (:func:`resimulate`)."""
+    with altitude; ``planar_scale`` and ``turn``: the planar equations' scale and wind turn (default: from
+    the trajectory, :func:`cruise_planar_scale`, :func:`cruise_wind_turn`; pass 1 and a zero
+    :class:`uamlit.data.geo.WindTurn` for a flat-earth problem) (:func:`resimulate`)."""
     o = options or VerifyOptions()
     traj = trajectory
     fp = _footprint_set(footprints, limits)
@@ -596,7 +599,8 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     if math.isfinite(fp.altitude_m) and abs(fp.altitude_m - float(traj.alt_m[i0])) > 1e-6:
         raise ValueError(f"footprints are for {fp.altitude_m:g} m, the trajectory cruises at {traj.alt_m[i0]:g} m")
     wg = grid_wind(wind, (traj.east_m[i0], traj.north_m[i0]), (traj.east_m[i1], traj.north_m[i1]))
-    scale, turn = cruise_planar_scale(traj), cruise_wind_turn(traj)
+    scale = cruise_planar_scale(traj) if planar_scale is None else planar_scale
+    turn = cruise_wind_turn(traj) if turn is None else turn
     sim = resimulate(traj, vehicle, wind, o, wind_grid=wg, wind_profile=wind_profile, planar_scale=scale, turn=turn)
     bounds = check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, limits, o)
     planned = curve_clearance(planned_curve(traj, wg, o, scale, turn), fp, o)
