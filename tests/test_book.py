@@ -145,3 +145,25 @@ def test_memory_addresses_in_reprs_do_not_count_as_a_change(tmp_path) -> None:
     b = tmp_path / "b.ipynb"
     nbformat.write(nb, b)
     assert _normalised(a) == _normalised(b)
+
+
+def test_a_print_split_into_two_stream_messages_is_no_change(tmp_path) -> None:
+    """How a cell's prints are split into stream messages depends on the kernel's timing, not on content."""
+    from uamlit.book import _normalised
+
+    a = _notebook(tmp_path / "a.ipynb", ("t", []))
+    nb = nbformat.read(a, as_version=4)
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="one\ntwo\n")]
+    nbformat.write(nb, a)
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="one\n"),
+                           nbformat.v4.new_output("stream", name="stdout", text="two\n")]
+    b = tmp_path / "b.ipynb"
+    nbformat.write(nb, b)
+    assert _normalised(a) == _normalised(b)
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="one\n"),
+                           nbformat.v4.new_output("stream", name="stderr", text="two\n")]
+    nbformat.write(nb, b)
+    assert _normalised(a) != _normalised(b)
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="one\nthree\n")]
+    nbformat.write(nb, b)
+    assert _normalised(a) != _normalised(b)

@@ -228,7 +228,9 @@ def _normalised(notebook: Path) -> str:
     """A notebook without what changes from run to run of the same content: papermill's and Jupyter's
     timings, paths and the ids papermill may add, and the outputs of the cells tagged
     ``nbval-ignore-output`` (run times and interactive maps: the cells the notebook tests also skip),
-    and the memory addresses in object reprs."""
+    and the memory addresses in object reprs. Consecutive stream outputs of one stream are joined: how a
+    cell's prints are split into messages depends on the kernel's timing (measured: a fresh ``make book``
+    beside the test suite split one of chapter 6's print loops in two)."""
     nb = json.loads(notebook.read_text())
     nb.get("metadata", {}).pop("papermill", None)
     for cell in nb.get("cells", []):
@@ -236,11 +238,29 @@ def _normalised(notebook: Path) -> str:
             cell.get("metadata", {}).pop(key, None)
         if "nbval-ignore-output" in cell.get("metadata", {}).get("tags", []):
             cell["outputs"] = []
+        if "outputs" in cell:
+            cell["outputs"] = _joined_streams(cell["outputs"])
     # object reprs carry memory addresses ("<...Styler at 0x7f0f...>"), which are not content
     return _ADDRESS.sub(" at 0x", json.dumps(nb, sort_keys=True))
 
 
 _ADDRESS = re.compile(r" at 0x[0-9a-f]+")
+
+
+def _joined_streams(outputs: list) -> list:
+    """``outputs`` with each run of consecutive stream outputs of the same stream as one output."""
+    joined: list = []
+    for out in outputs:
+        if (out.get("output_type") == "stream" and joined and joined[-1].get("output_type") == "stream"
+                and joined[-1].get("name") == out.get("name")):
+            prev = joined[-1]
+            text = "".join(prev["text"]) if isinstance(prev["text"], list) else prev["text"]
+            more = "".join(out["text"]) if isinstance(out["text"], list) else out["text"]
+            joined[-1] = {**prev, "text": text + more}
+        else:
+            joined.append({**out, "text": "".join(out["text"])} if out.get("output_type") == "stream"
+                          and isinstance(out.get("text"), list) else out)
+    return joined
 
 
 def _sync(notebook: Path) -> None:
