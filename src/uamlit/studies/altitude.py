@@ -70,12 +70,12 @@ class BestAltitude:
 
 
 def objective_column(df: pd.DataFrame, objective: str = "time", cost_index_s_per_mj: float = 0.0) -> pd.Series:
-    """The value of ``objective`` for every row of a results table."""
-    if objective == "energy":
-        return df["energy_MJ"].astype(float)
-    if objective == "cost-index":
-        return df["flight_time_s"].astype(float) + cost_index_s_per_mj * df["energy_MJ"].astype(float)
-    return df["flight_time_s"].astype(float)
+    """The value of ``objective`` for every row of a results table
+    (:func:`uamlit.trajectory.ocp.problem.objective_value`)."""
+    from uamlit.trajectory.ocp.problem import objective_value
+
+    return objective_value(objective, cost_index_s_per_mj, df["flight_time_s"].astype(float),
+                           df["energy_MJ"].astype(float))
 
 
 def best_altitude(curve: pd.DataFrame, objective: str = "time", cost_index_s_per_mj: float = 0.0) -> BestAltitude:

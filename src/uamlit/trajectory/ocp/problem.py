@@ -39,6 +39,16 @@ def check_objective(objective: str, cost_index_s_per_mj: float) -> None:
         raise ValueError(f"the cost index must be a finite number >= 0 s/MJ, got {cost_index_s_per_mj:g}")
 
 
+def objective_value(objective: str, cost_index_s_per_mj: float, flight_time_s: Any, energy_mj: Any) -> Any:
+    """What ``objective`` gives flights of these times and energies (numbers or arrays and columns alike):
+    the time, the energy (MJ), or ``t_F + c E`` (s)."""
+    if objective == "energy":
+        return energy_mj
+    if objective == "cost-index":
+        return flight_time_s + cost_index_s_per_mj * energy_mj
+    return flight_time_s
+
+
 def _calm(wind: Wind) -> bool:
     """No wind: the hover heading ``atan2(-W_E, -W_N)`` is undefined, and left free."""
     return dyn.is_calm(wind)
@@ -236,11 +246,8 @@ class OcpOptions:
 
     def objective_value(self, flight_time_s: float, energy_mj: float) -> float:
         """The value this objective gives a flight (s for time and cost index, MJ for energy)."""
-        if self.objective == "energy":
-            return float(energy_mj)
-        if self.objective == "cost-index":
-            return float(flight_time_s) + self.cost_index_s_per_mj * float(energy_mj)
-        return float(flight_time_s)
+        return float(objective_value(self.objective, self.cost_index_s_per_mj, float(flight_time_s),
+                                     float(energy_mj)))
 
 
 @dataclass(frozen=True)
