@@ -10,6 +10,7 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from uamlit.margins import CONTAIN_TOL_M
 from uamlit.data.geo import CorridorGeometry
 from uamlit.decomposition.iris import (
     ConvexPieces,
@@ -93,7 +94,7 @@ def _assert_valid_region(reg: Region, obstacles, seed, corridor=CORRIDOR, tol=1e
     assert reg.polygon.is_valid and reg.polygon.area > 0
     # H- and V-descriptions agree: vertices satisfy every row, and every row touches an edge
     assert np.all(V @ reg.A.T <= reg.b + 1e-6)
-    np.testing.assert_allclose(np.linalg.norm(reg.A, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(reg.A, axis=1), 1.0, atol=1e-6)   # snapped normals: unit to 2**-21
     assert len(reg.b) == len(V)
     assert reg.contains(np.asarray(seed))
     # inside the corridor
@@ -105,7 +106,7 @@ def _assert_valid_region(reg: Region, obstacles, seed, corridor=CORRIDOR, tol=1e
         assert not inner.intersects(ob), "region enters an obstacle"
     # the ellipse lies in the polygon
     reach = np.linalg.norm(reg.A @ reg.C, axis=1) + reg.A @ reg.d
-    assert np.all(reach <= reg.b + 1e-7)
+    assert np.all(reach <= reg.b + CONTAIN_TOL_M)   # (the region's rows are snapped: it shrinks by < 0.4 mm)
     assert np.linalg.det(reg.C) > 0
 
 
@@ -286,8 +287,9 @@ def test_termination_and_monotone_ellipses():
 def test_empty_corridor_gives_the_corridor():
     xy = CORRIDOR.from_local([300.0, 10.0])
     reg = grow_region(xy, [], CA, CB)
-    assert reg.polygon.symmetric_difference(CORRIDOR.polygon).area <= 1e-6 * CORRIDOR.polygon.area
-    assert len(reg.b) == 4
+    # the corridor, shrunk by the snap of its rows (< 0.4 mm)
+    assert reg.polygon.symmetric_difference(CORRIDOR.polygon).area <= 4e-4 * CORRIDOR.polygon.length
+    assert CORRIDOR.polygon.covers(reg.polygon) and len(reg.b) == 4
 
 
 @pytest.mark.parametrize("gap", [1e-8, 1e-6, 1e-3, 0.5])

@@ -126,7 +126,7 @@ class SolverOptions:
     """Every IPOPT setting of one OCP solve, in one place (defaults: the paper's, Section IV-D).
 
     :class:`uamlit.trajectory.ocp.OcpOptions` carries one (``solver``); the planning pipeline's
-    :class:`uamlit.pipeline.PlanConfig` gives its own budget (200 iterations, a 120 s safety net).
+    :class:`uamlit.pipeline.PlanConfig` gives its own budget (200 iterations, a 30-minute safety net).
     """
 
     #: IPOPT convergence tolerance (the paper's).

@@ -70,6 +70,14 @@ class Prepared:
     def start_xy(self) -> np.ndarray:
         return np.asarray(self.corridor.start)
 
+    def verify(self, trajectory):
+        """Verify ``trajectory`` as it would be flown (:func:`uamlit.trajectory.verify.verify`): against
+        the exact footprints of this scenario's obstacles, its vehicle, limits and wind (profile)."""
+        from uamlit.trajectory.verify import verify
+
+        p = self.params
+        return verify(trajectory, self.footprints, p.vehicle, p.limits, p.wind, wind_profile=self.wind_profile)
+
     @property
     def goal_xy(self) -> np.ndarray:
         return np.asarray(self.corridor.goal)
@@ -182,13 +190,17 @@ class PlanConfig:
 
 #: The planning budget of one IPOPT solve. **200 iterations**, the deterministic budget that decides
 #: convergence, so that the same inputs give the same statuses on any machine (the paper uses 3000).
-#: Every converged solve we have recorded needed at most ~170 iterations (GCS-OCP 20-60; D-OCP up to
+#: Every converged solve we have recorded needed at most ~170 iterations (GCS-OCP 20-80; D-OCP up to
 #: 166, on 73 circles), while a D-OCP solve on the densest corridors costs 0.2-1 s per iteration, so
 #: 3000 would cost up to 50 minutes per solve; 200 bounds a non-converging D-OCP row to about 10
-#: minutes of worker time. A solve that reaches the limit is ``dnc``. **A 120 s wall-time safety net**
-#: (IPOPT's ``max_wall_time``) decides no converged result: a solve stopped by it is reported as its
-#: own status, ``timeout`` (machine dependent, unlike ``dnc``).
-PLAN_SOLVER = SolverOptions(max_iterations=200, max_wall_time_s=120.0)
+#: minutes of worker time. A solve that reaches the limit is ``dnc``. **A 30-minute wall-time safety
+#: net** (IPOPT's ``max_wall_time``, shared by the rounds of D-OCP's active set) only stops a runaway
+#: solve: it is far above the slowest solve, converged or not, of every Table III row (at most about 1 s
+#: per iteration x 200 iterations; the column ``ipopt_s_max_solve`` of ``data/results/table3.csv`` is the
+#: slowest converged one), so it decides no status on a reasonable machine, even a loaded one (a 120 s
+#: net did: D-OCP on row 3/168 ended ``timeout`` instead of ``failed_verification`` on a busier
+#: machine). A solve it stops is reported as its own status, ``timeout``.
+PLAN_SOLVER = SolverOptions(max_iterations=200, max_wall_time_s=1800.0)
 SEARCHES = ("bound-driven", "exhaustive")
 TRANSCRIPTIONS = ("ours", "paper")
 #: The paper's transcription (Section IV-B) as OcpOptions: forward Euler, one shared cruise step, the
@@ -351,7 +363,9 @@ class PlanResult:
             return {}
         recs = self.ocp.records
         first = min(recs, key=lambda r: r.n_cruise)
+        converged = [r.ipopt_time_s for r in recs if r.converged]
         return {"ipopt_s_per_solve": rounded(float(np.median([r.ipopt_time_s for r in recs]))),
+                "ipopt_s_max_solve": rounded(float(max(converged))) if converged else None,
                 "ipopt_statuses": ";".join(sorted({r.status for r in recs})),
                 "nlp_n_cruise": first.n_cruise, "nlp_variables": first.n_variables,
                 "nlp_constraints": first.n_constraints, "nlp_iterations": first.iterations}
@@ -372,16 +386,25 @@ def _dnc_reason(records) -> str:
 
 
 def ocp_problem(prepared: Prepared):
-    from uamlit.data.geo import wind_turn
+    """The scenario's OCP. Its computed numbers (the grid wind, the planar scale, the wind's turn) are
+    snapped to 30 significant bits (:func:`uamlit.margins.snapped`), so that IPOPT gets the same inputs on
+    every machine (numpy's trigonometric functions differ by a last bit between processors)."""
+    from dataclasses import astuple
+
+    from uamlit.data.geo import WindTurn, wind_turn
+    from uamlit.margins import snapped
+    from uamlit.params import Wind
     from uamlit.trajectory.ocp import OcpProblem
 
     s, p = prepared.scenario, prepared.params
+    w = prepared.wind_grid
+    turn = WindTurn(*(snapped(v) for v in astuple(wind_turn(prepared.corridor.start, prepared.corridor.goal))))
     return OcpProblem(
         origin_xy=prepared.corridor.start, destination_xy=prepared.corridor.goal,
         origin_elevation_m=s.origin_elev_m, destination_elevation_m=s.dest_elev_m, cruise_altitude_m=s.altitude_m,
-        vehicle=p.vehicle, limits=p.limits, wind=prepared.wind_grid, transcription=p.transcription,
-        wind_profile=prepared.wind_profile, planar_scale=prepared.planar_scale,
-        wind_turn=wind_turn(prepared.corridor.start, prepared.corridor.goal),
+        vehicle=p.vehicle, limits=p.limits, wind=Wind(snapped(w.east_ms), snapped(w.north_ms)),
+        transcription=p.transcription, wind_profile=prepared.wind_profile,
+        planar_scale=snapped(prepared.planar_scale), wind_turn=turn,
     )
 
 
@@ -412,13 +435,6 @@ def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
     opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
     return find_candidates(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
                     prepared.params.limits, opts)
-
-
-def _verify(prepared: Prepared, trajectory):
-    from uamlit.trajectory.verify import verify
-
-    p = prepared.params
-    return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind, wind_profile=prepared.wind_profile)
 
 
 def scenario_bound(prepared: Prepared) -> "LowerBound":
@@ -474,7 +490,7 @@ def _acceptor(prepared: Prepared, cache: dict):
     are kept (by trajectory identity) so the chosen trajectory is not verified twice."""
 
     def accept(trajectory) -> bool:
-        v = _verify(prepared, trajectory)
+        v = prepared.verify(trajectory)
         cache[id(trajectory)] = v
         return bool(v.passed)
 
@@ -490,7 +506,7 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, bound:
     traj = ocp_result.trajectory
     verification = verified.get(id(traj)) if traj is not None else None
     if traj is not None and verification is None:
-        verification = _verify(prepared, traj)
+        verification = prepared.verify(traj)
     if ocp_result.status == "ok" and verification is not None and verification.passed:
         status = "ok"
     elif traj is not None:

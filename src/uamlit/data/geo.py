@@ -151,7 +151,8 @@ class CorridorGeometry:
 
     def seed_grid(self, max_spacing_m: float) -> NDArray[np.float64]:
         """Grid points along and across the line, every point at most ``max_spacing_m`` from its
-        neighbours along either axis. Rows of (east, north), ordered along the line first."""
+        neighbours along either axis, the outermost ones on the rectangle's edges. Rows of (east, north),
+        ordered along the line first."""
         if max_spacing_m <= 0:
             raise ValueError("seed spacing must be positive")
         lo, hi = -self.end_margin_m, self.length_m + self.end_margin_m

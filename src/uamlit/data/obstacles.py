@@ -23,6 +23,7 @@ import geopandas as gpd
 import numpy as np
 import shapely
 
+from uamlit.margins import LENGTH_TIE_M
 from uamlit.data.geo import LONLAT_CRS, PLANAR_CRS, CorridorGeometry
 from uamlit.io import atomic_write_text
 from uamlit.params import Limits
@@ -166,7 +167,8 @@ def obstacles_at_altitude(
     sub = buildings.loc[keep, ["id", "top_amsl_m", "source", "geometry"]].to_crs(PLANAR_CRS)
     sub_tall = tall[keep]
     rect = corridor.polygon
-    near = shapely.dwithin(sub.geometry.values, rect, limits.lateral_buffer_m)
+    # within the buffer of the corridor, and within LENGTH_TIE_M of it (never fewer obstacles by rounding)
+    near = shapely.dwithin(sub.geometry.values, rect, limits.lateral_buffer_m + LENGTH_TIE_M)
     sub, sub_tall = sub[near], sub_tall[near]
     is_unknown = ~np.isfinite(sub["top_amsl_m"].to_numpy(float))
     n_unknown = int(is_unknown.sum())

@@ -48,6 +48,7 @@ from uamlit.decomposition.growth import IrisOptions, grow_region
 from uamlit.decomposition.pieces import ConvexPieces
 from uamlit.decomposition.regions import Region
 from uamlit.decomposition.sets import Decomposition
+from uamlit.margins import CONTAIN_TOL_M, LENGTH_TIE_M
 
 __all__ = ["decompose", "endpoints_joined"]
 
@@ -59,7 +60,8 @@ FloatArray = NDArray[np.float64]
 # ----------------------------------------------------------------------------------------------------
 
 
-def _covers(region: Region, pts: FloatArray, tol: float = 0.0) -> NDArray[np.bool_]:
+def _covers(region: Region, pts: FloatArray, tol: float = LENGTH_TIE_M) -> NDArray[np.bool_]:
+    """Whether points lie in the region, within ``tol`` (a point on its edge is inside)."""
     return np.all(pts @ region.A.T <= region.b + tol, axis=1)
 
 
@@ -129,7 +131,7 @@ def _overlap_labels(regions: Sequence[Region], overlap_m2: float) -> NDArray[np.
     return connected_components(adj, directed=False)[1].astype(np.int64)
 
 
-def _containing(regions: Sequence[Region], pts: FloatArray, tol: float = 1e-6) -> NDArray[np.bool_]:
+def _containing(regions: Sequence[Region], pts: FloatArray, tol: float = CONTAIN_TOL_M) -> NDArray[np.bool_]:
     """``(n_points, n_regions)``: whether each point lies in each region (``A x <= b + tol``)."""
     if not regions:
         return np.zeros((len(pts), 0), bool)
@@ -137,7 +139,7 @@ def _containing(regions: Sequence[Region], pts: FloatArray, tol: float = 1e-6) -
 
 
 def endpoints_joined(regions: Sequence[Region], a: ArrayLike, b: ArrayLike, overlap_m2: float = 1.0,
-                     contain_tol_m: float = 1e-6) -> bool:
+                     contain_tol_m: float = CONTAIN_TOL_M) -> bool:
     """Whether a chain of regions, consecutive ones overlapping by more than ``overlap_m2``, leads from a
     region holding ``a`` to one holding ``b`` (the connectivity :func:`uamlit.planning.gcs.build_graph` needs)."""
     ends = np.asarray([a, b], float).reshape(2, 2)
@@ -203,9 +205,11 @@ class _Grower:
         self.times: list[float] = []
 
     def usable(self, xy: FloatArray) -> NDArray[np.bool_]:
-        """Whether seeds are in the corridor and touch no obstacle (shapely's test)."""
+        """Whether seeds are in the corridor (within LENGTH_TIE_M: the grid's outer seeds lie on its edges)
+        and touch no obstacle (shapely's test)."""
         pts = shapely.points(xy)
-        ok = shapely.covers(self.rect, pts)
+        norms = np.linalg.norm(self.CA, axis=1)
+        ok = np.all(np.asarray(xy, float) @ (self.CA / norms[:, None]).T <= (self.Cb / norms) + LENGTH_TIE_M, axis=1)
         if self.polys:
             ok[np.unique(self.obst_tree.query(pts, predicate="intersects")[0])] = False
         return ok
@@ -294,11 +298,12 @@ def _fill_gaps(grower: _Grower) -> int:
 
 def _kept_regions(grower: _Grower, prio_region: dict[int, int], seed_xy: FloatArray) -> list[int]:
     """The filtered regions, plus any priority seed's own region when no kept region holds the seed (a
-    near-duplicate may be dropped in favour of one that misses it)."""
+    near-duplicate may be dropped in favour of one that misses it). "Holds" is decided with the margin
+    against the seed (inside by LENGTH_TIE_M), so that every later test, which admits CONTAIN_TOL_M, agrees."""
     regions = grower.regions
     kept = _filter_regions(regions, grower.options)
     for k, j in prio_region.items():
-        if not any(_covers(regions[i], seed_xy[k:k + 1])[0] for i in kept):
+        if not any(_covers(regions[i], seed_xy[k:k + 1], -LENGTH_TIE_M)[0] for i in kept):
             kept.append(j)
     return sorted(kept)
 

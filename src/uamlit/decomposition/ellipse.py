@@ -169,6 +169,11 @@ def _mvie_barrier(A: FloatArray, b: FloatArray, C0: FloatArray, tol: float, max_
                 break
             steps += 1
             stalled = not move(step, 1.0 if lam2 < 0.0625 else 1.0 / (1.0 + math.sqrt(lam2)))
+        if final and lam2 <= 2.0 * eps and not stalled:
+            # one more full Newton step: converged quadratically, the ellipse no longer depends (beyond
+            # rounding) on whether the last test passed one step earlier or later, which rounding decides
+            steps += 1
+            move(step, 1.0)
         if final or steps >= max_newton:
             break
         t_next = min(t * mu, t_final)

@@ -21,7 +21,7 @@ therefore contains its seed, lies in the corridor and overlaps no obstacle.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -34,8 +34,9 @@ from uamlit.decomposition.ellipse import MvieResult, mvie, mvie_refine
 from uamlit.decomposition.halfspaces import _separating_planes, halfspace_polygon
 from uamlit.decomposition.pieces import ConvexPieces, _as_pieces
 from uamlit.decomposition.regions import Region
+from uamlit.margins import LENGTH_TIE_M
 
-__all__ = ["IrisOptions", "grow_region"]
+__all__ = ["IrisOptions", "grow_region", "growth_steps"]
 
 FloatArray = NDArray[np.float64]
 
@@ -64,7 +65,7 @@ class IrisOptions:
     #: Seed-grid spacing, m; ``None`` uses :attr:`uamlit.params.CorridorOptions.max_seed_spacing_m`.
     seed_spacing_m: float | None = None
     #: A region is discarded when all its vertices are within this distance of another region, m.
-    containment_tol_m: float = 1e-6
+    containment_tol_m: float = LENGTH_TIE_M
     #: Near-duplicate test: ``area(P xor Q) <= duplicate_tol * max(area P, area Q)``.
     duplicate_tol: float = 0.02
     #: Gap filling runs while coverage of the free corridor is below this; ``None`` disables it.
@@ -129,7 +130,7 @@ def grow_region(
     norms = np.linalg.norm(CA, axis=1)
     CA = CA / norms[:, None]
     Cb = np.asarray(corridor_b, float) / norms - CA @ origin
-    if np.any(CA @ s_loc > Cb + 1e-9):
+    if np.any(CA @ s_loc > Cb + LENGTH_TIE_M):
         raise ValueError(f"seed {format_xy(seed)} is outside the corridor")
     C = options.initial_radius_m * np.eye(2)
     d = s_loc.copy()
@@ -144,7 +145,7 @@ def grow_region(
             break
         A = np.vstack([CA, PA])
         b = np.concatenate([Cb, PB])
-        if np.any(A @ s_loc > b + 1e-9):
+        if np.any(A @ s_loc > b + LENGTH_TIE_M):
             if it == 0:
                 raise ValueError(f"seed {format_xy(seed)} is on an obstacle boundary")
             break  # the new polygon lost the seed: keep the previous one
@@ -161,7 +162,19 @@ def grow_region(
     A, b, res = best
     res = mvie_refine(A, b, res, tol=options.mvie_tol, max_newton=options.mvie_max_newton)
     Cf, df = res.C, res.d
-    rows, verts = halfspace_polygon(A, b, s_loc if np.all(A @ s_loc <= b) else df)
+    rows, verts = halfspace_polygon(A, b, s_loc if np.all(A @ s_loc <= b - LENGTH_TIE_M) else df)
     Ar = A[rows]
     br = b[rows] + Ar @ origin
-    return Region(int(region_id), Ar, br, seed.copy(), Cf.copy(), df + origin, iterations, verts + origin)
+    # the rows on a binary grid (Region.snapped: the same bits on every machine), the vertices anew
+    reg = Region(int(region_id), Ar, br, seed.copy(), Cf.copy(), df + origin, iterations, verts + origin).snapped()
+    rows, verts = halfspace_polygon(reg.A, reg.b, reg.d)
+    return Region(reg.id, reg.A[rows], reg.b[rows], reg.seed, reg.C, reg.d, iterations, verts)
+
+
+def growth_steps(seed: ArrayLike, pieces: ConvexPieces | Sequence[shapely.Polygon], corridor_A: ArrayLike,
+                 corridor_b: ArrayLike, options: IrisOptions = IrisOptions()) -> list[Region]:
+    """The IRIS region grown from ``seed`` stopped after 1, 2, ... iterations, up to the iterations the
+    unstopped growth (with ``options``) takes: one region per iteration, the last the final region."""
+    final = grow_region(seed, pieces, corridor_A, corridor_b, options)
+    return [grow_region(seed, pieces, corridor_A, corridor_b, replace(options, max_iterations=k))
+            for k in range(1, final.iterations + 1)]

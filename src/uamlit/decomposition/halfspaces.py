@@ -13,6 +13,13 @@ a convex piece and *certifies* the separation in floating point: every vertex, h
 lies on the far side. The lines intersected with the corridor rectangle give a convex polygon
 ``P = {x : A x <= b}`` that contains the ellipse and touches no obstacle.
 
+*Ties.* Adjacent convex pieces of one building share vertices, so the piece a line was drawn from and
+its neighbour are often exactly as far from the ellipse, and the neighbour touches the line exactly: in
+floating point either tie would go to the last bit, which differs between processors. So equal distances
+(within 1e-9 relative) go to the piece of the lowest index, and a piece that touches a separating line
+within :data:`uamlit.margins.LENGTH_TIE_M` counts as beyond it, the line being moved onto that piece's
+nearest vertex (by at most that micrometre) so that the separation stays certified.
+
 *Vectorised plane step.* Pieces are stored as flat vertex arrays (:class:`~uamlit.decomposition.pieces.ConvexPieces`).
 For one ellipse every piece gets a cheap lower bound ``lb`` on its whitened distance from its bounding
 circle. The 48 pieces of smallest ``lb`` are admitted first: their exact whitened distances are computed at
@@ -33,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uamlit.decomposition.pieces import ConvexPieces
+from uamlit.margins import LENGTH_TIE_M
 
 __all__ = ["halfspace_polygon"]
 
@@ -40,6 +48,9 @@ FloatArray = NDArray[np.float64]
 
 #: First chunk of pieces admitted per plane step.
 _FIRST_CHUNK = 48
+#: Relative margin of equal whitened distances (pieces sharing their nearest vertex): such ties go to
+#: the piece of the lowest index, not to the last bit of the distance.
+_DIST_TIE = 1e-9
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -244,15 +255,24 @@ class _Separation:
         rel = pieces.center - d
         self.lb = np.maximum((np.sqrt(np.einsum("ij,ij->i", rel, rel)) - pieces.radius) / sig_max,
                              np.linalg.norm(rel @ self.W.T, axis=1) - pieces.radius * w_norm)
+        #: The lines so far: the base rows (the corridor), then the separating lines found; ``planes_b0``
+        #: are their offsets as drawn (touching pieces are decided against them, so that a line moves by
+        #: at most LENGTH_TIE_M in all), ``planes_b`` as moved onto the pieces that touch them.
         self.planes_A: list[FloatArray] = list(base_A)
         self.planes_b: list[float] = list(base_b)
-        self.out_A: list[FloatArray] = []
-        self.out_b: list[float] = []
+        self.planes_b0: list[float] = list(base_b)
+        self.n_base = len(self.planes_b)
         self.pool = _Pool()
 
     def rows(self) -> tuple[FloatArray, FloatArray]:
         """The separating lines found, ``(A, b)``."""
-        return np.asarray(self.out_A).reshape(-1, 2), np.asarray(self.out_b, float)
+        return (np.asarray(self.planes_A[self.n_base:]).reshape(-1, 2),
+                np.asarray(self.planes_b[self.n_base:], float))
+
+    def _lower(self, line: int, values: FloatArray) -> None:
+        """Move separating line ``line`` onto the nearest of ``values`` (the least ``a.v`` of pieces that
+        touch it within :data:`~uamlit.margins.LENGTH_TIE_M`), so that it still certifies them."""
+        self.planes_b[line] = min(self.planes_b[line], float(np.min(values)))
 
     def admit(self, new: NDArray[np.int64]) -> bool:
         """Filter pieces ``new`` against the lines so far and add the survivors to the pool;
@@ -260,13 +280,23 @@ class _Separation:
         pieces = self.pieces
         PA = np.asarray(self.planes_A)
         PB = np.asarray(self.planes_b)
+        PB0 = np.asarray(self.planes_b0)
         circ = pieces.center[new] @ PA.T - pieces.radius[new, None] >= PB
         new = new[~circ.any(axis=1)]
         if not len(new):
             return False
         vidx, offs = _gather(pieces, new)
         V = pieces.vertices[vidx]
-        keep = ~(np.minimum.reduceat(V @ PA.T, offs, axis=0) >= PB).any(axis=1)
+        vals = np.minimum.reduceat(V @ PA.T, offs, axis=0)
+        # beyond a line: every vertex on its far side; a separating line counts the pieces that touch
+        # it within LENGTH_TIE_M (adjacent pieces of one building share the vertex it touches: a tie
+        # rounding would decide) and is moved onto them; the corridor's own lines stay exact
+        beyond = vals >= PB0 - LENGTH_TIE_M
+        beyond[:, :self.n_base] = vals[:, :self.n_base] >= PB[:self.n_base]
+        touch = beyond & (vals < PB)
+        for line in np.flatnonzero(touch.any(axis=0)):
+            self._lower(int(line), vals[touch[:, line], line])
+        keep = ~beyond.any(axis=1)
         if not keep.all():
             new = new[keep]
             if not len(new):
@@ -291,19 +321,21 @@ class _Separation:
         dist = pool.dist.copy()
         ends = pool.ends()
         while True:
-            j = int(np.argmin(dist))
-            if not (dist[j] <= bound and dist[j] < np.inf):
+            d_min = float(np.min(dist))
+            if not (d_min <= bound and d_min < np.inf):
                 break
+            # the nearest piece; of pieces at the same distance (sharing the nearest vertex) the first
+            tied = np.flatnonzero(dist <= d_min * (1.0 + _DIST_TIE))
+            j = int(tied[np.argmin(pool.p[tied])])
             o, o_end = pool.offs[j], ends[j]
             i = int(np.argmin(pool.q2[o:o_end]))
             a = _line_normal(pool.V[o:o_end], i, float(pool.tt[o + i]), self.W @ pool.Q[o + i])
-            bj = float(np.min(pool.V[o:o_end] @ a))  # certified: every vertex of the piece is beyond
-            self.out_A.append(a)
-            self.out_b.append(bj)
+            vals = np.minimum.reduceat(pool.V @ a, pool.offs)
+            # certified: every vertex of the piece, and of every piece cut with it, is beyond the line
+            cut = np.isfinite(dist) & (vals >= vals[j] - LENGTH_TIE_M)
             self.planes_A.append(a)
-            self.planes_b.append(bj)
-            cut = np.minimum.reduceat(pool.V @ a, pool.offs) >= bj
-            cut[j] = True
+            self.planes_b0.append(float(vals[j]))
+            self.planes_b.append(float(np.min(vals[cut])))
             dist[cut] = np.inf
         keep = np.isfinite(dist)
         if not keep.all():

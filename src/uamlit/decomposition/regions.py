@@ -15,10 +15,13 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from uamlit.margins import CONTAIN_TOL_M, SNAP_NORMAL, SNAP_STEP_M, snapped
+
 
 @dataclass(frozen=True, eq=False)
 class Region:
-    """One convex obstacle-free polygon, ``A x <= b`` (rows of ``A`` are unit normals)."""
+    """One convex obstacle-free polygon, ``A x <= b`` (rows of ``A`` are unit normals, to 1e-6 once
+    :meth:`snapped`)."""
 
     id: int
     A: NDArray[np.float64]
@@ -45,10 +48,29 @@ class Region:
     def area_m2(self) -> float:
         return float(self.polygon.area)
 
-    def contains(self, xy: NDArray[np.float64], tol_m: float = 1e-6) -> NDArray[np.bool_] | bool:
+    def contains(self, xy: NDArray[np.float64], tol_m: float = CONTAIN_TOL_M) -> NDArray[np.bool_] | bool:
         """Whether points (..., 2) satisfy ``A x <= b + tol``."""
         xy = np.asarray(xy, float)
         return np.all(xy @ self.A.T <= self.b + tol_m, axis=-1)
+
+    def snapped(self) -> "Region":
+        """This region with its rows on a binary grid (:func:`uamlit.margins.snapped`), shrunk to lie
+        inside it, so that the same region computed on two machines (rows equal to about 1e-13 in the
+        normals and 1e-9 m in the offsets) is the same bits for the solvers that take it (Clarabel and
+        IPOPT amplify a last bit into another optimum within their tolerances). Normals go to multiples of
+        :data:`~uamlit.margins.SNAP_NORMAL`; the offsets, taken from the ellipse centre rounded to a metre,
+        go down to the next multiple of :data:`~uamlit.margins.SNAP_STEP_M` after the largest shift that
+        rounding the normal causes over the region (at most a few millimetres), so every point of the
+        snapped region is in this one. Snapping a snapped region changes nothing. The vertices are kept
+        (:func:`uamlit.decomposition.growth.grow_region` recomputes them)."""
+        ref = snapped(self.d, 1.0)
+        A = snapped(self.A, SNAP_NORMAL)
+        c = self.b - self.A[:, 0] * ref[0] - self.A[:, 1] * ref[1]     # offsets from the reference point
+        reach = float(np.max(np.abs(self.vertices - ref).sum(axis=1)))
+        steps = (c - np.abs(A - self.A).sum(axis=1) * reach) / SNAP_STEP_M
+        c = np.floor(steps + 1e-6) * SNAP_STEP_M     # (an offset already on the grid stays there)
+        return Region(self.id, A, c + A[:, 0] * ref[0] + A[:, 1] * ref[1], self.seed, self.C, self.d,
+                      self.iterations, self.vertices)
 
     def to_dict(self) -> dict:
         return {

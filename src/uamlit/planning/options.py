@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from uamlit.margins import CONTAIN_TOL_M
+
 __all__ = ["CostModel", "GcsOptions"]
 
 CostModel = Literal["exact", "constant"]
@@ -27,8 +29,8 @@ class GcsOptions:
     cost_model: CostModel = "exact"
     #: Two regions are joined when their intersection area exceeds this, m².
     overlap_tol_m2: float = 1.0
-    #: A point is in a region when ``A x <= b + contain_tol_m``, m.
-    contain_tol_m: float = 1e-6
+    #: A point is in a region when ``A x <= b + contain_tol_m``, m (the decomposition's margin).
+    contain_tol_m: float = CONTAIN_TOL_M
     #: Edges with relaxed flow at or below this are not followed by the walks.
     flow_tol: float = 1e-6
     #: Drop regions whose polygon lies inside another region (up to ``overlap_tol_m2`` of area) before

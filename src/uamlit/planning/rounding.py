@@ -11,6 +11,13 @@ pre-ranked by an upper bound on their time, the time through the relaxation's ow
 P_v`); the greedy sequence is always kept. The survivors are ranked by their *exact* minimum travel time
 (:func:`uamlit.planning.sequences.sequence_times`, one convex program for all sequences at once). The best
 ``max_candidates`` are kept.
+
+*Same result on any machine.* Where routes are equivalent the relaxation's optimum is not unique and its
+flows are only defined to about 1e-3 (they differed by up to 6e-4 between two BLAS kernels of one machine).
+So every walk draws from its own random stream, one Gumbel value per edge of the graph (a choice that
+such noise flips changes that walk only, not the draws of the others); the greedy walk ties flows within
+:data:`uamlit.margins.FLOW_TIE` and takes the lower edge index; and times within
+:data:`uamlit.margins.TIME_TIE_S` rank the shorter sequence first, then the lexicographically smaller.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from uamlit.margins import FLOW_TIE, TIME_TIE_S, ranked
 from uamlit.params import Limits
 from uamlit.planning.graph import GcsGraph, segment_time
 from uamlit.planning.options import GcsOptions
@@ -30,10 +38,11 @@ __all__ = ["round_candidates"]
 
 
 def _walk(out_edges: list[NDArray[np.int64]], out_flow: list[NDArray[np.float64]], heads: NDArray[np.int64],
-          source: int, sink: int, rng: np.random.Generator | None) -> list[int] | None:
+          source: int, sink: int, gumbel: NDArray[np.float64] | None) -> list[int] | None:
     """Depth-first search from ``source`` to ``sink`` over positive-flow edges, never revisiting a
-    vertex. At each vertex the outgoing edges are tried in a flow-weighted random order (``rng``) or in
-    decreasing flow (``rng is None``, the greedy walk). Returns the edge indices of the path."""
+    vertex. At each vertex the outgoing edges are tried in a flow-weighted random order (``gumbel``: one
+    Gumbel draw per edge of the graph) or in decreasing flow (``gumbel is None``, the greedy walk).
+    Returns the edge indices of the path."""
     n_v = len(out_edges)
     visited = np.zeros(n_v, bool)
     visited[source] = True
@@ -42,10 +51,10 @@ def _walk(out_edges: list[NDArray[np.int64]], out_flow: list[NDArray[np.float64]
         e, f = out_edges[v], out_flow[v]
         if len(e) == 0:
             return []
-        if rng is None:
-            key = f
-        else:  # weighted random permutation (Gumbel top-k): P(first = e) proportional to y_e
-            key = np.log(f) + rng.gumbel(size=len(f))
+        if gumbel is None:   # the largest flow first; flows within FLOW_TIE (an even split) by edge index
+            return [int(e[i]) for i in ranked(-f, FLOW_TIE)]
+        # weighted random permutation (Gumbel top-k): P(first = e) proportional to y_e
+        key = np.log(f) + gumbel[e]
         return [int(k) for k in e[np.argsort(-key, kind="stable")]]
 
     stack: list[tuple[int, list[int]]] = [(source, order(source))]
@@ -93,10 +102,12 @@ def round_candidates(
         e = order[bounds[v]:bounds[v + 1]]
         out_edges.append(e)
         out_flow.append(flow[e])
-    rng = np.random.default_rng(options.seed)
     seen: dict[tuple[int, ...], list[int]] = {}
     for k in range(options.n_random_walks + 1):
-        p = _walk(out_edges, out_flow, heads, graph.source, graph.sink, None if k == 0 else rng)
+        # every walk draws from its own stream, one value per edge: a choice that rounding of the flows
+        # changes in one walk changes neither the draws of the other walks nor those of its other choices
+        gumbel = None if k == 0 else np.random.default_rng([options.seed, k]).gumbel(size=len(flow))
+        p = _walk(out_edges, out_flow, heads, graph.source, graph.sink, gumbel)
         if p is None:
             continue
         seq = tuple(int(heads[e]) for e in p[:-1])
@@ -120,13 +131,13 @@ def round_candidates(
             pts = np.vstack([graph.start, relaxation.head_points[seen[sq][1:-1]], graph.goal])
             ub[i] = float(np.sum(segment_time(np.diff(pts, axis=0), w, graph.max_airspeed_ms)))
         ub = np.nan_to_num(ub, nan=np.inf)
-        keep = sorted(range(1, len(seqs)), key=lambda i: (ub[i], len(seqs[i]), seqs[i]))
+        keep = [i + 1 for i in ranked(ub[1:], TIME_TIE_S, key=lambda i: (len(seqs[i + 1]), seqs[i + 1]))]
         seqs = [seqs[0]] + [seqs[i] for i in keep[: options.n_exact_ranked - 1]]
     times, paths = sequence_times(graph.regions, seqs, graph.start, graph.goal, graph.wind,
                                   Limits(max_horizontal_speed_ms=graph.max_airspeed_ms), options.solver)
-    # Ties (equal times to the microsecond, e.g. a sequence padded with a region the path merely
-    # crosses) go to the shorter sequence, then the lexicographically smaller one (deterministic).
-    order_c = sorted(range(len(seqs)), key=lambda i: (round(float(times[i]), 6), len(seqs[i]), seqs[i]))
+    # Ties (times within a millisecond, uamlit.margins.TIME_TIE_S, e.g. a sequence padded with a region
+    # the path merely crosses) go to the shorter sequence, then the lexicographically smaller one.
+    order_c = ranked(times, TIME_TIE_S, key=lambda i: (len(seqs[i]), seqs[i]))
     order_c = order_c[: options.max_candidates]
     cands = []
     for rank, i in enumerate(order_c):

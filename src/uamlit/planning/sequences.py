@@ -28,7 +28,7 @@ from uamlit.planning.graph import _check_speeds, _wind_vector, segment_time
 from uamlit.planning.options import GcsOptions
 from uamlit.planning.sparse import _UNIT_M, _Stacked
 
-__all__ = ["Candidate", "GcsResult", "GcsTimings", "sequence_times"]
+__all__ = ["Candidate", "GcsResult", "GcsTimings", "canonical_path", "sequence_times"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,11 +227,69 @@ def sequence_times(
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         raise RuntimeError(f"fixed-sequence program failed: {prob.status}")
     xv = origin + _UNIT_M * np.asarray(x.value, float).reshape(P, 2)
-    pts_all = np.vstack([xv, goal, start])  # index -2 -> goal, -1 -> start
-    deltas = pts_all[seg_b] - pts_all[seg_a]
-    # Recompute the times from the points with the closed form (exact for the returned path).
-    seg_t = segment_time(deltas, w, V)
-    seg_off = np.concatenate([[0], np.cumsum([len(s) for s in seqs])])
-    times = np.array([seg_t[seg_off[i]:seg_off[i + 1]].sum() for i in range(len(seqs))])
-    paths = [np.vstack([start, xv[pt_off[i]:pt_off[i + 1]], goal]) for i in range(len(seqs))]
+    paths = [canonical_path(np.vstack([start, xv[pt_off[i]:pt_off[i + 1]], goal]), [regions[r] for r in sq], w, V)
+             for i, sq in enumerate(seqs)]
+    # the times from the points with the closed form (exact for the returned path)
+    times = np.array([float(np.sum(segment_time(np.diff(pa, axis=0), w, V))) for pa in paths])
     return times, paths
+
+
+def canonical_path(path: ArrayLike, regions: Sequence[Region], wind: ArrayLike, max_airspeed_ms: float,
+                   tol_s: float = 1e-5) -> NDArray[np.float64]:
+    """The same minimum-time path with its free transition points in a fixed place.
+
+    Where the path runs straight through an overlap, its transition point may lie anywhere on the
+    straight piece inside the overlap without changing the time: the optimum is not unique there, and an
+    interior-point solver returns a point of it that moves by metres with the last bits of its input
+    (measured: 0.75 m and 8.6 m between two BLAS kernels), off the straight line by as much as its
+    tolerance allows (the time grows only with the square of the offset: about 0.1 m). So the path is
+    cut into maximal straight runs, each from a bend to a bend (where the path turns about a corner:
+    unique), a run being a stretch that the chord between its ends flies within ``tol_s`` of the path's
+    own time, through the overlaps of its inner points (a real bend of more than about 2 mrad costs
+    more); each inner point goes to the middle of the interval of the chord in its overlap after the
+    point before it (in flight order). ``path`` is the start, the transition points and the goal; region ``k`` of
+    ``regions`` holds the ``k``-th piece."""
+    pts = np.asarray(path, float).copy()
+    w = np.asarray(wind, float)
+    n = len(pts)
+    i = 0
+    while i < n - 1:
+        j, best = i + 1, None
+        while j + 1 < n:
+            inner = _chord_positions(pts[i], pts[j + 1], regions[i:j + 1])
+            excess = (float(segment_time(pts[j + 1] - pts[i], w, max_airspeed_ms))
+                      - float(np.sum(segment_time(np.diff(pts[i:j + 2], axis=0), w, max_airspeed_ms))))
+            if inner is None or excess > tol_s:
+                break
+            j, best = j + 1, inner
+        if best is not None:
+            pts[i + 1:j] = best
+        i = j
+    return pts
+
+
+def _chord_positions(a: NDArray[np.float64], b: NDArray[np.float64], regions: Sequence[Region]
+                     ) -> NDArray[np.float64] | None:
+    """The inner points of a straight run from ``a`` to ``b`` through ``regions`` (one per piece): each on
+    the chord at the middle of the chord's interval in the overlap of the regions before and after it that
+    lies after the point before (so the points stay in order and apart); None when an overlap misses the
+    chord or leaves no room."""
+    d = b - a
+    out = []
+    t_prev = 0.0
+    for k in range(1, len(regions)):
+        lo, hi = 0.0, 1.0
+        for reg in (regions[k - 1], regions[k]):
+            ad, room = reg.A @ d, reg.b - reg.A @ a
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = room / ad
+            if np.any((np.abs(ad) <= 0) & (room < 0)):
+                return None
+            lo = max(lo, float(np.max(r[ad < 0], initial=-np.inf)))
+            hi = min(hi, float(np.min(r[ad > 0], initial=np.inf)))
+        lo = max(lo, t_prev)
+        if not hi - lo > 1e-9:   # empty, or no room after the point before (the solver's points stay)
+            return None
+        t_prev = 0.5 * (lo + hi)
+        out.append(a + t_prev * d)
+    return np.asarray(out).reshape(-1, 2)

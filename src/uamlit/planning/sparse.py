@@ -30,7 +30,8 @@ class _Stacked:
         offset = np.concatenate([[0], np.cumsum(counts)])
         A = np.vstack([r.A for r in regions]) if regions else np.zeros((0, 2))
         b = np.concatenate([r.b for r in regions]) if regions else np.zeros(0)
-        return cls(A, (b - A @ origin) / unit_m, offset)
+        # element-wise, not a BLAS product: the same bits on every machine (uamlit.margins)
+        return cls(A, (b - A[:, 0] * origin[0] - A[:, 1] * origin[1]) / unit_m, offset)
 
     def membership(self, region_of: NDArray[np.int64], n_cols: int, col_of: NDArray[np.int64]
                    ) -> tuple[sp.csr_matrix, sp.csr_matrix]:

@@ -43,12 +43,12 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-import numpy as np
 
 from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s, wind_slack_ms
 from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, objective_key,
                                    solve_gcs_ocp)
 from uamlit.decomposition.regions import Region
+from uamlit.margins import TIME_TIE_S, ranked
 
 STOP_REASONS = ("certified", "bounds", "exhausted", "near-ties")
 
@@ -121,16 +121,17 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         return verdicts[id(trajectory)]
 
     key = objective_key(options)
-    ranked = (options or OcpOptions()).objective != "time"
+    by_objective = (options or OcpOptions()).objective != "time"   # energy or cost index: no certificate
     ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
     incumbent = math.inf
     reason = "exhausted"
-    for ci in np.argsort(bounds, kind="stable"):
-        if ranked and math.isfinite(incumbent) and bounds[ci] > ties:
+    # bounds within a millisecond (candidates through the same overlaps) keep the candidates' order
+    for ci in ranked(bounds, TIME_TIE_S):
+        if by_objective and math.isfinite(incumbent) and bounds[ci] > ties:
             reason = "near-ties"
             break
-        if not ranked and math.isfinite(incumbent) and not next_candidate_can_improve(bounds[ci], incumbent,
+        if not by_objective and math.isfinite(incumbent) and not next_candidate_can_improve(bounds[ci], incumbent,
                                                                                        search.tolerance):
             reason = "bounds"
             break
@@ -144,14 +145,14 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
                 continue
             v = key(res)
             incumbent = min(incumbent, v)
-            if (not ranked and certified(incumbent, lower_bound_s, search.tolerance)) or \
+            if (not by_objective and certified(incumbent, lower_bound_s, search.tolerance)) or \
                     last - v <= search.refine_gain * abs(v):
                 break
             last = v
-        if not ranked and math.isfinite(incumbent) and certified(incumbent, lower_bound_s, search.tolerance):
+        if not by_objective and math.isfinite(incumbent) and certified(incumbent, lower_bound_s, search.tolerance):
             reason = "certified"
             break
-    if ranked and reason == "exhausted" and math.isfinite(incumbent):
+    if by_objective and reason == "exhausted" and math.isfinite(incumbent):
         reason = "near-ties"
     best = _best(results, approved if accept is not None else None, verdicts, key=key)
     return SearchResult(best, reason, bounds, float(lower_bound_s))

@@ -96,8 +96,9 @@ class OcpProblem:
             raise ValueError("origin and destination coincide")
         if self.wind.speed_ms >= self.limits.max_horizontal_speed_ms:
             raise ValueError("wind speed is not below the maximum horizontal airspeed: cannot hover")
-        if self.wind_profile is not None:   # (the cruise wind may be in grid axes, the profile in true ones)
-            if abs(float(self.wind_profile.speed(self.cruise_altitude_m)) - self.wind.speed_ms) > 1e-9:
+        if self.wind_profile is not None:   # (the cruise wind may be in grid axes, the profile in true ones,
+            # and snapped to 30 bits: uamlit.margins.snapped)
+            if abs(float(self.wind_profile.speed(self.cruise_altitude_m)) - self.wind.speed_ms) > 1e-7:
                 raise ValueError("the cruise wind is not the wind profile's wind at the cruise altitude")
             lo = min(self.origin_elevation_m, self.destination_elevation_m)
             h = np.linspace(lo, self.cruise_altitude_m, 200)

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uamlit.decomposition.regions import Region
+from uamlit.margins import CONTAIN_TOL_M, OBJECTIVE_TIE, SNAP_STEP_M, ranked, snapped
 from uamlit.trajectory.ocp.assemble import _assemble
 from uamlit.trajectory.ocp.guess import _cruise_spec, _CruiseSpec, _guess_controls_cruise, _vertical_guess
 from uamlit.trajectory.ocp.obstacles import (BETA, _hull_proximity, _initial_circle_mask, _pairs_of,
@@ -148,11 +149,15 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
     path = np.asarray(guess_path, float).reshape(-1, 2)
     if len(path) != len(regions_in_order) + 1:
         raise ValueError(f"guess path has {len(path)} points; {len(regions_in_order) + 1} expected")
-    path = path.copy()
+    # the solver's inputs on binary grids (uamlit.margins): the same on every machine (a piece shorter
+    # than the grid, which snapping would close, keeps the points as they are)
+    grid = snapped(path, SNAP_STEP_M)
+    path = grid if np.all(np.any(np.diff(grid, axis=0) != 0, axis=1)) else path.copy()
     path[0], path[-1] = problem.origin_xy, problem.destination_xy
     for name, pt, reg in (("origin", path[0], regions_in_order[0]), ("destination", path[-1], regions_in_order[-1])):
-        if not reg.contains(pt, tol_m=1e-3):
+        if not reg.contains(pt, tol_m=CONTAIN_TOL_M):
             raise ValueError(f"the {name} is not inside region {reg.id}, the first/last of the sequence")
+    regions_in_order = [r.snapped() for r in regions_in_order]
     n_cr = max(int(n_cruise), len(regions_in_order))
     spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
     record, traj, _ = _solve(problem, spec, options, label)
@@ -250,8 +255,11 @@ def _best(results: Sequence[OcpResult], accept: Accept | None = None,
     Results already "rejected" by an earlier test are not re-tested; ``known`` maps ``id(trajectory)`` to
     verdicts of ``accept`` reached before (counted and recorded even if the loop stops earlier)."""
     n_rejected = sum(res.n_rejected for res in results)
-    candidates = sorted((res for res in results if res.trajectory is not None),
-                        key=key or (lambda r: r.flight_time_s))
+    solved = [res for res in results if res.trajectory is not None]
+    values = [(key or (lambda r: r.flight_time_s))(res) for res in solved]
+    # objectives within OBJECTIVE_TIE of each other: the solve made first (results are in solving order)
+    tie = OBJECTIVE_TIE * max((abs(v) for v in values if np.isfinite(v)), default=0.0)
+    candidates = [solved[i] for i in ranked(values, tie)]
     verdict: dict[int, bool] = {}
     chosen: OcpResult | None = None
     for res in candidates:
