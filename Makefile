@@ -1,4 +1,5 @@
-# uamlit: `make book` sets up .venv (when missing) and builds the whole book; `make test` runs the tests.
+# uamlit: `make book` sets up .venv (when missing) and builds the whole book; `make test` runs the tests;
+# `make results` recomputes the result tables the chapters read.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -21,7 +22,7 @@ ifdef UAMLIT_BUILDINGS
 export UAMLIT_BUILDINGS
 endif
 
-.PHONY: setup lock book notebooks test test-all test-lib bench clean
+.PHONY: setup lock book notebooks results test test-all test-lib bench clean
 
 # Install exactly the lock (pip first, then everything with --require-hashes and no resolver), then uamlit
 # itself, editable, with the lock's setuptools (no build isolation: nothing unpinned is downloaded).
@@ -50,8 +51,14 @@ lock:
 	  echo "make lock: $(LOCK) unchanged ($$n packages with hashes)"; else cp $(LOCKENV)/$(LOCK) $(LOCK); \
 	  echo "make lock: $(LOCK) rewritten ($$n packages with hashes): re-run make book and commit it with the chapters and results it changes"; fi
 
+# The book: every chapter executed by papermill (they read the committed result tables), then the HTML.
 book: $(STAMP)
 	$(BIN)/uamlit book
+
+# Recompute the committed result tables of data/results/ (Table III, the stages, chapter 4's and 7's
+# studies; each rewritten only when a result changed). `make results PROTOCOLS=1` adds chapter 6's protocols.
+results: $(STAMP)
+	$(BIN)/uamlit results $(if $(PROTOCOLS),--protocols,)
 
 notebooks: $(STAMP)
 	$(BIN)/uamlit book --no-html

@@ -33,19 +33,18 @@ dest_elev_m = 4.0
 altitude_m = 136.0
 half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
 buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
-workdir = "../_out/book"
 
 # %% tags=[]
 from dataclasses import replace
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from uamlit import params, plots, maps, tables
+from uamlit import params, plots, maps
 from uamlit.data.buildings import load_buildings
 from uamlit.pipeline import prepare, run_bl1
-from uamlit.data.scenarios import Scenario, load_paper_table3, table3_scenarios
+from uamlit.data.scenarios import Scenario, table3_scenarios
+from uamlit.studies import stages
 
 pd.set_option("display.precision", 2)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
@@ -120,7 +119,7 @@ plt.show()
 # paper's. BL1 climbs and descends at 1.5 m/s and cruises the geodesic distance at 50.4 m/s.
 
 # %% tags=[]
-table = tables.data_stage_table(table3_scenarios(), data)
+table = stages.data_table(table3_scenarios(), data)
 table
 
 # %% tags=[]
@@ -133,8 +132,3 @@ print(f"obstacle counts: ours {table['n_obstacles'].sum()} in total, "
 # obstacle counts differ because the data differ: the paper used NYC Open Data building footprints with
 # roof heights, while this data set measures heights to the tip of spires and antennas (DoITT) and adds
 # FAA obstacles as circles, and the exact origins are not known.
-
-# %% tags=[]
-out = Path(workdir)
-out.mkdir(parents=True, exist_ok=True)
-obs.save(out / "obstacles.json")

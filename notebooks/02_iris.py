@@ -44,24 +44,24 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
+half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
 buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
-workdir = "../_out/book"
+results_dir = None  # the result tables; None: the committed data/results (uamlit results)
 
 # %% tags=[]
-from pathlib import Path
-
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import shapely
+from myst_nb import glue
 
-from uamlit import iris, maps, plots, tables
-from uamlit.data.buildings import load_buildings
-from uamlit.book import load_stages
-from uamlit.data.scenarios import table3_scenarios
+from uamlit import book, iris, maps, plots, tables
+from uamlit.decomposition.growth import growth_steps
+from uamlit.studies import results
 
-out = Path(workdir)
-obstacles = load_stages(workdir).obstacles  # saved by chapter 1
+# chapter 1's stage: the flight's corridor and obstacles
+obstacles = book.flight(origin_lat, origin_lon, origin_elev_m, dest_lat, dest_lon, dest_elev_m,
+                        altitude_m, half_width_m, buildings).obstacles
 print(f"{obstacles.count} obstacles at {obstacles.altitude_m:g} m")
 
 # %% [markdown] tags=[]
@@ -111,7 +111,7 @@ A, b = obstacles.corridor.halfspaces
 grid = obstacles.corridor.seed_grid(141.0)
 clearance = shapely.distance(shapely.points(grid), obstacles.union)
 seed = grid[np.argmin(np.where(clearance > 0, clearance, np.inf))]
-steps = tables.growth_steps(seed, pieces, A, b)  # stopped after 1, 2, ... iterations
+steps = growth_steps(seed, pieces, A, b)  # stopped after 1, 2, ... iterations
 tables.growth_table(steps).round(0)
 
 # %% tags=[]
@@ -124,19 +124,24 @@ plt.show()
 
 # %% [markdown] tags=[]
 # ## Coverage and timing for every row of Table III
+#
+# The same stage on every corridor of Table III (`uamlit results` runs it,
+# `uamlit.studies.stages.stages_table`, and commits `data/results/stages.csv`).
 
 # %% tags=[]
-table = tables.iris_table(table3_scenarios(), load_buildings(buildings))
+table = results.read("stages", results_dir)
 table[["origin", "altitude_m", "obstacles", "convex pieces", "regions",
        "coverage_pct"]].round(2)
 
-# %% tags=["nbval-ignore-output"]
-table[["origin", "altitude_m", "regions", "time_s", "median_ms_per_region"]].round(3)
+# %% tags=[]
+table[["origin", "altitude_m", "regions", "iris_s", "median_ms_per_region"]].round(3)
+
+# %% tags=["remove-cell"]
+glue("iris_max_s", f"{table['iris_s'].max():.1f}", display=False)
+glue("iris_cov_min", f"{table['coverage_pct'].min():.1f}", display=False)
 
 # %% [markdown] tags=[]
-# Every corridor is decomposed in about a second on a 2-core machine with more than 98 % of its free
-# area covered (the benchmark `benchmarks/bench_iris.py` measures this for the hardest row). The paper's
-# IRIS, GCS and OCP together took 400-2400 s per row.
-
-# %% tags=[]
-dec.save(out / "regions.json")
+# Every corridor is decomposed in at most {glue:text}`iris_max_s` s on a 2-core machine (the run of
+# `uamlit results`) with at least {glue:text}`iris_cov_min` % of its free area covered (the benchmark
+# `benchmarks/bench_iris.py` measures this for the hardest row). The paper's IRIS, GCS and OCP together
+# took 400-2400 s per row.

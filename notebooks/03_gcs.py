@@ -45,30 +45,25 @@ dest_lat = 40.63972
 dest_lon = -73.77889
 dest_elev_m = 4.0
 altitude_m = 136.0
+half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
 buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
-workdir = "../_out/book"
+results_dir = None  # the result tables; None: the committed data/results (uamlit results)
 
 # %% tags=[]
 from dataclasses import replace
-from pathlib import Path
 
 import matplotlib.pyplot as plt
-import numpy as np
 
-from uamlit import gcs, iris, maps, plots, tables
-from uamlit.data.buildings import load_buildings
-from uamlit.book import load_stages
-from uamlit.data.geo import grid_wind
-from uamlit.params import Params
-from uamlit.data.scenarios import table3_scenarios
+from uamlit import book, gcs, maps, plots, tables
+from uamlit.pipeline import decompose_regions
+from uamlit.studies import results, stages
 
-out = Path(workdir)
-stages = load_stages(workdir)                    # chapters 1 and 2
-obstacles, dec = stages.obstacles, stages.decomposition
-start, goal = stages.start, stages.goal
-params = Params()                                # the paper's vehicle, limits and wind
-# the wind (true east/north) turned into the grid axes of EPSG:32118
-wind, limits = grid_wind(params.wind, start, goal), params.limits
+prepared = book.flight(origin_lat, origin_lon, origin_elev_m, dest_lat, dest_lon, dest_elev_m,
+                       altitude_m, half_width_m, buildings)
+obstacles, dec = prepared.obstacles, decompose_regions(prepared)   # chapters 1 and 2
+start, goal = prepared.start_xy, prepared.goal_xy
+# the paper's limits and wind, the wind (true east/north) turned into the grid axes of EPSG:32118
+wind, limits = prepared.wind_grid, prepared.params.limits
 
 # %% [markdown] tags=[]
 # ## The graph and its relaxation
@@ -139,17 +134,18 @@ variants = {"uamlit default": options,
             "no pruning": replace(options, prune_contained=False,
                                   min_overlap_fraction=0.0),
             "paper's edge cost (Eq. 18)": replace(options, cost_model="constant")}
-tables.variants_table(dec.regions, start, goal, wind, limits, variants).round(3)
+stages.gcs_variants(dec.regions, start, goal, wind, limits, variants).round(3)
 
 # %% [markdown] tags=[]
 # ## Every row of Table III
+#
+# The planner on every corridor of Table III, as `uamlit plan` runs it (`data/results/stages.csv`, written
+# by `uamlit results`).
 
 # %% tags=[]
-table = tables.gcs_table(table3_scenarios(), load_buildings(buildings), options)
-table.drop(columns="gcs_time_s").round(3)
-
-# %% tags=["nbval-ignore-output"]
-table[["origin", "altitude_m", "gcs_time_s"]].round(2)
+table = results.read("stages", results_dir)   # uamlit.studies.stages.stages_table
+table[["origin", "altitude_m", "regions", "edges", "relaxation_s", "best_s", "tightness",
+       "candidates"]].round(3)
 
 # %% tags=[]
-result.save(out / "candidates.json")
+table[["origin", "altitude_m", "gcs_s"]].round(2)

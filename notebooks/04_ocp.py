@@ -78,9 +78,9 @@ half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
 buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 departure = "2026-01-01T12:00:00.000000Z"  # ISO 8601: epoch of the plan's times
 workdir = "../_out/book"
+results_dir = None  # the result tables; None: the committed data/results (uamlit results)
 
 # %% tags=[]
-from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -88,30 +88,28 @@ import numpy as np
 import pandas as pd
 from myst_nb import glue
 
-from uamlit import gcs, iris, maps, ocp, plots
-from uamlit.book import load_stages
-from uamlit.data.buildings import load_buildings
-from uamlit.data.scenarios import Scenario
-from uamlit.params import CorridorOptions, Params
-from uamlit.pipeline import PlanConfig, ocp_problem, prepare, trajectory_stage
+from uamlit import book, maps, plots
+from uamlit.params import G_MS2, Params
+from uamlit.pipeline import PlanConfig, decompose_regions, plan_candidates, scenario_bound, trajectory_stage
 from uamlit.report.exports import parse_departure
 from uamlit.report.outputs import write_plan
-from uamlit.trajectory.verify import verify
+from uamlit.studies import results
 
 out = Path(workdir)
-scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
-                    dest_lat, dest_lon, dest_elev_m)
-p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))
-# chapter 1's stage, validated
-prepared = prepare(scenario, load_buildings(buildings).buildings, p)
-obstacles = prepared.obstacles
-stages = load_stages(workdir)
-dec, cands = stages.decomposition, stages.candidates    # chapters 2 and 3
+prepared = book.flight(origin_lat, origin_lon, origin_elev_m, dest_lat, dest_lon, dest_elev_m,
+                       altitude_m, half_width_m, buildings)                # chapter 1
+p, obstacles = prepared.params, prepared.obstacles
+dec = decompose_regions(prepared)                                          # chapter 2
+cands = plan_candidates(prepared, dec, PlanConfig())                       # chapter 3
 
+# %% tags=["remove-cell"]
+from uamlit.trajectory import dynamics
 
-def check(trajectory):
-    """Verification of a flight as it would be flown (true wind, exact footprints)."""
-    return verify(trajectory, prepared.footprints, p.vehicle, p.limits, p.wind)
+k_m = dynamics.drag_constant(p.vehicle) / p.vehicle.mass_kg   # level flight: dV/dt = g tan(theta) - k V^2 / m
+a_pitch = G_MS2 * np.tan(np.radians(p.limits.max_pitch_deg))
+glue("acc_hover", f"{a_pitch - k_m * p.wind.speed_ms ** 2:.2f}", display=False)
+glue("acc_vmax", f"{a_pitch - k_m * p.limits.max_horizontal_speed_ms ** 2:.2f}", display=False)
+glue("acc_limit", f"{p.limits.max_accel_ms2:.2f}", display=False)
 
 # %% [markdown] tags=[]
 # ## Algorithm 1 on the book's flight
@@ -138,29 +136,26 @@ records[["label", "ipopt_time_s", "build_time_s"]].round(3)
 # %% [markdown] tags=[]
 # ### Bound-driven against exhaustive
 #
-# The paper's loop on the same candidates: every candidate at every $N_{cr}$.
+# The paper's loop on the same candidates, every candidate at every $N_{cr}$, takes minutes; it runs
+# once in `uamlit results` (`uamlit.studies.ablations.search_table`, on the book's default flight,
+# origin 5 at 136 m) and this chapter reads its table, as it reads the other experiments below.
 
 # %% tags=[]
-full = trajectory_stage(prepared, dec, cands, PlanConfig(search="exhaustive"))
-compare = pd.DataFrame([
-    {"search": name, "flight_time_s": r.flight_time_s, "solves": len(r.ocp.records),
-     "best solve": r.ocp.best_label, "stopped": r.stop_reason,
-     "gap_pct": r.summary()["gap_pct"]}
-    for name, r in (("bound-driven", result), ("exhaustive", full))])
-compare.round(3)
+search = results.read("search", results_dir)
+search[["search", "flight_time_s", "solves", "best solve", "stopped", "gap_pct"]].round(3)
 
-# %% tags=["nbval-ignore-output"]
-pd.DataFrame({"search": ["bound-driven", "exhaustive"],
-              "runtime_s": [result.stage_times_s["ocp"], full.stage_times_s["ocp"]]}).round(1)
+# %% tags=[]
+search[["search", "ocp_s"]].round(1)
 
 # %% tags=["remove-cell"]
-glue("bd_diff", f"{100 * (result.flight_time_s / full.flight_time_s - 1):.3f}", display=False)
-glue("bd_n", len(result.ocp.records), display=False)
-glue("ex_n", len(full.ocp.records), display=False)
+bd, ex = (search.set_index("search").loc[k] for k in ("bound-driven", "exhaustive"))
+glue("bd_diff", f"{100 * (bd['flight_time_s'] / ex['flight_time_s'] - 1):.3f}", display=False)
+glue("bd_n", int(bd["solves"]), display=False)
+glue("ex_n", int(ex["solves"]), display=False)
 
 # %% [markdown] tags=[]
-# *Table 4.1: Algorithm 1 on the book's flight, bound-driven and exhaustive.* The bound-driven answer is
-# {glue:text}`bd_diff` % from the exhaustive one with {glue:text}`bd_n` solve(s) instead of
+# *Table 4.1: Algorithm 1 on the book's default flight, bound-driven and exhaustive.* The bound-driven
+# answer is {glue:text}`bd_diff` % from the exhaustive one with {glue:text}`bd_n` solve(s) instead of
 # {glue:text}`ex_n` (chapter 6 shows it on every row of Table III).
 #
 # ## The certificate: a lower bound on the flight time
@@ -177,8 +172,9 @@ glue("ex_n", len(full.ocp.records), display=False)
 #    $\theta(t) \le \min(\theta_{max}, \theta_0 + r t)$; by ODE comparison $V_l(t) \le v_{acc}(t)$, the solution
 #    of $\dot v = g\tan(\min(\theta_{max}, \theta_0 + rt)) - k v^2/m$ from $|W|$, and, backwards from the end,
 #    $V_l(T - s) \le v_{dec}(s)$ with the drag helping ($+k v^2/m$). So
-#    $V_l(t) \le e_T(t) = \min(V_{l,max}, v_{acc}(t), v_{dec}(T - t))$: about 1.73 m/s² of speed-up at hover,
-#    1.09 m/s² at 50.4 m/s, not the 2.94 m/s² of a point mass.
+#    $V_l(t) \le e_T(t) = \min(V_{l,max}, v_{acc}(t), v_{dec}(T - t))$: at most {glue:text}`acc_hover` m/s² of
+#    speed-up at hover and {glue:text}`acc_vmax` m/s² at $V_{l,max}$, far below the acceleration limit
+#    $a_{max}$ = {glue:text}`acc_limit` m/s² that a point mass could use.
 # 3. **The displacement in the wind.** The air velocity $u$ ($|u| = V_l$) integrates to
 #    $\Delta - W T$ whatever the path, so $|\Delta - WT| \le \int_0^T e_T\,dt$; the least such $T$ bounds the
 #    cruise. Refined by the turn out of the hover: $u \cdot e$ starts and ends at $-W\cdot e$ and changes at
@@ -194,8 +190,6 @@ glue("ex_n", len(full.ocp.records), display=False)
 # altitudes and winds.
 
 # %% tags=[]
-from uamlit.pipeline import scenario_bound
-
 terms = scenario_bound(prepared)
 cruise = result.flight_time_s - terms.ascent_s - terms.descent_s
 pd.DataFrame([{"term": "ascent", "bound_s": terms.ascent_s},
@@ -214,22 +208,7 @@ pd.DataFrame([{"term": "ascent", "bound_s": terms.ascent_s},
 # direction, which a heading that turns at a finite rate cannot. On short straight routes:
 
 # %% tags=[]
-import math
-
-from uamlit.trajectory.bounds import lower_bound as problem_bound
-from uamlit.params import Wind
-from uamlit.decomposition.regions import Region
-
-rows = []
-for d in (600.0, 1500.0, 5000.0):
-    for wind_name, w in (("cross wind", Wind(0.0, 5.15)), ("tail wind", Wind(5.15, 0.0))):
-        pr = ocp.OcpProblem((0.0, 0.0), (d, 0.0), 10.0, 5.0, 150.0, wind=w)
-        box = Region.box(0, -300.0, d + 300.0, -300.0, 300.0)
-        r = ocp.solve_gcs_ocp(pr, [box], np.array([(0.0, 0.0), (d, 0.0)]), 20)
-        lbt = problem_bound(pr, d).total_s
-        rows.append({"distance_m": d, "wind": wind_name, "flight_time_s": r.flight_time_s,
-                     "bound_s": lbt, "gap_pct": 100 * (r.flight_time_s / lbt - 1)})
-short = pd.DataFrame(rows)
+short = results.read("short_routes", results_dir)   # uamlit.studies.ablations.short_routes_table
 short.round(2)
 
 # %% tags=["remove-cell"]
@@ -304,56 +283,38 @@ pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
 #
 # A collocation transcription imposes the bounds at its points only. Between them the Hermite-Simpson
 # states are cubics and the controls quadratics, and an optimiser that wants time will use the room: with
-# the bounds at the points only, the re-simulated flight climbs at 2.1 m/s where 1.5 m/s is the limit and
-# cruises above $V_{l,max}$ between points, while every point is within bounds. uamlit's default
-# (`OcpOptions.continuous_bounds`) also bounds the cubics (by their Bernstein coefficients) and the
-# quadratics, so the limits hold at every instant; it costs about 1 % of flight time.
+# the bounds at the points only, the re-simulated flight climbs at {glue:text}`bb_climb` m/s where 1.5 m/s is
+# the limit and cruises {glue:text}`bb_vl` m/s above $V_{l,max}$ between points, while every point is
+# within bounds. uamlit's default (`OcpOptions.continuous_bounds`) also bounds the cubics (by their
+# Bernstein coefficients) and the quadratics, so the limits hold at every instant; it costs
+# {glue:text}`bb_cost` % of the flight time here.
 
 # %% tags=[]
-problem = ocp_problem(prepared)
-regs = {r.id: r for r in dec.regions}
-seq = [regs[i] for i in best.region_ids]
-rows = []
-variants = {"bounds at the points only":
-            replace(ocp.OcpOptions(), continuous_bounds=False),
-            "uamlit default": ocp.OcpOptions()}
-for name, o in variants.items():
-    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
-    vr = check(r.trajectory)
-    between = {b.name.removesuffix("_between_points"): b.max_violation
-               for b in vr.bounds if "between" in b.name}
-    rows.append({"transcription": name, "flight_time_s": r.flight_time_s,
-                 "verified": vr.passed, **between})
-pd.DataFrame(rows).round(3)
+between = results.read("bounds_between", results_dir)   # uamlit.studies.ablations.bounds_between_table
+between.round(3)
+
+# %% tags=["remove-cell"]
+pts, cont = (between.set_index("transcription").loc[k] for k in ("bounds at the points only", "uamlit default"))
+glue("bb_climb", f"{p.limits.max_vertical_speed_ms + pts['vertical_speed']:.1f}", display=False)
+glue("bb_vl", f"{pts['horizontal_airspeed']:.1f}", display=False)
+glue("bb_cost", f"{100 * (cont['flight_time_s'] / pts['flight_time_s'] - 1):.2f}", display=False)
 
 # %% [markdown] tags=[]
-# *Table 4.5: the same candidate at $N_{cr} = 40$ with the bounds at the points only and at every instant:
-# the largest violations between the points (m/s, degrees, degrees/s).*
+# *Table 4.5: the chosen candidate of the book's default flight at $N_{cr} = 40$ with the bounds at the points
+# only and at every instant: the largest violations between the points (m/s, degrees, degrees/s).*
 
 # %% [markdown] tags=[]
 # ## Transcription: Forward Euler against Hermite-Simpson
 #
 # The paper transcribes the dynamics with Forward Euler. The same problem with the trapezoidal rule and
-# with Hermite-Simpson collocation, on the best candidate at $N_{cr} = 40$: the re-simulation drift is the
-# honest measure of accuracy.
+# with Hermite-Simpson collocation, on the chosen candidate of the book's default flight at $N_{cr} = 40$:
+# the re-simulation drift is the honest measure of accuracy.
 
 # %% tags=[]
-rows = []
-for scheme in ("euler", "trapezoid", "hermite-simpson"):
-    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40,
-                          replace(ocp.OcpOptions(), scheme=scheme))
-    vv = check(r.trajectory) if r.trajectory is not None else None
-    rec = r.records[-1]
-    rows.append({"scheme": scheme, "status": r.status, "flight_time_s": r.flight_time_s,
-                 "variables": rec.n_variables, "iterations": rec.iterations,
-                 "integration_drift_m": vv.integration_drift_m if vv else None,
-                 "frame_error_m": vv.frame_error_m if vv else None,
-                 "alt_drift_m": vv.max_alt_drift_m if vv else None,
-                 "ipopt_s": rec.ipopt_time_s})
-schemes = pd.DataFrame(rows)
+schemes = results.read("schemes", results_dir)   # uamlit.studies.ablations.schemes_table
 schemes.drop(columns="ipopt_s").round(2)
 
-# %% tags=["nbval-ignore-output"]
+# %% tags=[]
 schemes[["scheme", "ipopt_s"]].round(3)
 
 # %% [markdown] tags=[]
@@ -364,22 +325,7 @@ schemes[["scheme", "ipopt_s"]].round(3)
 # the time the initial guess spends in each segment.
 
 # %% tags=[]
-rows = []
-variants = {"paper: equal nodes, one step":
-            replace(ocp.OcpOptions(), node_allocation="equal",
-                    segment_durations="shared"),
-            "uamlit default": ocp.OcpOptions()}
-for name, o in variants.items():
-    r = ocp.solve_gcs_ocp(problem, seq, best.path, 40, o)
-    rows.append({"allocation": name, "status": r.status, "flight_time_s": r.flight_time_s,
-                 "iterations": r.records[-1].iterations})
-allocation = pd.DataFrame(rows)
-allocation.drop(columns="iterations").round(2)
-
-# %% tags=["nbval-ignore-output"]
-# IPOPT's iteration count on the paper's allocation (a poor local optimum) varies by a few
-# per cent with the floating-point order of the linear algebra
-allocation[["allocation", "iterations"]]
+results.read("allocation", results_dir).round(2)   # uamlit.studies.ablations.allocation_table
 
 # %% [markdown] tags=[]
 # ## Turns out of hover and the ends of the vertical phases
@@ -390,35 +336,18 @@ allocation[["allocation", "iterations"]]
 # with *end blocks* of short intervals (`OcpOptions.end_refinement` intervals of at most
 # `end_step_max_s`, on top of $N_{cr}$). The vertical phases get two short intervals at each end
 # (`vertical_end_refinement`): the ramps from rest to 1.5 m/s take a fraction of a second, and ten
-# equal steps of about 9 s spread each ramp over a whole step. The table compares the settings on the
+# equal steps of {glue:text}`vstep_lo`-{glue:text}`vstep_hi` s spread each ramp over a whole step. The table compares the settings on the
 # chosen candidate at the $N_{cr}$ of the chosen solve; the time bounds are the rest-to-rest bounds of
 # chapter 4's certificate. (At a coarse $N_{cr}$ the mid-route turns between regions can drift by tens of metres
 # whatever the end blocks; verification rejects those solves, as the `accepted` column above shows.)
 
 # %% tags=[]
-from uamlit.trajectory.bounds import vertical_phase_bounds_s
+ends = results.read("end_blocks", results_dir)   # uamlit.studies.ablations.end_blocks_table
+ends.round(3)
 
-b_as, b_de = vertical_phase_bounds_s(scenario.origin_elev_m, scenario.dest_elev_m,
-                                     altitude_m, p.limits)
-n_chosen = int(result.ocp.best_label.split("/N")[1])   # the chosen solve's N_cr
-rows = []
-variants = {"10 x 3 s end blocks, 10 equal vertical steps (before)":
-            replace(ocp.OcpOptions(), end_refinement=10, end_step_max_s=3.0,
-                    vertical_end_refinement=0),
-            "20 x 1 s end blocks": replace(ocp.OcpOptions(), end_refinement=20),
-            "uamlit default (30 x 1 s, 2 short vertical steps at each end)":
-            ocp.OcpOptions()}
-for name, o in variants.items():
-    r = ocp.solve_gcs_ocp(problem, seq, best.path, n_chosen, o)
-    tr = r.trajectory
-    t_as = tr.t_s[tr.phase == "cruise"][0] - tr.t_s[0]
-    t_de = tr.t_s[-1] - tr.t_s[tr.phase == "descent"][0]
-    vr = check(tr)
-    rows.append({"transcription": name, "flight_time_s": r.flight_time_s,
-                 "ascent_s": t_as, "ascent / bound": t_as / b_as,
-                 "descent_s": t_de, "descent / bound": t_de / b_de,
-                 "integration_drift_m": vr.integration_drift_m, "verified": vr.passed})
-pd.DataFrame(rows).round(3)
+# %% tags=["remove-cell"]
+glue("vstep_lo", f"{min(ends.loc[0, 'ascent_s'], ends.loc[0, 'descent_s']) / 10:.0f}", display=False)
+glue("vstep_hi", f"{max(ends.loc[0, 'ascent_s'], ends.loc[0, 'descent_s']) / 10:.0f}", display=False)
 
 # %% [markdown] tags=[]
 # *Table 4.6: end blocks and vertical steps on the chosen candidate and $N_{cr}$. The integration

@@ -39,10 +39,11 @@
 # iterations would cost up to 50 minutes per D-OCP solve on the dense corridors (0.2-1 s per iteration
 # there); every converged solve we have recorded needed at most about 170 (the results table lists the
 # IPOPT statuses of every row), and 200 keeps a non-converging D-OCP row to about 10 minutes. A **DNC**
-# means "no $N_{cr}$ converged within 200 iterations". A wall-time cap of 120 s per solve
-# (`--max-solve-wall-s`) remains as a safety net; a solve it stops is reported as its own status,
-# **timeout**, the only status that could depend on the machine. It matters on the densest corridors
-# only. D-OCP constrains each cruise interval only against the circles near it (an active set of
+# means "no $N_{cr}$ converged within 200 iterations". A wall-time cap of 30 minutes per solve
+# (`--max-solve-wall-s`) remains as a safety net against a runaway solve; a solve it stops would be reported
+# as its own status, **timeout**. It is far above the slowest solve of Table III (the slowest converged
+# one took {glue:text}`slowest_solve` s; a non-converging one stops at 200 iterations, at most about
+# 1 s each), so no status of this book depends on the machine's speed or load. D-OCP constrains each cruise interval only against the circles near it (an active set of
 # interval-circle pairs, `OcpOptions.circle_active_set`): the pairs within 400 m of the straight initial
 # guess first, then, re-solving from the solution, every pair the solution comes within 50 m of, until
 # the solution clears every circle. A relaxation whose solution is feasible for the full problem is a
@@ -63,17 +64,16 @@ half_width_m = 1000.0  # corridor half-width (uamlit.params.CorridorOptions)
 buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 departure = "2026-01-01T12:00:00.000000Z"  # ISO 8601: epoch of the plans' times
 workdir = "../_out/book"
-results_csv = "../data/results/table3.csv"
-# the stage times on denser corridors (benchmarks/bench_scaling.py --out ...)
-scaling_csv = "../data/results/scaling.csv"
+results_dir = None  # the result tables; None: the committed data/results (uamlit results)
 
 # %% tags=[]
-import json
 from dataclasses import replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
+
+from myst_nb import glue
 
 from uamlit.data.buildings import load_buildings
 from uamlit.report.exports import parse_departure
@@ -81,33 +81,32 @@ from uamlit.report.outputs import write_plan
 from uamlit.params import CorridorOptions, Params
 from uamlit.pipeline import PlanConfig, plan
 from uamlit.data.scenarios import Scenario
+from uamlit.studies import results
 
 out = Path(workdir)
 scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m,
                     dest_lat, dest_lon, dest_elev_m)
 p = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))
 data = load_buildings(buildings)
-gcs_ocp = json.loads((out / "gcs-ocp" / "summary.json").read_text())   # chapter 4
 
 # %% [markdown] tags=[]
 # ## The three methods on the book's flight
 
 # %% tags=[]
-plans = {m: plan(scenario, data, m, PlanConfig(params=p)) for m in ("bl1", "d-ocp")}
-for m, r in plans.items():   # beside chapter 4's gcs-ocp/ (chapter 6 reads the summaries)
+plans = {m: plan(scenario, data, m, PlanConfig(params=p)) for m in ("bl1", "d-ocp", "gcs-ocp")}
+for m, r in plans.items():   # (chapter 6 reads the summaries of another flight)
     _ = write_plan(r, out / m, departure=parse_departure(departure))
-results = {m: r.summary() for m, r in plans.items()}
-results["gcs-ocp"] = gcs_ocp
+summaries = {m: r.summary() for m, r in plans.items()}
 keys = ["status", "flight_time_s", "n_obstacles", "lower_bound_s", "gap_pct", "energy_MJ",
         "n_solves"]
-side = pd.DataFrame({m: {k: r.get(k) for k in keys} for m, r in results.items()})
+side = pd.DataFrame({m: {k: r.get(k) for k in keys} for m, r in summaries.items()})
 side.loc["verified"] = [r.get("verification", {}).get("passed") if m != "bl1" else None
-                        for m, r in results.items()]
+                        for m, r in summaries.items()]
 side
 
 # %% tags=["nbval-ignore-output"]
 pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_time_s")}
-              for m, r in results.items()})
+              for m, r in summaries.items()})
 
 # %% [markdown] tags=[]
 # ## Scaling with the number of obstacles (the paper's Fig. 4)
@@ -118,12 +117,13 @@ pd.DataFrame({m: {"runtime_s": r.get("runtime_s"), "ipopt_time_s": r.get("ipopt_
 # every obstacle (one separating direction per cruise segment and circle).
 
 # %% tags=[]
-table = pd.read_csv(results_csv, dtype={"origin": str})
+table = results.read("table3", results_dir)
+glue("slowest_solve", f"{table['ipopt_s_max_solve'].max():.0f}", display=False)
 scaling = table[table["method"].isin(["gcs-ocp", "d-ocp"])]
 scaling[["origin", "altitude_m", "n_obstacles", "method", "status", "nlp_variables",
          "nlp_constraints", "nlp_iterations"]]
 
-# %% tags=["nbval-ignore-output"]
+# %% tags=[]
 fig, axs = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
 for method, g in scaling.groupby("method"):
     g = g.sort_values("n_obstacles")
@@ -146,14 +146,12 @@ plt.show()
 # GCS-OCP and D-OCP on the corridor from Columbus Circle to JFK (`benchmarks/bench_scaling.py`, run once
 # on one 2-core machine; at 136 m that origin is enclosed by buildings, 139 m frees it):
 
-# %% tags=["nbval-ignore-output"]
-scale = pd.read_csv(scaling_csv)
+# %% tags=[]
+scale = results.read("scaling", results_dir)   # benchmarks/bench_scaling.py --out
 scale[["corridor", "altitude_m", "method", "status", "n_obstacles", "n_regions", "n_solves",
        "gap_pct", "iris_s", "gcs_s", "ocp_s", "total_s"]].round(2)
 
 # %% tags=["remove-cell"]
-from myst_nb import glue
-
 dense = scale[scale["method"] == "gcs-ocp"].sort_values("n_obstacles").iloc[-1]
 glue("dense_obs", int(dense["n_obstacles"]), display=False)
 glue("dense_solves", int(dense["n_solves"]), display=False)

@@ -17,9 +17,10 @@
 # %% [markdown] tags=[]
 # # 6. Results: Table III, reproduced
 #
-# `uamlit table3` runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as tasks on Dask and
-# writes one tidy table (`data/results/table3.csv` and `.parquet`), cached by a hash of every input;
-# `uamlit book --protocols` also runs GCS-OCP under the paper's exhaustive Algorithm 1 and with the
+# `uamlit results` (`make results`) runs BL1, D-OCP and GCS-OCP on every row of `data/scenarios.csv` as
+# tasks on Dask and writes one tidy table (`data/results/table3.csv` and `.parquet`; `uamlit table3 --out
+# DIR` writes it elsewhere), each task cached by a hash of every input;
+# `uamlit results --protocols` also runs GCS-OCP under the paper's exhaustive Algorithm 1 and with the
 # paper's transcription on every row (`data/results/protocols.csv`). This chapter reads both and puts
 # them next to the paper's Table III (`data/paper_table3.csv`).
 #
@@ -29,9 +30,9 @@
 # (chapter 4). Nothing below was adjusted to match the paper.
 
 # %% tags=["parameters"]
-results_csv = "../data/results/table3.csv"
-# GCS-OCP exhaustive and with the paper's transcription, once per row (`uamlit book --protocols`)
-protocols_csv = "../data/results/protocols.csv"
+# the result tables; None: the committed data/results (Table III by `uamlit results`, GCS-OCP exhaustive
+# and with the paper's transcription by `uamlit results --protocols`)
+results_dir = None
 workdir = "../_out/book"
 # the book's flight (chapters 1-5); shown beside Table III when it is not one of its rows
 origin_lat = 40.8254
@@ -53,9 +54,10 @@ from myst_nb import glue
 
 from uamlit.report import maps, tables
 from uamlit.data.scenarios import load_paper_table3, table3_scenarios
+from uamlit.studies.results import read
 
-table3 = pd.read_csv(results_csv, dtype={"origin": str})
-results = pd.concat([table3, pd.read_csv(protocols_csv, dtype={"origin": str})], ignore_index=True)
+table3 = read("table3", results_dir)
+results = pd.concat([table3, read("protocols", results_dir)], ignore_index=True)
 paper = load_paper_table3()
 side = tables.table3_side_by_side(results, paper)
 counts = table3["status"].value_counts()
@@ -262,7 +264,7 @@ cols = ["origin", "altitude_m", "obs", "GCS-OCP (bound-driven)", "solves",
         "D-OCP vs GCS-OCP exhaustive %"]
 proto[cols].style.set_uuid("protocol").format(precision=2, na_rep="").hide(axis="index")
 
-# %% tags=["nbval-ignore-output"]
+# %% tags=[]
 proto[["origin", "altitude_m", "run s", "exhaustive run s"]].round(1)
 
 # %% tags=["remove-cell"]
@@ -357,7 +359,7 @@ cols = ["origin", "altitude_m", "ours", "paper's transcription", "the paper", "m
         "the paper vs paper's transcription %"]
 abl[cols].style.set_uuid("ablation").format(precision=1, na_rep="").hide(axis="index")
 
-# %% tags=["nbval-ignore-output"]
+# %% tags=[]
 abl[["origin", "altitude_m", "paper's transcription IPOPT s", "ours IPOPT s"]].round(2)
 
 # %% tags=["remove-cell"]
@@ -457,11 +459,11 @@ glue("rejected", "; ".join(f"{m} at origin {o}, {a:g} m ({r})" for m, o, a, r in
 # %% [markdown] tags=[]
 # ## Run times
 
-# %% tags=["nbval-ignore-output"]
+# %% tags=[]
 side[["origin", "altitude_m", "GCS-OCP run s", "paper GCS-OCP run s", "GCS-OCP IPOPT s",
       "paper GCS-OCP IPOPT s", "D-OCP run s", "paper D-OCP run s"]].round(1)
 
-# %% tags=["nbval-ignore-output"]
+# %% tags=[]
 print(f"GCS-OCP: {g['runtime_s'].sum():.0f} s for all rows here, "
       f"the paper's {paper['gcsocp_runtime_s'].sum():.0f} s; "
       f"all three methods: {table3['runtime_s'].sum():.0f} s of worker time "

@@ -53,22 +53,27 @@
 # with the curve. Higher means fewer obstacles and, in a real profile, stronger wind, but a longer climb
 # and descent at 1.5 m/s.
 #
-# The results below come from `uamlit book` (`uamlit.studies.beyond`, run on Dask and cached like
+# The results below come from `uamlit results` (`uamlit.studies.beyond`, run on Dask and cached like
 # Table III, written to `data/results/pareto.csv`, `wind.csv` and `altitudes.csv`); every flight is
 # GCS-OCP, verified as flown.
 
 # %% tags=["parameters"]
-results_dir = "../data/results"
+results_dir = None  # the result tables; None: the committed data/results (uamlit results)
 # a date (YYYY-MM-DD) and hour (UTC) to plan the book's flight in Open-Meteo's wind profile of that
 # hour (needs a network); None: skipped
 wind_date = None
 wind_hour = 12
-workdir = "../_out/book"  # where chapter 4 saved the book's flight
+# the book's flight (chapters 1-5), planned in the real profile of section 7.4
+origin_lat = 40.8254
+origin_lon = -73.92008
+origin_elev_m = 35.0
+dest_lat = 40.63972
+dest_lon = -73.77889
+dest_elev_m = 4.0
+altitude_m = 136.0
 buildings = None  # building file; None: $UAMLIT_BUILDINGS, else the embedded NYC file
 
 # %% tags=[]
-from pathlib import Path
-
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -76,12 +81,10 @@ from myst_nb import glue
 
 from uamlit.report import plots, tables
 from uamlit.studies import beyond
+from uamlit.studies.results import read
 
-results = Path(results_dir)
-pareto = pd.read_csv(results / "pareto.csv", dtype={"origin": str})
-wind = pd.read_csv(results / "wind.csv", dtype={"origin": str})
-altitudes = pd.read_csv(results / "altitudes.csv", dtype={"origin": str})
-table3 = pd.read_csv(results / "table3.csv", dtype={"origin": str})
+pareto, wind, altitudes, table3 = (read(name, results_dir)
+                                   for name in ("pareto", "wind", "altitudes", "table3"))
 glue("frame_max", f"{max(wind['frame_error_m'].max(), altitudes['frame_error_m'].max()):.2f}", display=False)
 
 # %% [markdown] tags=[]
@@ -268,12 +271,12 @@ for w, key in (("paper", "paper"), ("windy (synthetic)", "windy")):
 if wind_date is None:
     print("wind_date is None: no real profile fetched (set it, e.g. '2024-03-01', with a network)")
 else:
-    from uamlit.book import load_stages
+    from uamlit.data.scenarios import Scenario
     from uamlit.data.buildings import load_buildings
     from uamlit.data.wind_profile import ProfileQuery, fetch_openmeteo_profile, fit_power_law
     from uamlit.pipeline import PlanConfig, plan
 
-    flight = load_stages(workdir).flight   # the book's flight, as chapter 4 planned it
+    flight = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
     real = fetch_openmeteo_profile(ProfileQuery(flight.origin_lat, flight.origin_lon, wind_date, wind_hour))
     law = fit_power_law(real, ground_elevation_m=flight.origin_elev_m)
     plots.wind_profile_axes({real.source: real, law.describe(): law}, np.linspace(0, 1300, 131))

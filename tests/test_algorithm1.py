@@ -52,6 +52,7 @@ def test_stops_on_a_certified_incumbent() -> None:
     assert sr.ocp.records[0].n_cruise == 40 and sr.ocp.flight_time_s == pytest.approx(t)
 
 
+@pytest.mark.slow
 def test_continues_while_a_candidate_bound_is_lower_and_stops_on_bounds() -> None:
     # uncertifiable (a bound of 1 s): with a tight tolerance the second candidate's bound is still below
     # the incumbent, so it is solved; with a loose one it cannot beat the incumbent by the tolerance
@@ -69,6 +70,7 @@ def test_unverified_solves_move_to_the_next_n_cr() -> None:
     assert labels == ["cand0/N40", "cand0/N60"] and sr.ocp.best_label == "cand0/N60"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("row", ["1/136", "2/165"])
 def test_bound_driven_matches_exhaustive_on_real_rows(buildings, row) -> None:
     """On two real rows the bound-driven answer is within 0.1 % of the exhaustive loop's with a fraction

@@ -65,6 +65,7 @@ def test_objective_value_and_bad_objectives() -> None:
         OcpOptions(objective="cost-index", cost_index_s_per_mj=-1.0)
 
 
+@pytest.mark.slow
 def test_pareto_front_on_a_route_is_monotone() -> None:
     t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
     points = front_on_route(PROBLEM, REGIONS, PATH, (20,), (5.0, 20.0, 100.0), minimum_time=t.trajectory)

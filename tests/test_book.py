@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import nbformat
+import pytest
 
 from uamlit.book import CHAPTERS, NOTEBOOKS, BookOptions, _changed_parameters, _drop_injected_cells
 
@@ -19,8 +20,7 @@ def _notebook(path, *cells):
 
 
 def test_default_book_run_injects_nothing() -> None:
-    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv",
-              "protocols_csv": "../data/results/protocols.csv"}
+    wanted = BookOptions().parameters()
     for name in CHAPTERS:
         assert _changed_parameters(NOTEBOOKS / f"{name}.ipynb", wanted) == {}, name
 
@@ -40,21 +40,6 @@ def test_old_injected_cells_are_dropped(tmp_path) -> None:
     _drop_injected_cells(nb)
     cells = nbformat.read(nb, as_version=4).cells
     assert [c.source for c in cells] == ["a = 1", "print(a)"]
-
-
-def test_table3_is_rewritten_only_when_a_result_changed(tmp_path) -> None:
-    import pandas as pd
-
-    from uamlit.book import _same_results
-
-    df = pd.DataFrame({"origin": ["1", "1"], "method": ["bl1", "gcs-ocp"], "flight_time_s": [479.9, 470.2],
-                       "runtime_s": [0.04, 9.1], "ipopt_time_s": [None, 7.7]})
-    csv = tmp_path / "table3.csv"
-    assert not _same_results(df, csv)
-    csv.write_text(df.to_csv(index=False))
-    assert _same_results(df, csv)
-    assert _same_results(df.assign(runtime_s=[0.05, 9.8], ipopt_time_s=[None, 8.0]), csv)   # run times only
-    assert not _same_results(df.assign(flight_time_s=[479.9, 470.3]), csv)
 
 
 def test_an_unchanged_chapter_is_not_rewritten(tmp_path) -> None:
@@ -90,17 +75,14 @@ def test_half_width_and_departure_reach_the_chapters_that_use_them(tmp_path) -> 
     from uamlit.book import _copy_chapter
 
     copies = {name: _copy_chapter(name, tmp_path) for name in CHAPTERS}
-    wanted = {**BookOptions().parameters(), "results_csv": "../data/results/table3.csv",
-              "protocols_csv": "../data/results/protocols.csv"}
     for name, nb in copies.items():
-        assert _changed_parameters(nb, wanted) == {}, name
+        assert _changed_parameters(nb, BookOptions().parameters()) == {}, name
     other = replace(BookOptions(), half_width_m=800.0, departure="2026-05-01T12:30:00.000000Z",
                     altitude_m=150.0)
-    wanted = {**other.parameters(), "results_csv": "../data/results/table3.csv",
-              "protocols_csv": "../data/results/protocols.csv"}
+    wanted = other.parameters()
     got = {name: _changed_parameters(nb, wanted) for name, nb in copies.items()}
     with_width = {n for n, g in got.items() if g.get("half_width_m") == 800.0}
-    assert with_width == {"01_data", "04_ocp", "05_baselines", "06_results"}
+    assert with_width == {"01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines", "06_results"}
     with_departure = {n for n, g in got.items() if g.get("departure") == "2026-05-01T12:30:00.000000Z"}
     assert with_departure == {"04_ocp", "05_baselines"}
     assert all(g.get("altitude_m") == 150.0 for g in got.values() if "altitude_m" in g)
@@ -121,15 +103,6 @@ def test_run_time_outputs_do_not_count_as_a_change(tmp_path) -> None:
     nb.cells[1].outputs = [nbformat.v4.new_output("stream", name="stdout", text="2\n")]
     nbformat.write(nb, b)
     assert _normalised(a) != _normalised(b)
-
-
-def test_load_stages_reads_only_what_exists(tmp_path) -> None:
-    """A chapter's load_stages gives None for stages not saved yet and loads each stage on first use."""
-    from uamlit.book import load_stages
-
-    (tmp_path / "regions.json").write_text("not json")   # a later stage's stale file is never read here
-    stages = load_stages(tmp_path)
-    assert stages.obstacles is None and stages.candidates is None
 
 
 def test_memory_addresses_in_reprs_do_not_count_as_a_change(tmp_path) -> None:
@@ -167,3 +140,36 @@ def test_a_print_split_into_two_stream_messages_is_no_change(tmp_path) -> None:
     nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="one\nthree\n")]
     nbformat.write(nb, b)
     assert _normalised(a) != _normalised(b)
+
+
+def test_every_chapter_reads_the_results_through_the_package(tmp_path) -> None:
+    """A chapter finds the committed result tables from any working folder (a book for another flight
+    runs copies of the chapters elsewhere): no chapter names a path relative to its folder, and every
+    chapter that reads a table declares the ``results_dir`` parameter (None: the committed tables)."""
+    import ast
+
+    import papermill as pm
+
+    for name in CHAPTERS:
+        source = (NOTEBOOKS / f"{name}.py").read_text()
+        assert '"../data' not in source and "'../data" not in source, name
+        if "results.read(" in source or "read(\"" in source:
+            params = pm.inspect_notebook(str(NOTEBOOKS / f"{name}.ipynb"))
+            assert ast.literal_eval(params["results_dir"]["default"]) is None, name
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_the_book_for_a_named_flight_builds_every_chapter(tmp_path) -> None:
+    """``uamlit book`` for a flight between named places runs every chapter in its own folder (reading the
+    committed result tables through the package) and builds the HTML."""
+    from uamlit.cli import main
+
+    out = tmp_path / "book"
+    assert main(["book", "--origin", "downtown-heliport", "--dest", "laguardia", "--altitude", "150",
+                 "--out", str(out)]) == 0
+    for name in CHAPTERS:
+        nb = nbformat.read(out / "notebooks" / f"{name}.ipynb", as_version=4)
+        errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
+        assert not errors and nb.cells[-1].get("execution_count") is not None, name
+    assert (out / "_build" / "html" / "index.html").exists()

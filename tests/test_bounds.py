@@ -121,6 +121,7 @@ def test_bound_properties(d: float, extra: float, h: float, we: float, wn: float
 _box = Region.box
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(d=st.floats(600.0, 8000.0), ang=st.floats(0.0, 2 * math.pi), h=st.floats(136.0, 400.0),

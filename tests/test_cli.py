@@ -172,7 +172,7 @@ def test_book_for_another_flight_writes_only_under_its_folder(tmp_path, capsys):
     assert _hashes(NOTEBOOKS) == before
     nb = nbformat.read(out / "notebooks" / "01_data.ipynb", as_version=4)
     injected = [c.source for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
-    assert len(injected) == 1 and "altitude_m = 150" in injected[0] and str(out / "_work") in injected[0]
+    assert len(injected) == 1 and "altitude_m = 150" in injected[0]
     assert "origin_lat = 40.72531" in injected[0] and "origin_elev_m = 30" in injected[0]   # origin-1's own
     assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code")
     assert (out / "_toc.yml").exists() and "01_data" in (out / "_toc.yml").read_text()
@@ -209,6 +209,7 @@ def test_malformed_wind_profile_file(env, tmp_path, capsys):
     assert "increase strictly" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.realdata
 def test_best_altitude_on_two_altitudes_picks_the_faster(env, tmp_path, capsys):
     out = tmp_path / "best"
@@ -224,6 +225,7 @@ def test_best_altitude_on_two_altitudes_picks_the_faster(env, tmp_path, capsys):
     assert (out / "altitudes.csv").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.realdata
 def test_best_altitude_batch_form(env, tmp_path):
     import pandas as pd
@@ -240,3 +242,10 @@ def test_best_altitude_batch_form(env, tmp_path):
     assert len(best) == 1 and len(curve) == 2          # the two rows are one flight
     fastest = curve.loc[curve["flight_time_s"].idxmin(), "altitude_m"]
     assert best["best_altitude_m"].iloc[0] == fastest
+
+
+def test_results_rejects_an_unknown_study_in_one_line(tmp_path, capsys):
+    assert main(["results", "--studies", "table3,tables", "--out", str(tmp_path)]) == EXIT_INPUT
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown study tables" in err[0] and "table3" in err[0]
+    assert not any(tmp_path.iterdir())   # nothing written

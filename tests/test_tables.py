@@ -1,22 +1,22 @@
 """The tables of uamlit.report.tables: chapter 6's on a small synthetic results table (verdicts that can
-fail) and on the committed Table III; chapters 2 and 3's per-row tables on synthetic corridors."""
+fail) and on the committed Table III; chapters 2 and 3's tables of stage results on synthetic corridors
+(the studies that run the stages are tested in test_stages.py)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
-import geopandas as gpd
 import numpy as np
 import pandas as pd
-import pytest
 import shapely
 
-from uamlit.data.geo import CorridorGeometry, to_planar
-from uamlit.data.scenarios import Scenario, load_paper_table3
+from uamlit.data.geo import CorridorGeometry
+from uamlit.data.scenarios import load_paper_table3
+from uamlit.decomposition.growth import growth_steps
 from uamlit.decomposition.iris import ConvexPieces, grow_region
 from uamlit.decomposition.regions import Region
-from uamlit.params import CorridorOptions, Limits, Params, Wind
+from uamlit.margins import TIME_TIE_S
+from uamlit.params import CorridorOptions, Limits, Wind
 from uamlit.planning.gcs import GcsOptions, find_candidates
 from uamlit.report import tables
 
@@ -74,7 +74,7 @@ def test_protocol_certificate_and_ablation_tables() -> None:
 
 
 # ----------------------------------------------------------------------------------------------------
-# the per-row tables of chapters 2, 3 and 6
+# the tables of chapters 2, 3 and 6
 # ----------------------------------------------------------------------------------------------------
 
 def test_growth_steps_and_table() -> None:
@@ -85,7 +85,7 @@ def test_growth_steps_and_table() -> None:
     pieces = ConvexPieces.from_polygons([shapely.box(c[0] - 40, c[1] - 40, c[0] + 40, c[1] + 40),
                                          shapely.box(c[0] - 40, c[1] + 90, c[0] + 40, c[1] + 170)])
     seed = corridor.from_local([900.0, 60.0])
-    steps = tables.growth_steps(seed, pieces, A, b)
+    steps = growth_steps(seed, pieces, A, b)
     final = grow_region(seed, pieces, A, b)
     assert len(steps) == final.iterations >= 2
     assert [r.iterations for r in steps] == list(range(1, final.iterations + 1))
@@ -99,42 +99,6 @@ def test_growth_steps_and_table() -> None:
     assert (ellipse < t["polygon area, m²"].to_numpy()).all() and (ellipse > 0).all()
 
 
-def _scenarios_and_buildings() -> tuple[list[Scenario], gpd.GeoDataFrame]:
-    """A 2 km flight at 136 m (two obstacles, tops 150 and 200 m) and at 210 m (with the 50 m vertical
-    buffer, only the 200 m one) over synthetic buildings; two low ones make the data cover both ends."""
-    lat0, lon0, lat1, lon1 = 40.75, -73.99, 40.735, -73.97
-    (x, y), (gx, gy) = ((float(v) for v in to_planar(la, lo)) for la, lo in ((lat0, lon0), (lat1, lon1)))
-    tall = [shapely.box(px - 40, py - 40, px + 40, py + 40)
-            for px, py in ((x + (gx - x) / 3, y + (gy - y) / 3 + 150), (x + 2 * (gx - x) / 3, y + 2 * (gy - y) / 3))]
-    low = [shapely.box(px - 10, py - 10, px + 10, py + 10) for px, py in ((x - 500, y + 500), (gx + 500, gy - 500))]
-    gdf = gpd.GeoDataFrame({"id": ["t150", "t200", "low0", "low1"], "top_amsl_m": [150.0, 200.0, 10.0, 10.0],
-                            "source": "test"}, geometry=[*tall, *low], crs="EPSG:32118").to_crs("EPSG:4326")
-    return [Scenario(lat0, lon0, alt, 10.0, lat1, lon1, origin_id="7") for alt in (136.0, 210.0)], gdf
-
-
-def test_iris_and_gcs_tables_per_scenario() -> None:
-    scenarios, gdf = _scenarios_and_buildings()
-    it = tables.iris_table(scenarios, gdf)
-    assert list(it.columns) == ["origin", "altitude_m", "obstacles", "convex pieces", "regions", "coverage_pct",
-                                "time_s", "median_ms_per_region"]
-    assert it["altitude_m"].tolist() == [136.0, 210.0] and (it["origin"] == "7").all()
-    assert it["obstacles"].tolist() == [2, 1]
-    assert (it["convex pieces"] >= it["obstacles"]).all() and (it["regions"] > 0).all()
-    assert it["coverage_pct"].between(90.0, 100.0 + 1e-9).all()
-    assert (it["time_s"] > 0).all() and (it["median_ms_per_region"] > 0).all()
-    gt = tables.gcs_table(scenarios, gdf, FAST)
-    assert list(gt.columns) == ["origin", "altitude_m", "regions", "edges", "relaxation_s", "best_s", "tightness",
-                                "candidates", "gcs_time_s"]
-    assert gt["regions"].tolist() == it["regions"].tolist()  # the same decomposition
-    assert (gt["relaxation_s"] <= gt["best_s"] * (1 + 1e-6)).all()  # the relaxation is a lower bound
-    np.testing.assert_allclose(gt["tightness"], gt["relaxation_s"] / gt["best_s"])
-    # no flight beats the straight line at the maximum airspeed with the whole wind behind it
-    p = Params()
-    fastest = p.limits.max_horizontal_speed_ms + float(np.hypot(p.wind.east_ms, p.wind.north_ms))
-    assert (gt["relaxation_s"] > 0.999 * scenarios[0].distance_m / fastest).all()
-    assert (gt["candidates"] >= 1).all() and (gt["edges"] > 0).all()
-
-
 def _two_routes() -> list[Region]:
     """Five boxes: two routes around a block from (100, 100) to (1900, 900), the south-east one (regions
     10, 11, 12: about 2245 m) shorter than the north-west one (13, 14, 12: about 2331 m)."""
@@ -142,7 +106,7 @@ def _two_routes() -> list[Region]:
             Region.box(13, 0, 300, 0, 1000), Region.box(14, 0, 1000, 800, 1000)]
 
 
-def test_candidates_and_variants_tables() -> None:
+def test_candidates_table() -> None:
     regions, start, goal = _two_routes(), (100.0, 100.0), (1900.0, 900.0)
     wind, limits = Wind(0.0, 0.0), Limits()
     result = find_candidates(regions, start, goal, wind, limits, FAST)
@@ -151,16 +115,8 @@ def test_candidates_and_variants_tables() -> None:
     assert ct["rank"].tolist() == list(range(len(result.candidates))) and len(ct) >= 2
     assert ct["regions"].tolist() == [len(c.region_ids) for c in result.candidates]
     assert result.candidates[0].region_ids == (10, 11, 12)
-    assert ct["time_s"].is_monotonic_increasing
+    assert (np.diff(ct["time_s"]) >= -TIME_TIE_S).all()   # increasing, times within a millisecond tied
     assert (ct["length_m"] >= np.hypot(1800.0, 800.0) - 1e-6).all()
-    variants = {"default": FAST, "constant": replace(FAST, cost_model="constant")}
-    vt = tables.variants_table(regions, start, goal, wind, limits, variants)
-    assert vt["variant"].tolist() == ["default", "constant"]
-    assert vt.loc[0, "best_s"] == pytest.approx(result.best_time_s)
-    assert vt.loc[0, "relaxation_s"] == pytest.approx(result.relaxation_value_s)
-    assert (vt["relaxation / best"] <= 1 + 1e-6).all() and (vt["min flow on best"] > 0).all()
-    # both edge costs find the south-east route, whose exact time does not depend on the edge cost
-    assert vt.loc[1, "best_s"] == pytest.approx(vt.loc[0, "best_s"], rel=1e-6)
 
 
 def test_few_obstacles_table() -> None:

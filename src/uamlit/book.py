@@ -1,16 +1,18 @@
 """Build the book: execute the chapter notebooks in order with papermill, then run Jupyter Book.
 
-Chapters 1-5 run for one scenario (default: the paper's Fig. 3 example, origin 5 at 136 m); each chapter
-saves its stage's result under ``_out/book/`` for the next one to read.
+Chapters 1-5 run for one flight (default: the paper's Fig. 3 example, origin 5 at 136 m); each chapter
+computes the stages it shows from the flight (:func:`flight`), so that every chapter runs on its own, and
+saves the plans it makes under ``_out/book/`` (chapter 6 shows another flight's). What takes minutes is
+not run here: the chapters read the committed result tables of ``data/results/`` (:mod:`uamlit.studies.results`,
+recomputed by ``uamlit results``, ``make results``), found through the package from any working folder.
 
-* The default scenario runs the committed chapters in place (``make book``). An executed chapter replaces
-  the committed ``.ipynb`` only when its content changed (papermill's run times and paths aside), and
-  ``data/results/table3.csv`` is rewritten only when a result other than a run time changed, so a build of an
-  unchanged checkout leaves ``git status`` clean (jupytext is pinned in ``pyproject.toml``: it writes its
-  version into each paired ``.py``).
-* Any other scenario (:meth:`BookOptions.is_default` false) executes *copies* of the chapters, read from
+* The default flight runs the committed chapters in place (``make book``). An executed chapter replaces
+  the committed ``.ipynb`` only when its content changed (papermill's run times and paths aside), so a
+  build of an unchanged checkout leaves ``git status`` clean (jupytext is pinned: it writes its version
+  into each paired ``.py``).
+* Any other flight (:meth:`BookOptions.is_default` false) executes *copies* of the chapters, read from
   their paired ``.py`` sources, into an output folder (default ``_out/books/<origin>-<dest>-<alt>/``) and
-  builds that book there: ``notebooks/`` is not touched. Such a book reads the committed Table III.
+  builds that book there: ``notebooks/`` is not touched. Such a book reads the committed tables too.
 """
 
 from __future__ import annotations
@@ -22,11 +24,8 @@ import shutil
 import subprocess
 import sys
 from dataclasses import asdict, dataclass, replace
-from functools import cached_property
 from pathlib import Path
-from typing import Any, Callable
-
-import numpy as np
+from typing import Callable
 
 from uamlit.report.exports import DEFAULT_DEPARTURE, iso_utc
 from uamlit.params import CorridorOptions
@@ -36,71 +35,24 @@ REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = REPO / "notebooks"
 #: Chapter notebooks, in reading and execution order.
 CHAPTERS: tuple[str, ...] = ("01_data", "02_iris", "03_gcs", "04_ocp", "05_baselines", "06_results", "07_beyond")
-#: Chapters that also read the Table III results table (run after it).
-TABLE_CHAPTERS: tuple[str, ...] = ("05_baselines", "06_results", "07_beyond")
-#: The Table III results table (committed: chapter 6's regression tests read it).
-RESULTS_DIR = REPO / "data" / "results"
 #: Where books for other scenarios are built (one folder each; ignored by git).
 BOOKS_DIR = REPO / "_out" / "books"
-#: Table III columns that are run times: they differ between runs of the same inputs.
-TIMING_COLUMNS = ("runtime_s", "ipopt_time_s", "build_time_s", "eval_time_s", "ipopt_s_per_solve",
-                  "obstacles_s", "iris_s", "gcs_s", "ocp_s")
 
 
-class Stages:
-    """What the earlier chapters saved in the book's work folder: the obstacles (chapter 1), the regions
-    (chapter 2) and the candidates (chapter 3), each loaded when first read (None: not saved yet), so a
-    chapter reads only the stages before it."""
+def flight(origin_lat: float, origin_lon: float, origin_elev_m: float, dest_lat: float, dest_lon: float,
+           dest_elev_m: float, altitude_m: float, half_width_m: float = CorridorOptions().half_width_m,
+           buildings: str | None = None):
+    """The book's flight from a chapter's parameters, prepared as chapter 1 prepares it
+    (:func:`uamlit.pipeline.prepare`: validated, with its corridor and obstacles). Every chapter computes
+    the stages it shows from this, so that each runs on its own, in any order (the stages are
+    deterministic: the same in every chapter)."""
+    from uamlit.data.buildings import load_buildings
+    from uamlit.params import Params
+    from uamlit.pipeline import prepare
 
-    def __init__(self, workdir: str | Path) -> None:
-        self.workdir = Path(workdir)
-
-    @cached_property
-    def obstacles(self):
-        from uamlit.data.obstacles import ObstacleSet
-
-        return self._load("obstacles.json", ObstacleSet.load)
-
-    @cached_property
-    def decomposition(self):
-        from uamlit.decomposition.iris import Decomposition
-
-        return self._load("regions.json", Decomposition.load)
-
-    @cached_property
-    def candidates(self):
-        from uamlit.planning.gcs import GcsResult
-
-        return self._load("candidates.json", GcsResult.load)
-
-    @cached_property
-    def flight(self) -> Scenario | None:
-        """The book's flight as chapter 4 planned it (from its ``gcs-ocp/summary.json``)."""
-        def scenario(path: Path) -> Scenario:
-            d = json.loads(path.read_text())
-            o, t = d["origin"], d["dest"]
-            return Scenario(o["lat"], o["lon"], d["altitude_m"], o["elev_m"], t["lat"], t["lon"], t["elev_m"])
-
-        return self._load("gcs-ocp/summary.json", scenario)
-
-    def _load(self, name: str, load: Callable[[Path], Any]) -> Any:
-        path = self.workdir / name
-        return load(path) if path.exists() else None
-
-    @property
-    def start(self):
-        """The start of cruise (planar metres), from the obstacles' corridor."""
-        return np.asarray(self.obstacles.corridor.start)
-
-    @property
-    def goal(self):
-        """The end of cruise (planar metres)."""
-        return np.asarray(self.obstacles.corridor.goal)
-
-
-def load_stages(workdir: str | Path) -> Stages:
-    """The stages saved in ``workdir`` by the chapters before (each chapter calls this once)."""
-    return Stages(workdir)
+    scenario = Scenario(origin_lat, origin_lon, altitude_m, origin_elev_m, dest_lat, dest_lon, dest_elev_m)
+    params = replace(Params(), corridor=replace(CorridorOptions(), half_width_m=half_width_m))
+    return prepare(scenario, load_buildings(buildings), params)
 
 
 def _example():
@@ -181,13 +133,11 @@ def _drop_injected_cells(notebook: Path) -> None:
 
 
 def execute_chapters(options: BookOptions, chapters: tuple[str, ...] = CHAPTERS,
-                     progress: Callable[[str], None] = print, out_dir: Path | None = None,
-                     results_csv: str = "../data/results/table3.csv",
-                     protocols_csv: str = "../data/results/protocols.csv") -> None:
+                     progress: Callable[[str], None] = print, out_dir: Path | None = None) -> None:
     """Execute ``chapters`` in order: in place (``out_dir`` None), or copies under ``out_dir/notebooks``."""
     import papermill as pm
 
-    wanted = {**options.parameters(), "results_csv": results_csv, "protocols_csv": protocols_csv}
+    wanted = options.parameters()
     for name in chapters:
         if out_dir is None:
             nb = NOTEBOOKS / f"{name}.ipynb"
@@ -268,74 +218,6 @@ def _sync(notebook: Path) -> None:
     subprocess.run([sys.executable, "-m", "jupytext", "--sync", "--quiet", str(notebook)], check=True)
 
 
-def run_table3(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2,
-               methods: tuple[str, ...] | None = None, stem: str = "table3") -> Path:
-    """Run ``methods`` (default :data:`uamlit.batch.TABLE3_METHODS`) on every Table III row (Dask; cached
-    under ``_out/cache``) into ``data/results/<stem>.csv`` (rewritten only when a result changed)."""
-    from uamlit.batch import TABLE3_METHODS, BatchOptions, run_batch
-    from uamlit.data.buildings import resolve_buildings_path
-
-    df = run_batch(table3_scenarios(), resolve_buildings_path(buildings),
-                   BatchOptions(methods=methods or TABLE3_METHODS, workers=workers,
-                                cache_dir=REPO / "_out" / "cache"), progress=progress)
-    return _keep_or_write(df.drop(columns=["cached", "cache_key"], errors="ignore"), stem, progress)
-
-
-def run_protocols(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> Path:
-    """GCS-OCP exhaustive and with the paper's transcription on every Table III row
-    (:data:`uamlit.batch.PROTOCOL_METHODS`) into ``data/results/protocols.csv``."""
-    from uamlit.batch import PROTOCOL_METHODS
-
-    return run_table3(buildings, progress, workers, PROTOCOL_METHODS, "protocols")
-
-
-def run_beyond(buildings: str | None, progress: Callable[[str], None] = print, workers: int = 2) -> tuple[Path, ...]:
-    """The studies of chapter 7 (:mod:`uamlit.studies.beyond`; Dask, cached under ``_out/cache``) into
-    ``data/results/pareto.csv``, ``wind.csv`` and ``altitudes.csv`` (each rewritten only when a result
-    changed)."""
-    from uamlit.batch import BatchOptions
-    from uamlit.data.buildings import load_buildings, resolve_buildings_path
-    from uamlit.studies import beyond
-
-    path = resolve_buildings_path(buildings)
-    data = load_buildings(path)
-    opts = BatchOptions(workers=workers, cache_dir=REPO / "_out" / "cache")
-    tables = {"wind": beyond.wind_table(path, opts, progress),
-              "altitudes": beyond.altitude_table(path, data, opts, progress=progress),
-              "pareto": beyond.pareto_table(data, progress=progress)}
-    return tuple(_keep_or_write(df.drop(columns=["cached", "cache_key"], errors="ignore"), stem, progress)
-                 for stem, df in tables.items())
-
-
-def _keep_or_write(df, stem: str, progress: Callable[[str], None]) -> Path:
-    """Write ``data/results/<stem>.csv`` (and .parquet) unless it holds the same results (run times aside)."""
-    from uamlit.batch import write_table
-
-    csv = RESULTS_DIR / f"{stem}.csv"
-    if _same_results(df, csv):
-        progress(f"{stem} unchanged (run times aside): {csv} kept")
-        return csv
-    return write_table(df, RESULTS_DIR, stem)[0]
-
-
-def _same_results(df, csv: Path) -> bool:
-    """Whether the results table ``df`` equals the one in ``csv`` in every column but the run times."""
-    import io
-
-    import pandas as pd
-
-    if not csv.exists():
-        return False
-    new = df.to_csv(index=False)
-    if new == csv.read_text():
-        return True
-    a, b = pd.read_csv(io.StringIO(new)), pd.read_csv(csv)
-    if list(a.columns) != list(b.columns):
-        return False
-    keep = [c for c in a.columns if c not in TIMING_COLUMNS]
-    return a[keep].equals(b[keep])
-
-
 def build_html(progress: Callable[[str], None] = print, root: Path = REPO, output: Path = REPO / "book") -> Path:
     progress("building the HTML book")
     jb = Path(sys.executable).with_name("jupyter-book")
@@ -362,36 +244,26 @@ def _book_skeleton(out_dir: Path, chapters: tuple[str, ...]) -> None:
     (out_dir / "_toc.yml").write_text(yaml.safe_dump(toc, sort_keys=False))
 
 
-def build_book(options: BookOptions | None = None, *, html: bool = True, table3: bool = True,
+def build_book(options: BookOptions | None = None, *, html: bool = True,
                progress: Callable[[str], None] = print, out_dir: Path | None = None,
-               chapters: tuple[str, ...] = CHAPTERS, protocols: bool = False) -> Path | None:
-    """Chapters 1-4 for the book's scenario, Table III (cached), chapters 5-6 (which also read it), then the
-    HTML. The default scenario runs in place; any other one (or a given ``out_dir``) in ``out_dir``
-    (default ``_out/books/<slug>``), which never re-runs Table III. Returns the folder of a copied book."""
+               chapters: tuple[str, ...] = CHAPTERS) -> Path | None:
+    """Execute ``chapters`` for the book's flight, then build the HTML. The default flight runs in place;
+    any other one (or a given ``out_dir``) in ``out_dir`` (default ``_out/books/<slug>``). The chapters
+    read the committed result tables (:mod:`uamlit.studies.results`). Returns the folder of a copied book."""
     options = options or BookOptions()
     unknown = [c for c in chapters if c not in CHAPTERS]
     if unknown:
         raise ValueError(f"unknown chapter(s) {', '.join(unknown)}: choose from {', '.join(CHAPTERS)}")
     chapters = tuple(c for c in CHAPTERS if c in chapters)
-    first = tuple(c for c in chapters if c not in TABLE_CHAPTERS)
-    last = tuple(c for c in chapters if c in TABLE_CHAPTERS)
     if out_dir is None and options.is_default():
-        execute_chapters(options, first, progress)
-        if table3 and last:
-            run_table3(options.buildings, progress)
-            if "07_beyond" in last:
-                run_beyond(options.buildings, progress)
-        if protocols and last:
-            run_protocols(options.buildings, progress)
-        execute_chapters(options, last, progress)
+        execute_chapters(options, chapters, progress)
         if html:
             build_html(progress)
         return None
     out_dir = Path(out_dir or BOOKS_DIR / options.slug()).resolve()
     options = replace(options, workdir=str(out_dir / "_work"))
-    progress(f"book for {options.slug()} in {out_dir} (chapters read the committed Table III)")
-    execute_chapters(options, first + last, progress, out_dir, str(RESULTS_DIR / "table3.csv"),
-                     str(RESULTS_DIR / "protocols.csv"))
+    progress(f"book for {options.slug()} in {out_dir} (chapters read the committed result tables)")
+    execute_chapters(options, chapters, progress, out_dir)
     _book_skeleton(out_dir, chapters)
     if html:
         build_html(progress, out_dir, out_dir)

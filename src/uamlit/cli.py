@@ -218,12 +218,23 @@ def build_parser() -> argparse.ArgumentParser:
     book.add_argument("--chapters", default=None, metavar="LIST",
                       help="comma-separated chapters to execute, e.g. 01_data,02_iris (default: all)")
     book.add_argument("--no-html", action="store_true", help="only execute the notebooks")
-    book.add_argument("--protocols", action="store_true",
-                      help="also re-run GCS-OCP exhaustive and with the paper's transcription on every Table III "
-                           "row (data/results/protocols.csv, read by chapter 6; about 10 minutes)")
-    book.add_argument("--no-table3", action="store_true",
-                      help="do not re-run Table III; chapter 6 reads the committed data/results/table3.csv")
     book.set_defaults(func=cmd_book)
+
+    from uamlit.studies.results import DEFAULT_STUDIES, STUDIES
+
+    res = sub.add_parser("results", help="recompute the committed result tables the chapters read "
+                                         "(data/results/: Table III, the stages, chapter 4's and 7's studies)",
+                         description="Each table is rewritten only when a result changed (run times aside).")
+    res.add_argument("--studies", default=",".join(DEFAULT_STUDIES), metavar="LIST",
+                     help="comma-separated studies of " + ", ".join(STUDIES) + " (default %(default)s)")
+    res.add_argument("--protocols", action="store_true",
+                     help="also GCS-OCP exhaustive and with the paper's transcription on every Table III row "
+                          "(data/results/protocols.csv, read by chapter 6; about 15 minutes)")
+    res.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
+    res.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
+    res.add_argument("--out", type=Path, default=None, metavar="DIR",
+                     help="write the tables here instead of the committed data/results/")
+    res.set_defaults(func=cmd_results)
     return parser
 
 
@@ -532,11 +543,26 @@ def cmd_book(args: argparse.Namespace) -> int:
     _progress("checking the scenario")
     prepare(opts.scenario(), load_buildings(buildings), params)
     chapters = tuple(c.strip() for c in args.chapters.split(",") if c.strip()) if args.chapters else None
-    out = build_book(opts, html=not args.no_html, table3=not args.no_table3, protocols=args.protocols,
-                     progress=_progress,
+    out = build_book(opts, html=not args.no_html, progress=_progress,
                      out_dir=args.out, **({"chapters": chapters} if chapters else {}))
     if out is not None:
         _progress(f"book written under {out}")
+    return EXIT_OK
+
+
+def cmd_results(args: argparse.Namespace) -> int:
+    from uamlit.data.buildings import resolve_buildings_path
+    from uamlit.studies.results import run_results
+
+    studies = [x.strip() for x in args.studies.split(",") if x.strip()]
+    if args.protocols and "protocols" not in studies:
+        studies.append("protocols")
+    if args.workers < 1:
+        raise CliError("--workers must be at least 1")
+    buildings = resolve_buildings_path(args.buildings)
+    t0 = time.perf_counter()
+    paths = run_results(buildings, studies, _progress, args.workers, args.out)
+    _progress(f"{len(paths)} tables in {time.perf_counter() - t0:.0f} s")
     return EXIT_OK
 
 

@@ -18,7 +18,7 @@ its neighbour are often exactly as far from the ellipse, and the neighbour touch
 floating point either tie would go to the last bit, which differs between processors. So equal distances
 (within 1e-9 relative) go to the piece of the lowest index, and a piece that touches a separating line
 within :data:`uamlit.margins.LENGTH_TIE_M` counts as beyond it, the line being moved onto that piece's
-nearest vertex (by at most that micrometre) so that the separation stays certified.
+nearest vertex (by at most that millimetre) so that the separation stays certified.
 
 *Vectorised plane step.* Pieces are stored as flat vertex arrays (:class:`~uamlit.decomposition.pieces.ConvexPieces`).
 For one ellipse every piece gets a cheap lower bound ``lb`` on its whitened distance from its bounding

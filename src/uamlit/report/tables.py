@@ -1,46 +1,19 @@
-"""Tables that put uamlit's numbers next to the paper's (Table III), and the per-row tables of the
-chapters: IRIS growth and coverage (chapter 2), GCS candidates and variants (chapter 3), the wind, altitude
-and hover-power tables beyond the paper (chapter 7)."""
+"""Tables that put uamlit's numbers next to the paper's (Table III), and the tables of the chapters built
+from stage results: IRIS growth (chapter 2), GCS candidates (chapter 3), the wind, altitude and
+hover-power tables beyond the paper (chapter 7). Nothing here runs a pipeline stage: the studies that do
+are :mod:`uamlit.studies`."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-from typing import Iterable, Iterator, Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
-import shapely
-from numpy.typing import ArrayLike
 
-from uamlit.data.buildings import BuildingData
-from uamlit.decomposition.iris import ConvexPieces, Decomposition, IrisOptions, grow_region
 from uamlit.decomposition.regions import Region
-from uamlit.params import Limits, Params, Vehicle, Wind
-from uamlit.pipeline import Prepared, decompose_regions, prepare, run_bl1
-from uamlit.planning.gcs import GcsOptions, GcsResult, find_candidates
-from uamlit.data.scenarios import Scenario, load_paper_table3
-
-
-def data_stage_table(scenarios: Sequence[Scenario], buildings: BuildingData, params: Params | None = None,
-                     paper: pd.DataFrame | None = None) -> pd.DataFrame:
-    """Per Table III row: distance, obstacle count and BL1 time, uamlit's next to the paper's."""
-    paper = load_paper_table3() if paper is None else paper
-    rows = []
-    for s, (_, p) in zip(scenarios, paper.iterrows(), strict=True):
-        prepared = prepare(s, buildings, params)
-        b = run_bl1(prepared)
-        rows.append({
-            "origin": s.origin_id,
-            "altitude_m": s.altitude_m,
-            "distance_km": round(s.distance_m / 1000.0, 2),
-            "paper_distance_km": p["dist_to_jfk_km"],
-            "n_obstacles": prepared.obstacles.count,
-            "paper_n_obstacles": int(p["n_obstacles"]),
-            "bl1_s": round(b.flight_time_s, 1),
-            "paper_bl1_s": float(p["bl1_flight_s"]),
-            "bl1_diff_pct": round(100.0 * (b.flight_time_s - p["bl1_flight_s"]) / p["bl1_flight_s"], 2),
-        })
-    return pd.DataFrame(rows)
+from uamlit.params import Vehicle, Wind
+from uamlit.planning.gcs import GcsResult
+from uamlit.data.scenarios import load_paper_table3
 
 
 def table3_side_by_side(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:
@@ -140,7 +113,9 @@ def certificate_table(results: pd.DataFrame, methods: Sequence[str] = ("gcs-ocp"
         if c not in r.columns:
             r[c] = None
     r = r[cols].sort_values(["origin", "altitude_m", "method"]).reset_index(drop=True)
-    r["gap <= tol"] = [None if pd.isna(g) else bool(g <= tolerance_pct) for g in r["gap_pct"]]
+    # decided on the times, as Algorithm 1 decides it (the gap column is rounded for display)
+    r["gap <= tol"] = [None if pd.isna(t) or pd.isna(lb) else bool(t <= lb * (1 + tolerance_pct / 100))
+                       for t, lb in zip(r["flight_time_s"], r["lower_bound_s"])]
     return r
 
 
@@ -221,41 +196,13 @@ def findings_table(results: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def growth_steps(seed: ArrayLike, pieces: ConvexPieces | Sequence[shapely.Polygon], corridor_A: ArrayLike,
-                 corridor_b: ArrayLike, options: IrisOptions = IrisOptions()) -> list[Region]:
-    """The IRIS region grown from ``seed`` stopped after 1, 2, ... iterations, up to the iterations the
-    unstopped growth (with ``options``) takes: one region per iteration, the last the final region."""
-    final = grow_region(seed, pieces, corridor_A, corridor_b, options)
-    return [grow_region(seed, pieces, corridor_A, corridor_b, replace(options, max_iterations=k))
-            for k in range(1, final.iterations + 1)]
-
-
 def growth_table(steps: Sequence[Region]) -> pd.DataFrame:
-    """Per step of :func:`growth_steps`: its iteration, the polygon's sides, the inscribed ellipse's
+    """Per step of :func:`uamlit.decomposition.growth.growth_steps`: its iteration, the polygon's sides, the inscribed ellipse's
     area and the polygon's area (m²)."""
     return pd.DataFrame({"iteration": [r.iterations for r in steps],
                          "polygon sides": [len(r.b) for r in steps],
                          "ellipse area, m²": [np.pi * abs(np.linalg.det(r.C)) for r in steps],
                          "polygon area, m²": [r.area_m2 for r in steps]})
-
-
-def _decomposed(scenarios: Iterable[Scenario], buildings: BuildingData, params: Params | None
-                ) -> Iterator[tuple[Scenario, Prepared, Decomposition]]:
-    """Each scenario, prepared and decomposed into IRIS regions (the pipeline's stages of chapters 1-2)."""
-    for s in scenarios:
-        p = prepare(s, buildings, params)
-        yield s, p, decompose_regions(p)
-
-
-def iris_table(scenarios: Iterable[Scenario], buildings: BuildingData, params: Params | None = None) -> pd.DataFrame:
-    """Per scenario (a Table III row): obstacles, convex obstacle pieces, IRIS regions, the coverage of the
-    free corridor area (%) and the decomposition's time (total s, median ms per region)."""
-    return pd.DataFrame([{"origin": s.origin_id, "altitude_m": s.altitude_m,
-                          "obstacles": p.obstacles.count, "convex pieces": d.n_pieces,
-                          "regions": len(d.regions), "coverage_pct": 100 * d.coverage,
-                          "time_s": d.total_s,
-                          "median_ms_per_region": 1000 * np.median(d.region_times_s)}
-                         for s, p, d in _decomposed(scenarios, buildings, params)])
 
 
 def candidates_table(result: GcsResult) -> pd.DataFrame:
@@ -264,33 +211,6 @@ def candidates_table(result: GcsResult) -> pd.DataFrame:
     return pd.DataFrame([{"rank": c.rank, "regions": len(c.region_ids), "time_s": c.time_s,
                           "length_m": c.length_m, "sum of edge weights_s": c.weight_sum_s,
                           "min flow": c.min_flow} for c in result.candidates])
-
-
-def variants_table(regions: Sequence[Region], start: ArrayLike, goal: ArrayLike, wind: Wind | ArrayLike | None,
-                   limits: Limits | None, variants: Mapping[str, GcsOptions]) -> pd.DataFrame:
-    """The GCS planner on the same regions under each named :class:`GcsOptions` of ``variants``: edges,
-    relaxation and best candidate (s), their ratio and the smallest flow along the best candidate."""
-    rows = []
-    for name, o in variants.items():
-        r = find_candidates(regions, start, goal, wind, limits, o)
-        rows.append({"variant": name, "edges": r.n_edges,
-                     "relaxation_s": r.relaxation_value_s, "best_s": r.best_time_s,
-                     "relaxation / best": r.tightness, "min flow on best": r.best_min_flow})
-    return pd.DataFrame(rows)
-
-
-def gcs_table(scenarios: Iterable[Scenario], buildings: BuildingData, options: GcsOptions | None = None,
-              params: Params | None = None) -> pd.DataFrame:
-    """Per scenario (a Table III row): IRIS regions, GCS edges, relaxation and best candidate (s), their
-    ratio, the candidates kept and the planner's time (s), in the scenario's wind and limits."""
-    rows = []
-    for s, p, d in _decomposed(scenarios, buildings, params):
-        r = find_candidates(d.regions, p.start_xy, p.goal_xy, p.wind_grid, p.params.limits, options)
-        rows.append({"origin": s.origin_id, "altitude_m": s.altitude_m, "regions": len(d.regions),
-                     "edges": r.n_edges, "relaxation_s": r.relaxation_value_s,
-                     "best_s": r.best_time_s, "tightness": r.tightness,
-                     "candidates": len(r.candidates), "gcs_time_s": r.timings.total_s})
-    return pd.DataFrame(rows)
 
 
 def few_obstacles_table(side: pd.DataFrame, results: pd.DataFrame, max_paper_obstacles: int = 1,

@@ -121,7 +121,7 @@ def pareto_front(prepared, decomposition, gcs_result, cost_indices: Sequence[flo
     """The front of one flight (see the module docstring), verified as flown. ``minimum_time``: the
     minimum-time :class:`uamlit.pipeline.PlanResult` of the same inputs, if already planned (else it is
     planned here)."""
-    from uamlit.pipeline import PlanConfig, _verify, ocp_problem, trajectory_stage
+    from uamlit.pipeline import PlanConfig, ocp_problem, trajectory_stage
 
     config = config or PlanConfig()
     base = minimum_time or trajectory_stage(prepared, decomposition, gcs_result, replace(config, objective="time"))
@@ -134,5 +134,5 @@ def pareto_front(prepared, decomposition, gcs_result, cost_indices: Sequence[flo
     regions = [by_id[int(i)] for i in cand.region_ids]
     n_set = sorted(int(n) for n in (config.n_cruise or prepared.params.transcription.n_cruise) if int(n) >= n_cr)
     points = front_on_route(ocp_problem(prepared), regions, cand.path, n_set, cost_indices, config.ocp_options(),
-                            lambda tr: bool(_verify(prepared, tr).passed), base.trajectory)
+                            lambda tr: bool(prepared.verify(tr).passed), base.trajectory)
     return ParetoFront(points, label)
