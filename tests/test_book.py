@@ -171,5 +171,6 @@ def test_the_book_for_a_named_flight_builds_every_chapter(tmp_path) -> None:
     for name in CHAPTERS:
         nb = nbformat.read(out / "notebooks" / f"{name}.ipynb", as_version=4)
         errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
-        assert not errors and nb.cells[-1].get("execution_count") is not None, name
+        code = [c for c in nb.cells if c.cell_type == "code"]
+        assert not errors and all(c.get("execution_count") is not None for c in code), name
     assert (out / "_build" / "html" / "index.html").exists()
