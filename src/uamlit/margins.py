@@ -25,6 +25,12 @@ sequence of region ids) where an order is needed (:func:`ranked`). A margin help
 that happens to lie within noise of a margin's edge by coincidence still flips, with a probability of
 about (noise / scale of the value): about 1e-9 or less per decision for rounding.
 
+Margins are not enough where a solver takes the numbers: Clarabel and IPOPT turn a last-bit difference of
+their inputs into another point of a flat optimum or another stop within their tolerance. So the regions
+IRIS returns, and the other inputs of the OCP, are *snapped* to binary grids (:func:`snapped`,
+:meth:`uamlit.decomposition.regions.Region.snapped`): values a few last bits apart become the same bits,
+and the solvers, which are deterministic, give the same answers on every machine.
+
 These margins never loosen a safety check: verification (:mod:`uamlit.trajectory.verify`) compares the
 flight as flown with its own stated limits.
 """
@@ -34,8 +40,10 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence
 
+import numpy as np
+
 __all__ = ["CONTAIN_TOL_M", "FLOW_TIE", "LENGTH_TIE_M", "OBJECTIVE_TIE", "SNAP_BITS", "SNAP_NORMAL", "SNAP_STEP_M",
-           "TIME_TIE_S", "quantized", "ranked", "snapped"]
+           "TIME_TIE_S", "ranked", "snapped"]
 
 #: Two positions closer than this are the same, m: a point on a line (a seed on a region's edge, the
 #: start on its region's edge), an obstacle piece touching a separating line (the line is then moved onto
@@ -86,8 +94,6 @@ def snapped(x, step: float | None = None):
     """``x`` (a number or an array) on a binary grid: multiples of ``step`` (a power of two), or, without
     it, :data:`SNAP_BITS` significant bits. Values a few last bits apart snap to the same value, except
     with a probability of about (their distance / the grid step)."""
-    import numpy as np
-
     a = np.asarray(x, float)
     if step is not None:
         out = np.round(a / step) * step
@@ -95,13 +101,6 @@ def snapped(x, step: float | None = None):
         m, e = np.frexp(a)
         out = np.ldexp(np.round(m * 2.0 ** SNAP_BITS), e - SNAP_BITS)
     return float(out) if np.ndim(x) == 0 else out
-
-
-def quantized(value: float, step: float) -> float:
-    """``value`` in whole ``step`` units (rounded to the nearest), the key that ties values within a step
-    (an integral float; infinite for an infinite or undefined value, which sorts last)."""
-    v = float(value)
-    return math.floor(v / step + 0.5) if math.isfinite(v) else math.inf
 
 
 def ranked(values: Sequence[float], tie: float, key: Callable[[int], object] | None = None) -> list[int]:
