@@ -195,6 +195,9 @@ class _Grower:
         self.polys = [p for g in obstacles for p in shapely.get_parts(g) if not p.is_empty]
         self.rect = corridor.polygon
         self.CA, self.Cb = corridor.halfspaces
+        norms = np.linalg.norm(self.CA, axis=1)
+        #: The corridor's rows with unit normals (the seeds' test is in metres).
+        self.unit_rows = (self.CA / norms[:, None], self.Cb / norms)
         self.pieces = _corridor_pieces(self.polys, corridor)
         self.obst_tree = shapely.STRtree(self.polys)
         obst_union = shapely.union_all(self.polys) if self.polys else shapely.Polygon()
@@ -208,8 +211,8 @@ class _Grower:
         """Whether seeds are in the corridor (within LENGTH_TIE_M: the grid's outer seeds lie on its edges)
         and touch no obstacle (shapely's test)."""
         pts = shapely.points(xy)
-        norms = np.linalg.norm(self.CA, axis=1)
-        ok = np.all(np.asarray(xy, float) @ (self.CA / norms[:, None]).T <= (self.Cb / norms) + LENGTH_TIE_M, axis=1)
+        A, b = self.unit_rows
+        ok = np.all(np.asarray(xy, float) @ A.T <= b + LENGTH_TIE_M, axis=1)
         if self.polys:
             ok[np.unique(self.obst_tree.query(pts, predicate="intersects")[0])] = False
         return ok
