@@ -14,6 +14,7 @@ from uamlit.decomposition.regions import Region
 from uamlit.params import Vehicle, Wind
 from uamlit.planning.gcs import GcsResult
 from uamlit.data.scenarios import load_paper_table3
+from uamlit.trajectory.algorithm1 import certified
 
 
 def table3_side_by_side(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:
@@ -113,8 +114,8 @@ def certificate_table(results: pd.DataFrame, methods: Sequence[str] = ("gcs-ocp"
         if c not in r.columns:
             r[c] = None
     r = r[cols].sort_values(["origin", "altitude_m", "method"]).reset_index(drop=True)
-    # decided on the times, as Algorithm 1 decides it (the gap column is rounded for display)
-    r["gap <= tol"] = [None if pd.isna(t) or pd.isna(lb) else bool(t <= lb * (1 + tolerance_pct / 100))
+    # decided on the times, by Algorithm 1's own rule (the gap column is rounded for display)
+    r["gap <= tol"] = [None if pd.isna(t) or pd.isna(lb) else certified(float(t), float(lb), tolerance_pct / 100)
                        for t, lb in zip(r["flight_time_s"], r["lower_bound_s"])]
     return r
 

@@ -43,7 +43,6 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-
 from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s, wind_slack_ms
 from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, objective_key,
                                    solve_gcs_ocp)
