@@ -48,8 +48,18 @@
 #
 # **Constraints.** Hover in the wind during the vertical phases ($V_l = |W|$, $\phi = 0$, heading into
 # the wind, $T\sin\theta = D\cos\gamma$); level flight in cruise ($V_v = 0$, $T\cos\phi\cos\theta = mg$);
-# the bounds of Eq. 9 and Table II; continuity of the states across phase changes;
-# $h(0) = h_0$, $h(t_F) = h_F$, $V_v(0) = V_v(t_F) = 0$. The objective is $t_F$.
+# the bounds of Eq. 9 and Table II; continuity of the states across phase changes, and of the thrust
+# and the pitch too; $h(0) = h_0$, $h(t_F) = h_F$, $V_v(0) = V_v(t_F) = 0$. The objective is $t_F$.
+#
+# **Why the thrust is continuous at the phase links.** The paper asks continuity of the states only, so
+# an OCP may let the thrust jump where one phase hands over to the next. A rotor's thrust cannot jump,
+# and a jump makes the model and the lower bound below disagree: a climb that ends braking (thrust
+# $m(g - a_{max})$) holds its position in the wind with a pitch of $	an	heta = kW^2/(m(g - a_{max}))$,
+# about 3.4 times the hover pitch $	heta_w$, and hands that pitch to the cruise, which then accelerates
+# earlier than the bound allows. In a 20 m/s head wind over 3 km such a flight beat its own bound by
+# 0.05 s. With the thrust continuous the climb ends hovering ($\dot V_v = 0$), so the cruise starts at
+# $	heta_w$, as the bound assumes; `tests/test_bounds.py` flies that counterexample and a search over head,
+# tail and cross winds up to 90 % of $V_{l,max}$, and no verified flight is below its bound.
 #
 # **GCS-OCP.** The cruise is split into segments, one per region of the candidate, in order (Eq. 28). Every
 # point of a segment lies in its region, and the point where two segments meet lies in *both* regions.
@@ -256,19 +266,25 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 # ## Verification
 #
 # Every trajectory uamlit reports is checked as it would be flown. (a) The continuous planned curve (the
-# Hermite cubics, sampled to within 1 cm) and (b) the re-simulated flight both stay outside the *exact*
-# 25 m buffer of every building within reach (distance to the raw footprint minus 25 m, not the polygonal
-# buffer the planner uses). (c) Every bound of Table II holds at the points and between them
-# (`*_between_points`: on the re-simulated flight and the control interpolant it flies), each reported
-# as a fraction of its own tolerance. (d) The planar re-simulation ends within 5 m of the solution
-# (integration drift) and the latitude/longitude re-simulation within 1 m of the planar one (frame
-# error). No tolerance is a percentage of the route.
+# Hermite cubics, sampled to within 1 cm), (b) the re-simulated flight and (c) the re-simulated
+# latitude/longitude flight (the one the exported files describe) all stay outside the *exact* 25 m buffer
+# of every building within reach (distance to the raw footprint minus 25 m, not the polygonal buffer the
+# planner uses). (d) Every bound and path constraint of the model (speeds, angles, rates, accelerations,
+# thrust, power, energy and the force balances) holds at the points and between them (`*_between_points`:
+# on the re-simulated flight and the control interpolant it flies, nine instants per interval, with the
+# same tolerances), each reported as a fraction of its own tolerance. (e) At the phase changes the
+# re-simulated climb reaches the cruise with no vertical speed, and the re-simulated cruise ends with the
+# descent's hover airspeed and heading (`*_at_phase_change`). (f) The planar re-simulation ends within 5 m
+# of the solution (integration drift) and the latitude/longitude re-simulation within 1 m of the planar
+# one (frame error). No tolerance is a percentage of the route. Between the checked instants the flight
+# is smooth (cubic states, quadratic controls), but a limit could still be exceeded there by the
+# interpolation error of nine samples: that is what "every instant" means here.
 
 # %% tags=[]
 v = result.verification
 print(f"passed: {v.passed}; "
       f"clearance of the planned curve {v.planned_clearance_m:.1f} m, "
-      f"of the flown flight {v.flown_clearance_m:.1f} m; "
+      f"of the flown flight {v.flown_clearance_m:.1f} m (lat/lon {v.latlon_clearance_m:.1f} m); "
       f"integration drift {v.integration_drift_m:.2f} m, "
       f"frame error {v.frame_error_m:.2f} m, "
       f"altitude drift {v.max_alt_drift_m:.3f} m")
@@ -286,8 +302,14 @@ pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
 # the bounds at the points only, the re-simulated flight climbs at {glue:text}`bb_climb` m/s where 1.5 m/s is
 # the limit and cruises {glue:text}`bb_vl` m/s above $V_{l,max}$ between points, while every point is
 # within bounds. uamlit's default (`OcpOptions.continuous_bounds`) also bounds the cubics (by their
-# Bernstein coefficients) and the quadratics, so the limits hold at every instant; it costs
-# {glue:text}`bb_cost` % of the flight time here.
+# Bernstein coefficients) and the quadratics; it imposes the thrust, acceleration and power limits at the
+# controls' hull point of every interval (the thrust has no rate limit, so the climb's and the flare's
+# ramps are bang-bang, and a quadratic through three points on a limit bulges past it between them: by
+# 27 kW of power in the landing flare before), and the level-flight balance within 2 N at the quarter
+# points of every cruise interval (it was off by 109 N inside a roll reversal). Verification then checks
+# every path constraint of the model on the re-simulated flight, nine instants per interval, with the
+# same tolerances as at the points (`*_between_points`). It costs {glue:text}`bb_cost` % of the flight
+# time here.
 
 # %% tags=[]
 between = results.read("bounds_between", results_dir)   # uamlit.studies.ablations.bounds_between_table
@@ -301,7 +323,8 @@ glue("bb_cost", f"{100 * (cont['flight_time_s'] / pts['flight_time_s'] - 1):.2f}
 
 # %% [markdown] tags=[]
 # *Table 4.5: the chosen candidate of the book's default flight at $N_{cr} = 40$ with the bounds at the points
-# only and at every instant: the largest violations between the points (m/s, degrees, degrees/s).*
+# only and at every instant: the largest violations between the points (m/s, degrees, degrees/s, m/s²,
+# kW, N).*
 
 # %% [markdown] tags=[]
 # ## Transcription: Forward Euler against Hermite-Simpson

@@ -415,10 +415,12 @@ glue("gap_met", f"{int(cg['gap <= tol'].sum())} of {len(g)}", display=False)
 # ## Verified as flown
 #
 # Every trajectory of Table III is verified as it would be flown (chapter 4): the planned curve and the
-# re-simulated flight outside the exact 25 m buffer of every building within reach, every bound at every
-# instant (the worst, as a fraction of its tolerance), the planar re-simulation within 5 m of the solution
-# (integration drift) and the latitude/longitude re-simulation within 1 m of the planar one (frame
-# error). The vertical phases are shown against their rest-to-rest time bounds.
+# re-simulated planar and latitude/longitude flights outside the exact 25 m buffer of every building
+# within reach, every bound and path constraint at the solver's points and at nine instants of every
+# interval between them (the worst at the points and the worst between them, each as a fraction of its
+# tolerance), the planar re-simulation within 5 m of the solution (integration drift) and the
+# latitude/longitude re-simulation within 1 m of the planar one (frame error). The vertical phases are
+# shown against their rest-to-rest time bounds.
 
 # %% tags=[]
 flown = table3[table3["method"].isin(["gcs-ocp", "d-ocp"])
@@ -426,8 +428,8 @@ flown = table3[table3["method"].isin(["gcs-ocp", "d-ocp"])
 flown["ascent / bound"] = flown["ascent_s"] / flown["ascent_bound_s"]
 flown["descent / bound"] = flown["descent_s"] / flown["descent_bound_s"]
 cols = ["origin", "altitude_m", "method", "status", "planned_clearance_m",
-        "flown_clearance_m", "integration_drift_m", "frame_error_m",
-        "max_bound_violation_ratio", "ascent_s", "ascent / bound", "descent_s",
+        "flown_clearance_m", "latlon_clearance_m", "integration_drift_m", "frame_error_m",
+        "max_bound_violation_ratio", "between_points_ratio", "ascent_s", "ascent / bound", "descent_s",
         "descent / bound"]
 (flown.sort_values(["origin", "altitude_m", "method"])[cols].style.set_uuid("flown")
  .format(precision=2).format("{:g}", subset=["altitude_m"])
@@ -438,7 +440,8 @@ cols = ["origin", "altitude_m", "method", "status", "planned_clearance_m",
 gf = flown[flown["method"] == "gcs-ocp"]
 glue("max_drift", f"{flown['integration_drift_m'].max():.2f}", display=False)
 glue("max_frame", f"{flown['frame_error_m'].max():.2f}", display=False)
-glue("min_flown_clear", f"{flown['flown_clearance_m'].min():.1f}", display=False)
+glue("min_flown_clear", f"{flown[['flown_clearance_m', 'latlon_clearance_m']].min().min():.1f}", display=False)
+glue("max_between", f"{flown['between_points_ratio'].max():.2f}", display=False)
 worst = max(flown["ascent / bound"].max(), flown["descent / bound"].max())
 glue("max_vert_excess", f"{100 * (worst - 1):.2f}", display=False)
 rej = table3[table3["status"] == "failed_verification"]
@@ -448,12 +451,14 @@ glue("rejected", "; ".join(f"{m} at origin {o}, {a:g} m ({r})" for m, o, a, r in
 
 # %% [markdown] tags=[]
 # *Table 6.7: the verification of every verified row as flown: clearances (m) of the planned curve and of
-# the re-simulated flight from the exact buffered footprints, the integration drift and the frame error
-# (m), the worst bound as a fraction of its tolerance, and the vertical phases against their bounds.*
+# the re-simulated planar and latitude/longitude flights from the exact buffered footprints, the
+# integration drift and the frame error (m), the worst bound at the points and between them as a
+# fraction of its tolerance, and the vertical phases against their bounds.*
 #
 # Over all rows the integration drift is at most {glue:text}`max_drift` m, the frame error at most
-# {glue:text}`max_frame` m, the flown flight keeps at least {glue:text}`min_flown_clear` m from every exact
-# buffer, and no vertical phase is more than {glue:text}`max_vert_excess` % above its time bound.
+# {glue:text}`max_frame` m, the flown flights keep at least {glue:text}`min_flown_clear` m from every exact
+# buffer, the largest violation of any limit between the points is {glue:text}`max_between` times its
+# tolerance, and no vertical phase is more than {glue:text}`max_vert_excess` % above its time bound.
 # Rows whose every converged solve failed verification (reported, never used): {glue:text}`rejected`.
 
 # %% [markdown] tags=[]

@@ -26,13 +26,15 @@
 # **Objectives.** `uamlit plan --objective time|energy|cost-index --cost-index C` minimises the flight
 # time $t_F$ (the paper's), the battery energy $E(t_F)$, or the *cost index* combination
 # $t_F + c\,E(t_F)$, with $c$ in seconds per MJ: what one MJ of battery is worth in seconds of flight.
-# The certificate of chapter 4 stays on time. For energy, every flight also reports a simple, stated
-# lower bound (`uamlit.trajectory.bounds.energy_lower_bound`): the profile power is at least its value
-# without flow through the discs ($F_p \geq 1$) during at least the least flight time; the climb power
-# integrates over the ascent, rest to rest, to at least $m g (h_c - h_0)$; and level flight needs
-# $T \geq m g$ and, from Eq. 2 with $u^2 + (w + v_i)^2 \leq (V + v_i)^2$, an induced velocity of at least
-# $(\sqrt{V_{max}^2 + 4 v_h^2} - V_{max})/2$ during at least the cruise bound. It ignores the drag and
-# the induced power of the vertical phases, so it is loose.
+# Every flight also reports a lower bound on its energy (`uamlit.trajectory.bounds.phase_energy_bound`),
+# built as the time bound is, one phase at a time, each step a relaxation of the model: a phase starts and
+# ends at the same speed (rest to rest, or hover airspeed to hover airspeed), so accelerating and slowing
+# back down costs at least the steady flight at each speed, and the energy of a phase is at least the
+# integral of the least steady power at its speed; the vertical phases must cover their height and the
+# cruise its distance in the wind (the least-time path among the obstacles, or the displacement), which
+# Jensen's inequality on the convex hull of that power turns into a bound over the phase's duration; roll
+# only adds power. With `--objective energy` Algorithm 1 stops as soon as a verified flight is within 2 %
+# of this bound (*certified*), as it does within 1 % of the time bound for `time`.
 #
 # **Wind that varies with altitude.** A profile $W(h)$ (`uamlit.data.wind_profile`) is tabulated
 # (Open-Meteo's hourly wind at 10, 80, 120 and 180 m above ground and at the pressure levels above,
@@ -131,7 +133,7 @@ for origin, front in pareto.groupby("origin", sort=False):
     glue(f"p{origin}_verified", f"{int(front['verified'].sum())} of {len(front)}", display=False)
 book = table3[(table3["origin"] == "5") & (table3["altitude_m"] == 136) & (table3["method"] == "gcs-ocp")].iloc[0]
 glue("p5_ebound", f"{book['energy_lower_bound_MJ']:.1f}", display=False)
-glue("p5_ebound_pct", f"{100 * book['energy_lower_bound_MJ'] / pareto[pareto['origin'] == '5']['energy_mj'].min():.0f}",
+glue("p5_ebound_pct", f"{100 * (pareto[pareto['origin'] == '5']['energy_mj'].min() / book['energy_lower_bound_MJ'] - 1):.1f}",
      display=False)
 
 # %% [markdown] tags=[]
@@ -142,8 +144,9 @@ glue("p5_ebound_pct", f"{100 * book['energy_lower_bound_MJ'] / pareto[pareto['or
 # {glue:text}`p3_e0` MJ and {glue:text}`p3_t1` s / {glue:text}`p3_e1` MJ ({glue:text}`p3_dt` % more time,
 # {glue:text}`p3_de` % less energy; 2 % more time saves {glue:text}`p3_2pct` %). Verified: {glue:text}`p5_verified`
 # points on the book's flight, {glue:text}`p3_verified` on the Manhattan row. The route is the same, so
-# the saving comes from flying it slower than $V_{l,max}$, where the drag power is lower. The simple
-# energy bound of the book's flight is {glue:text}`p5_ebound` MJ, {glue:text}`p5_ebound_pct` % of its least energy: a floor, not a certificate.
+# the saving comes from flying it slower than $V_{l,max}$, where the drag power is lower. The energy
+# bound of the book's flight is {glue:text}`p5_ebound` MJ: its least-energy flight is within
+# {glue:text}`p5_ebound_pct` % of any flight's energy.
 
 # %% [markdown] tags=[]
 # ## 7.2 Wind that varies with altitude

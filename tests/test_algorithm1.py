@@ -9,8 +9,8 @@ import pytest
 
 from uamlit.trajectory.algorithm1 import (SearchOptions, candidate_bounds_s, certified, next_candidate_can_improve,
                                run_bound_driven)
-from uamlit.trajectory.bounds import lower_bound_s
-from uamlit.trajectory.ocp import run_gcs_ocp, solve_gcs_ocp
+from uamlit.trajectory.bounds import lower_bound, lower_bound_s, phase_energy_bound
+from uamlit.trajectory.ocp import OcpOptions, run_gcs_ocp, solve_gcs_ocp
 from uamlit.planning.gcs import segment_time
 
 from test_ocp import PATH, PROBLEM, REGIONS
@@ -60,6 +60,28 @@ def test_continues_while_a_candidate_bound_is_lower_and_stops_on_bounds() -> Non
     assert tight.stop_reason == "exhausted" and len(tight.ocp.records) == 2
     loose = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=SearchOptions(tolerance=0.5))
     assert loose.stop_reason == "bounds" and len(loose.ocp.records) == 1
+
+
+@pytest.mark.slow
+def test_energy_objective_is_certified_by_the_energy_bound() -> None:
+    """With the energy objective a bound within ``energy_tolerance`` of the first verified solve certifies
+    it (one solve, the other candidates untried); a bound too low falls back to the near-ties rule."""
+    energy = OcpOptions(objective="energy")
+    e = float(solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40, energy).trajectory.energy_MJ[-1])
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND, CAND], 1.0, (40, 60), energy,
+                          energy_lower_bound_mj=e / 1.04)
+    assert sr.stop_reason == "certified" and len(sr.ocp.records) == 1
+    assert sr.energy_lower_bound_mj == pytest.approx(e / 1.04)
+    assert SearchOptions().energy_tolerance == 0.05
+    low = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), energy, energy_lower_bound_mj=e / 1.2)
+    assert low.stop_reason == "near-ties" and len(low.ocp.records) == 2
+    # the real bound of the dog-leg is below its minimum-energy flight and certifies it
+    path_m = float(np.sum(np.linalg.norm(np.diff(PATH, axis=0), axis=1)))
+    e_lb = phase_energy_bound(PROBLEM, lower_bound(PROBLEM, PROBLEM.distance_m, path_m / 50.4)).total_mj
+    assert e_lb <= e <= 1.05 * e_lb
+    # the time objective ignores the energy bound
+    t = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40,), energy_lower_bound_mj=1e9)
+    assert t.stop_reason == "exhausted"
 
 
 def test_unverified_solves_move_to_the_next_n_cr() -> None:

@@ -12,8 +12,8 @@ from scipy.integrate import solve_ivp
 from uamlit.trajectory import dynamics as dyn
 from uamlit.trajectory.bounds import (lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2,
                            rest_to_rest_time_s, speed_envelope, wind_cruise_time_s)
-from uamlit.trajectory.ocp import OcpProblem, solve_gcs_ocp
-from uamlit.params import G_MS2, RHO_KGM3, Limits, Vehicle, Wind
+from uamlit.trajectory.ocp import OcpOptions, OcpProblem, solve_gcs_ocp
+from uamlit.params import G_MS2, RHO_KGM3, Limits, SolverOptions, Vehicle, Wind
 from uamlit.decomposition.regions import Region
 
 CALM = Wind(0.0, 0.0)
@@ -140,3 +140,63 @@ def test_bound_below_solved_flights(d: float, ang: float, h: float, w: float, wd
     lb = lower_bound_s(prob, d)
     assert lb <= r.flight_time_s
     assert r.flight_time_s <= 1.05 * lb    # and not far below it
+
+
+# --------------------------------------------------------------------------------------------------
+# The bound against verified flights in strong winds (the phase links keep thrust and pitch continuous)
+# --------------------------------------------------------------------------------------------------
+def _flat_straight_flight(distance_m: float, wind: Wind, n_vertical: int = 10, n_cruise: int = 20,
+                          elevation_m: float = 10.0, altitude_m: float = 150.0):
+    """A flat-earth straight flight east over ``distance_m`` (one box region, in New York so that the
+    true and grid winds are those of the city), solved and verified as flown (no buildings, planar scale
+    1, no wind turn); returns (problem, result, verification or None)."""
+    from uamlit.data.geo import WindTurn, to_planar, true_wind
+    from uamlit.params import Transcription
+    from uamlit.trajectory.verify import verify
+
+    e, n = (float(x) for x in to_planar(40.70, -73.95))
+    start, goal = (e, n), (e + distance_m, n)
+    prob = OcpProblem(start, goal, elevation_m, elevation_m, altitude_m, wind=wind,
+                      transcription=Transcription(n_ascent=n_vertical, n_descent=n_vertical))
+    region = _box(1, e - 300.0, e + distance_m + 300.0, n - 300.0, n + 300.0)
+    # (the pipeline's iteration budget: a strong wind that does not converge is skipped, not waited for)
+    options = OcpOptions(solver=SolverOptions(max_iterations=300))
+    r = solve_gcs_ocp(prob, [region], np.array([start, goal]), n_cruise, options)
+    v = (verify(r.trajectory, [], prob.vehicle, prob.limits, true_wind(wind, start, goal), planar_scale=1.0,
+                turn=WindTurn()) if r.ok else None)
+    return prob, r, v
+
+
+@pytest.mark.slow
+def test_head_wind_counterexample_is_above_its_bound() -> None:
+    """The review's counterexample: 3 km in a 20 m/s head wind, 40 intervals in each vertical phase and
+    N_cr = 40 (here 20 m of climb and descent). With the thrust free to jump at the phase links a climb
+    could end braking at 3.4 times the hover pitch, and the review's verified flight beat its bound by
+    0.05 s; with thrust and pitch continuous the cruise starts at the hover pitch, as the bound assumes
+    (measured: 146.22 s against a bound of 145.79 s)."""
+    prob, r, v = _flat_straight_flight(3000.0, Wind(-20.0, 0.0), n_vertical=40, n_cruise=40, elevation_m=120.0,
+                                       altitude_m=140.0)
+    assert r.ok and v.passed, v.failures if v else r.status
+    lb = lower_bound_s(prob, 3000.0)
+    assert r.flight_time_s >= lb
+    assert r.flight_time_s <= 1.01 * lb
+    # the cruise starts at the hover pitch theta_w (not the braking climb's 3.4 theta_w)
+    theta_w = math.degrees(math.atan(dyn.drag_horizontal(20.0, 0.0, prob.vehicle) / prob.vehicle.weight_n))
+    s = r.trajectory.cruise_slice()
+    assert r.trajectory.pitch_deg[s.start] == pytest.approx(theta_w, rel=1e-3)
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(relative=st.sampled_from((0.0, 90.0, 180.0, 270.0)), jitter=st.floats(-20.0, 20.0),
+       speed=st.floats(5.0, 0.9 * Limits().max_horizontal_speed_ms), d=st.floats(1000.0, 6000.0))
+def test_no_verified_flight_beats_its_bound_in_any_wind(relative: float, jitter: float, speed: float,
+                                                         d: float) -> None:
+    """Head (0), cross (90, 270) and tail (180) winds up to 90 % of V_l,max (the model's limit: the
+    vehicle cannot hover in a wind of V_l,max): every flight that converges and passes verification as
+    flown takes at least the bound."""
+    to = math.radians(relative + jitter)          # the direction the wind blows from, from the route's
+    wind = Wind(-speed * math.cos(to), -speed * math.sin(to))   # (east, north); the route flies east
+    prob, r, v = _flat_straight_flight(d, wind)
+    if v is not None and v.passed:
+        assert r.flight_time_s >= lower_bound_s(prob, d), (r.flight_time_s, lower_bound_s(prob, d))

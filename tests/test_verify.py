@@ -340,4 +340,41 @@ def test_bounds_between_points_hold_and_are_checked(solved) -> None:
     assert not vl.passed
     assert any("between_points" in f for f in vl.failures)
     sim = resimulate(loose.trajectory, PROBLEM.vehicle, TRUE_WIND)
-    assert np.nanmax(sim["vv_max"]) > PROBLEM.limits.max_vertical_speed_ms * 1.05
+    assert np.nanmax(sim["dense_vv"]) > PROBLEM.limits.max_vertical_speed_ms * 1.05
+
+
+def test_every_path_constraint_is_checked_between_the_points(solved) -> None:
+    """Every bound and path constraint of the model has its between-the-points check, with the same
+    tolerance as at the points; the default transcription passes them all."""
+    v = _verify(solved)
+    at_points = {b.name: b for b in v.bounds if not b.name.endswith(("_between_points", "_at_phase_change"))}
+    between = {b.name.removesuffix("_between_points"): b for b in v.bounds if b.name.endswith("_between_points")}
+    assert set(at_points) - set(between) <= {"energy", "time_monotone"}      # integrals and the clock
+    for name, b in between.items():
+        assert b.tolerance == at_points[name].tolerance, name
+        assert b.ok, (name, b)
+    assert v.max_between_points_ratio == max(b.ratio for b in between.values())
+
+
+def test_phase_change_continuity_is_checked(solved) -> None:
+    """The re-simulated climb must reach the cruise with the cruise's vertical speed (0): a climb whose
+    last thrust is 2 % high arrives still climbing, and verification says so."""
+    v = _verify(solved)
+    assert v.bound("vertical_speed_at_phase_change").ok and v.bound("airspeed_at_phase_change").ok
+    s = solved.cruise_slice()
+    T = solved.thrust_N.copy()
+    T[s.start - 2:s.start] *= 1.02
+    bad = _verify(solved.replace(thrust_N=T))
+    assert not bad.bound("vertical_speed_at_phase_change").ok
+    assert any("vertical_speed_at_phase_change" in f for f in bad.failures)
+
+
+def test_latlon_flight_is_measured_against_the_buildings(solved) -> None:
+    """The latitude/longitude flight (the one the exported files describe) has its own exact clearance,
+    within the frame error of the planar flight's, and a wall across the route fails it too."""
+    v = _verify(solved)
+    assert abs(v.latlon_clearance_m - v.flown_clearance_m) <= v.frame_error_m + 0.05
+    assert v.min_clearance_m == min(v.planned_clearance_m, v.flown_clearance_m, v.latlon_clearance_m)
+    wall = shapely.box(_E + 1990, _N - 300, _E + 2010, _N + 300)      # across the first region
+    w = _verify(solved, [wall])
+    assert w.latlon_clearance_m < 0 and any("lat/lon re-simulated flight enters" in f for f in w.failures)

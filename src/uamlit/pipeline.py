@@ -226,7 +226,7 @@ class PlanResult:
     verification: Any = None
     lower_bound_s: float | None = None
     stage_times_s: dict = field(default_factory=dict)
-    #: A simple lower bound on the battery energy, MJ (:func:`uamlit.trajectory.bounds.energy_lower_bound`).
+    #: The lower bound on the battery energy, MJ (:func:`uamlit.trajectory.bounds.phase_energy_bound`).
     energy_lower_bound_mj: float | None = None
     #: What the OCP minimised: ``time``, ``energy`` or ``cost-index:<c>`` (c in s/MJ).
     objective: str = "time"
@@ -308,8 +308,10 @@ class PlanResult:
             out["verification"] = {
                 "passed": bool(v.passed), "collision_free": not v.enters_obstacle,
                 "min_clearance_m": rounded(v.min_clearance_m), "planned_clearance_m": rounded(v.planned_clearance_m),
-                "flown_clearance_m": rounded(v.flown_clearance_m),
+                "flown_clearance_m": rounded(v.flown_clearance_m), "latlon_clearance_m": rounded(v.latlon_clearance_m),
                 "max_bound_violation_ratio": rounded(v.max_bound_violation_ratio, 4), "worst_bound": v.worst_bound,
+                "max_between_points_ratio": rounded(v.max_between_points_ratio, 2),
+                "worst_between_points": v.worst_between_points,
                 "integration_drift_m": rounded(v.integration_drift_m), "frame_error_m": rounded(v.frame_error_m),
                 "max_alt_drift_m": rounded(v.max_alt_drift_m), "failures": list(v.failures),
             }
@@ -349,7 +351,9 @@ class PlanResult:
             "objective": s.get("objective"), "energy_lower_bound_MJ": s.get("energy_lower_bound_MJ"),
             "collision_free": v.get("collision_free"), "min_clearance_m": v.get("min_clearance_m"),
             "planned_clearance_m": v.get("planned_clearance_m"), "flown_clearance_m": v.get("flown_clearance_m"),
+            "latlon_clearance_m": v.get("latlon_clearance_m"),
             "max_bound_violation_ratio": v.get("max_bound_violation_ratio"),
+            "between_points_ratio": v.get("max_between_points_ratio"),
             "integration_drift_m": v.get("integration_drift_m"), "frame_error_m": v.get("frame_error_m"),
             **{f"{k}_s": val for k, val in s.get("phase_times_s", {}).items()},
             "distance_km": s["distance_km"],
@@ -516,12 +520,12 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, bound:
     flight = ocp_result.flight_time_s if traj is not None else None
     if verification is not None:
         say(f"verification: {'passed' if verification.passed else 'FAILED: ' + '; '.join(verification.failures)}")
-    from uamlit.trajectory.bounds import energy_lower_bound
+    from uamlit.trajectory.bounds import phase_energy_bound
 
     bound = scenario_bound(prepared) if bound is None else bound
     return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
                       verification=verification, stage_times_s=times, lower_bound_s=bound.total_s,
-                      energy_lower_bound_mj=energy_lower_bound(ocp_problem(prepared), bound).total_mj,
+                      energy_lower_bound_mj=phase_energy_bound(ocp_problem(prepared), bound).total_mj,
                       objective=config_objective(stages.pop("config", None)), **stages)
 
 
@@ -555,8 +559,11 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     bound = scenario_bound(prepared)
     lb = bound.total_s
     if config.search == "bound-driven":
+        from uamlit.trajectory.bounds import phase_energy_bound
+
         sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
-                              config.ocp_options(), accept, SearchOptions(tolerance=config.certificate_tolerance))
+                              config.ocp_options(), accept, SearchOptions(tolerance=config.certificate_tolerance),
+                              energy_lower_bound_mj=phase_energy_bound(problem, bound).total_mj)
         res, stop = sr.ocp, sr.stop_reason
     else:
         res, stop = run_gcs_ocp(problem, decomposition.regions, gcs_result.candidates, n_cr,

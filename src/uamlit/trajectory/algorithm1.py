@@ -18,16 +18,26 @@ Candidates are taken in increasing ``b_c``. Each is solved at a moderate ``N_cr`
 the acceptance test (verification as flown) and, after a verified solve, while refining still pays
 (the last refinement gained more than ``refine_gain``). The search stops
 
-* ``certified``: the incumbent (the fastest verified solve) is within ``tolerance`` of ``LB``;
+* ``certified``: the incumbent (the fastest verified solve) is within ``tolerance`` of ``LB`` (for the
+  energy objective: the least-energy one within ``energy_tolerance`` of ``E_LB``, see below);
 * ``bounds``: no remaining candidate's bound can beat the incumbent by more than ``tolerance``
   (``b_c >= t_inc / (1 + tolerance)``);
 * ``exhausted``: every candidate was tried (no verified solve, or none certified).
 
-**Energy and cost-index objectives** (``OcpOptions.objective``) have no certificate: the lower bound
-is on time. Every candidate whose bound is within ``tie_tolerance`` (0.1 %) of the smallest bound (the
-near-ties, among which the energy ranking may differ from the time ranking) is solved the same way, and the least
-objective among the verified solves is kept (stop reason ``near-ties``); if none of them verifies, the
-next candidates are tried in order until one does.
+**Energy objective** (``OcpOptions.objective == "energy"``): certified against the energy bound
+``E_LB`` (:func:`uamlit.trajectory.bounds.phase_energy_bound`, passed as ``energy_lower_bound_mj``): the
+search stops with ``certified`` as soon as the least verified energy is within
+``SearchOptions.energy_tolerance`` (2 %) of it. The energy tolerance is wider than the time one because
+the energy bound is looser than the time bound (on Table III 0.8-1.2 % below the minimum-energy flights
+measured, against 0.05-0.5 % for time): a 1 % tolerance would not certify every row. When the bound cannot certify (or none is
+given) the near-ties rule below is the fallback.
+
+**Near-ties** (energy without a certificate, and the cost-index objectives, which keep this rule: a
+bound ``T_LB + c E_LB`` on ``t_F + c E`` is valid but the two minima are attained by different flights,
+so it is too loose to certify): every candidate whose time bound is within ``tie_tolerance`` (0.1 %)
+of the smallest bound (the near-ties, among which the energy ranking may differ from the time ranking)
+is solved the same way, and the least objective among the verified solves is kept (stop reason
+``near-ties``); if none of them verifies, the next candidates are tried in order until one does.
 
 The reported minimum-time flight is therefore within ``tolerance`` of the best that the remaining candidates could
 give, and, when ``certified``, within ``tolerance`` of any flight at all. Everything is deterministic:
@@ -67,6 +77,10 @@ class SearchOptions:
     #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
     #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
     tie_tolerance: float = 0.001
+    #: Energy objective: stop (``certified``) when the incumbent's energy is within this fraction of the
+    #: energy bound (2 %: the bound is 0.8-1.2 % below the minimum-energy flights of Table III, so a
+    #: flight it certifies is within 2 % of any flight's energy).
+    energy_tolerance: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -78,6 +92,8 @@ class SearchResult:
     #: The candidate bounds ``b_c`` in the candidates' order, s.
     candidate_bounds_s: tuple[float, ...]
     lower_bound_s: float
+    #: The energy bound the energy objective was certified against, MJ (None: not given).
+    energy_lower_bound_mj: float | None = None
 
 
 def candidate_bounds_s(problem: OcpProblem, candidates: Sequence[CandidateLike]) -> tuple[float, ...]:
@@ -104,9 +120,11 @@ def next_candidate_can_improve(bound_s: float, incumbent_s: float, tolerance: fl
 def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates: Sequence[CandidateLike],
                      lower_bound_s: float, n_cruise_set: Sequence[int] | None = None,
                      options: OcpOptions | None = None, accept: Accept | None = None,
-                     search: SearchOptions | None = None) -> SearchResult:
+                     search: SearchOptions | None = None,
+                     energy_lower_bound_mj: float | None = None) -> SearchResult:
     """Algorithm 1, bound-driven (see the module docstring). ``accept(trajectory)`` is the acceptance
-    test (verification as flown); each trajectory is tested once."""
+    test (verification as flown); each trajectory is tested once. ``energy_lower_bound_mj``: the energy
+    bound, MJ, that certifies the energy objective (ignored by the others; None: near-ties only)."""
     search = search or SearchOptions()
     by_id = {int(r.id): r for r in regions}
     n_set = sorted(int(n) for n in (n_cruise_set if n_cruise_set is not None else problem.transcription.n_cruise))
@@ -120,7 +138,16 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         return verdicts[id(trajectory)]
 
     key = objective_key(options)
-    by_objective = (options or OcpOptions()).objective != "time"   # energy or cost index: no certificate
+    objective = (options or OcpOptions()).objective
+    by_objective = objective != "time"   # energy or cost index: the near-ties rule
+
+    def done(value: float) -> bool:   # the incumbent is certified
+        if objective == "time":
+            return certified(value, lower_bound_s, search.tolerance)
+        if objective == "energy" and energy_lower_bound_mj is not None:
+            return certified(value, energy_lower_bound_mj, search.energy_tolerance)
+        return False
+
     ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
     incumbent = math.inf
@@ -144,14 +171,14 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
                 continue
             v = key(res)
             incumbent = min(incumbent, v)
-            if (not by_objective and certified(incumbent, lower_bound_s, search.tolerance)) or \
-                    last - v <= search.refine_gain * abs(v):
+            if done(incumbent) or last - v <= search.refine_gain * abs(v):
                 break
             last = v
-        if not by_objective and math.isfinite(incumbent) and certified(incumbent, lower_bound_s, search.tolerance):
+        if math.isfinite(incumbent) and done(incumbent):
             reason = "certified"
             break
     if by_objective and reason == "exhausted" and math.isfinite(incumbent):
         reason = "near-ties"
     best = _best(results, approved if accept is not None else None, verdicts, key=key)
-    return SearchResult(best, reason, bounds, float(lower_bound_s))
+    e_lb = None if energy_lower_bound_mj is None else float(energy_lower_bound_mj)
+    return SearchResult(best, reason, bounds, float(lower_bound_s), e_lb)

@@ -6,7 +6,9 @@ Four checks, none of which trusts the NLP:
    raw footprint) - L_l`` (``L_l`` = 25 m) must be >= 0 -- no tolerance. Two paths are tested: (a) the
    continuous *planned* curve (the cubic Hermite interpolant of position on each Hermite-Simpson interval,
    with the node ground velocities from airspeed, grid heading and grid wind; straight pieces for Euler
-   and trapezoid) and (b) the *re-simulated* planar flight (solve_ivp's dense output). Each curve is
+   and trapezoid), (b) the *re-simulated* planar flight and (c) the re-simulated latitude/longitude
+   flight of check 4, projected to EPSG:32118 (solve_ivp's dense outputs; the flight the exported files
+   describe). Each curve is
    sampled densely and the bound ``max|x''| dt^2 / 8`` on its deviation from the sampled polyline is
    subtracted, so the reported clearances are lower bounds (within ``curve_tol_m``, 1 cm) of the exact
    ones. Every building whose buffered footprint lies within reach of the trajectory is tested (an
@@ -15,10 +17,13 @@ Four checks, none of which trusts the NLP:
 2. **Bounds.** Every bound of Eq. 9 / Table II and the path constraints of Section II-C on the output
    columns, with the model quantities (accelerations, induced velocity, power, energy) recomputed from
    the states and controls by :mod:`uamlit.trajectory.dynamics`; each reported as its largest violation and as the
-   ``ratio`` violation / tolerance (the quantity to report across units). The speed, pitch, roll and
-   rate bounds are also checked *between* the points, on the re-simulated flight and its control
-   interpolant (``*_between_points``, within ``between_rel_tol``). Values the trajectory assembler writes
-   as constants (hover ground speed, cruise altitude, cruise vertical speed) are not "checked".
+   ``ratio`` violation / tolerance (the quantity to report across units). Every one of them is also
+   checked *between* the points, with the same tolerances (``*_between_points``,
+   :func:`check_between_points`): on the re-simulated states at ``samples_per_interval`` instants of
+   every interval and the control interpolant the re-simulation flies there; and the re-simulated
+   states must be continuous at the phase changes (:func:`check_phase_changes`). Values the trajectory
+   assembler writes as constants (hover ground speed, cruise altitude, cruise vertical speed) are not
+   "checked".
 3. **Integration drift.** The solved controls (held between points for ``scheme="euler"``, linear for
    ``"trapezoid"``, quadratic for ``"hermite-simpson"``, as the transcription assumed) are integrated
    with ``scipy.integrate.solve_ivp`` (adaptive DOP853, ``rtol`` 1e-8) from the initial state of each
@@ -76,9 +81,9 @@ class VerifyOptions:
     #: Re-simulated states sampled at this many instants per interval (ends included) for the bounds
     #: between the points (the transcription imposes them only at its collocation points).
     samples_per_interval: int = 9
-    #: Allowed violation of those bounds between the points, as a fraction of the bound: the
-    #: re-simulation differs from the transcription's interpolant by the latter's truncation error.
-    between_rel_tol: float = 0.01
+    #: Allowed heading difference of the re-simulated cruise's end from the descent's hover heading
+    #: (into the wind), deg.
+    heading_continuity_tol_deg: float = 0.1
     #: Largest deviation of a curve from its sampled polyline (the bound subtracted from the clearance), m.
     curve_tol_m: float = 0.01
     #: Cap on the samples of one interval of a curve (the bound is then larger, still subtracted).
@@ -123,13 +128,16 @@ class Verification:
 
     passed: bool
     failures: tuple[str, ...]
-    #: ``min(planned_clearance_m, flown_clearance_m)``: exact clearance (distance to the raw footprint
-    #: minus the lateral buffer) of the worse path, m; < 0 means inside a buffer.
+    #: ``min(planned_clearance_m, flown_clearance_m, latlon_clearance_m)``: exact clearance (distance to
+    #: the raw footprint minus the lateral buffer) of the worst path, m; < 0 means inside a buffer.
     min_clearance_m: float
     #: Exact clearance of the continuous planned curve (Hermite cubic / straight pieces), m.
     planned_clearance_m: float
     #: Exact clearance of the re-simulated planar flight, m.
     flown_clearance_m: float
+    #: Exact clearance of the re-simulated latitude/longitude flight (ellipsoid, true wind and heading;
+    #: the flight the exported files describe), projected to EPSG:32118, m.
+    latlon_clearance_m: float
     #: Id of the footprint nearest to either path ("" without buildings).
     nearest_footprint_id: str
     #: Whether either path enters a buffered footprint, and how many distinct buildings.
@@ -141,6 +149,9 @@ class Verification:
     #: Largest ``max_violation / tolerance`` over the bounds (<= 1 when all hold), and its bound.
     max_bound_violation_ratio: float
     worst_bound: str
+    #: The same over the bounds checked between the points (``*_between_points``) only.
+    max_between_points_ratio: float
+    worst_between_points: str
     #: Largest horizontal distance of the planar re-simulation (grid axes, grid wind) from the solved
     #: points, m.
     integration_drift_m: float
@@ -346,18 +357,21 @@ def exact_clearance_m(geom: shapely.Geometry, footprint: shapely.Geometry,
 # --------------------------------------------------------------------------------------------------
 # Re-simulation
 # --------------------------------------------------------------------------------------------------
-def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str):
+def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str, derivative: bool = False):
     """Controls on point interval ``k`` as the transcription assumed them: held (Euler), linear
-    (trapezoid) or the quadratic through node, midpoint, node (Hermite-Simpson). The returned function
-    takes a time or an array of times inside the interval."""
+    (trapezoid) or the quadratic through node, midpoint, node (Hermite-Simpson); with ``derivative``
+    their time derivatives instead (0 for Euler: its jumps are at the points, checked there). The
+    returned function takes a time or an array of times inside the interval."""
     if scheme == "hermite-simpson":
         i = k - (k % 2)
         ta, tm, tb = t_nodes[i], t_nodes[i + 1], t_nodes[i + 2]
+        da, dm, db = (ta - tm) * (ta - tb), (tm - ta) * (tm - tb), (tb - ta) * (tb - tm)
 
         def uq(t):
-            la = (t - tm) * (t - tb) / ((ta - tm) * (ta - tb))
-            lm = (t - ta) * (t - tb) / ((tm - ta) * (tm - tb))
-            lb = (t - ta) * (t - tm) / ((tb - ta) * (tb - tm))
+            if derivative:
+                la, lm, lb = (2 * t - tm - tb) / da, (2 * t - ta - tb) / dm, (2 * t - ta - tm) / db
+            else:
+                la, lm, lb = (t - tm) * (t - tb) / da, (t - ta) * (t - tb) / dm, (t - ta) * (t - tm) / db
             return [la * v[i] + lm * v[i + 1] + lb * v[i + 2] for v in values]
 
         return uq
@@ -365,6 +379,8 @@ def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str
     hold = scheme == "euler"
 
     def u(t):
+        if derivative:
+            return [(0.0 if hold else (v[k + 1] - v[k]) / (t1 - t0)) + 0.0 * t for v in values]
         if hold:
             return [v[k] + 0.0 * t for v in values]
         s = (t - t0) / (t1 - t0)
@@ -373,48 +389,72 @@ def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str
     return u
 
 
-def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], limits: Limits,
+#: The re-simulated flight between the points (:func:`resimulate`, keys ``dense_*``): per sample its
+#: interval, time, re-simulated states and the controls (and their rates) of the interpolant it flies.
+DENSE_KEYS = ("interval", "t", "alt", "vv", "vl", "thrust", "pitch", "roll", "pitch_rate", "roll_rate")
+
+
+def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], vehicle: Vehicle, limits: Limits,
                          options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
-    """The speed, pitch, roll and rate bounds *between* the points: the speeds on the re-simulated
-    flight (``sim`` from :func:`resimulate`), the angles and their rates on the control interpolant the
-    re-simulation flies, each sampled ``samples_per_interval`` times per interval."""
+    """Every bound and path constraint of :func:`check_bounds` *between* the points, with the same
+    tolerances: on the re-simulated flight (``sim`` from :func:`resimulate`: its states at
+    ``samples_per_interval`` instants of every interval, ends included) and the control interpolant it
+    flies (the rates from the interpolant's derivative). The model quantities (accelerations, induced
+    velocity, power, the force balances) are recomputed there from those states and controls."""
     o = options or VerifyOptions()
-    rt = o.between_rel_tol
-    phase = np.asarray(traj.phase)[:-1]          # interval j: phase of its first point; sim at j + 1
+    rt = o.bound_rel_tol
+    d = {k: sim[f"dense_{k}"] for k in DENSE_KEYS}
+    phase = np.asarray(traj.phase)[d["interval"].astype(int)]     # interval j: the phase of its first point
     asc, des, cru = phase == "ascent", phase == "descent", phase == "cruise"
-    vvm, vlm = limits.max_vertical_speed_ms, limits.max_horizontal_speed_ms
-    lo, hi, vl = sim["vv_min"][1:], sim["vv_max"][1:], sim["vl_max"][1:]
-
-    def worst(*parts: NDArray[np.float64]) -> float:
-        vals = np.concatenate([np.ravel(p) for p in parts])
-        vals = vals[np.isfinite(vals)]
-        return float(max(np.max(vals, initial=0.0), 0.0))
-
-    vv_viol = worst(hi[asc] - vvm, -lo[asc], hi[des], -lo[des] - vvm)
-    t = traj.t_s
-    th, phi = np.radians(traj.pitch_deg), np.radians(traj.roll_deg)
-    ang = np.zeros(2)
-    rate = np.zeros(2)
-    for j in range(t.size - 1):
-        if not t[j + 1] > t[j]:
-            continue
-        u = _control_fn(t, [th, phi], j, traj.scheme)
-        ts = np.linspace(t[j], t[j + 1], o.samples_per_interval)
-        vals = np.array([u(x) for x in ts])           # (samples, 2)
-        ang = np.maximum(ang, np.abs(vals).max(axis=0))
-        rate = np.maximum(rate, np.abs(np.diff(vals, axis=0) / np.diff(ts)[:, None]).max(axis=0))
+    vert = asc | des
+    T, th, ph, vv, vl = d["thrust"], d["pitch"], d["roll"], d["vv"], d["vl"]
+    vvm, vlm, a_max = limits.max_vertical_speed_ms, limits.max_horizontal_speed_ms, limits.max_accel_ms2
+    Tp = np.maximum(T, 0.0)
+    P = dyn.power_w(Tp, dyn.induced_velocity(Tp, th, vl, vv, vehicle), th, vl, vv, vehicle)
+    a_v = dyn.vertical_acceleration(T, th, vl, vv, vehicle)
+    a_l = dyn.horizontal_acceleration(T, th, ph, vl, vehicle)
     th_max, ph_max = math.radians(limits.max_pitch_deg), math.radians(limits.max_roll_deg)
     thd, phd = math.radians(limits.max_pitch_rate_degs), math.radians(limits.max_roll_rate_degs)
-    return (
-        BoundCheck("vertical_speed_between_points", vv_viol, rt * vvm, "m/s"),
-        BoundCheck("horizontal_airspeed_between_points", worst(vl[cru] - vlm), rt * vlm, "m/s"),
-        BoundCheck("pitch_between_points", math.degrees(max(ang[0] - th_max, 0.0)), rt * limits.max_pitch_deg, "deg"),
-        BoundCheck("roll_between_points", math.degrees(max(ang[1] - ph_max, 0.0)), rt * limits.max_roll_deg, "deg"),
-        BoundCheck("pitch_rate_between_points", math.degrees(max(rate[0] - thd, 0.0)),
-                   rt * limits.max_pitch_rate_degs, "deg/s"),
-        BoundCheck("roll_rate_between_points", math.degrees(max(rate[1] - phd, 0.0)),
-                   rt * limits.max_roll_rate_degs, "deg/s"),
+    vv_lo, vv_hi = np.where(asc, 0.0, -vvm), np.where(asc, vvm, 0.0)
+    level = np.abs(dyn.level_flight_residual(T, th, ph, vehicle))
+    hover = np.abs(dyn.hover_balance_residual(T, th, vl, vv, vehicle))
+    checks = (
+        ("vertical_speed", _viol(vv[vert], vv_lo[vert], vv_hi[vert]), rt * vvm, "m/s"),
+        ("horizontal_airspeed", _viol(vl[cru], 0.0, vlm), rt * vlm, "m/s"),
+        ("pitch", math.degrees(_viol(th, -th_max, th_max)), rt * limits.max_pitch_deg, "deg"),
+        ("roll", math.degrees(_viol(ph, -ph_max, ph_max)), rt * limits.max_roll_deg, "deg"),
+        ("pitch_rate", math.degrees(_viol(d["pitch_rate"], -thd, thd)), rt * limits.max_pitch_rate_degs, "deg/s"),
+        ("roll_rate", math.degrees(_viol(d["roll_rate"], -phd, phd)), rt * limits.max_roll_rate_degs, "deg/s"),
+        ("horizontal_accel", _viol(a_l[cru], -a_max, a_max), rt * a_max, "m/s^2"),
+        ("vertical_accel", _viol(a_v[vert], -a_max, a_max), rt * a_max, "m/s^2"),
+        ("thrust", _viol(T, 0.0, np.inf), 1e-6, "N"),
+        ("power", _viol(P / 1e3, 0.0, vehicle.max_power_kw), rt * vehicle.max_power_kw, "kW"),
+        ("level_flight_balance", float(np.max(level[cru], initial=0.0)), o.force_tol_n, "N"),
+        ("hover_force_balance", float(np.max(hover[vert], initial=0.0)), o.force_tol_n, "N"),
+        ("hover_roll", math.degrees(float(np.max(np.abs(ph[vert]), initial=0.0))), rt * limits.max_roll_deg, "deg"),
     )
+    return tuple(BoundCheck(f"{name}_between_points", float(v), tol, unit) for name, v, tol, unit in checks)
+
+
+def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], limits: Limits,
+                        options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
+    """The states' continuity at the phase changes, on the re-simulated flight: the re-simulated climb
+    must reach the cruise with the cruise's vertical speed (0) and the cruise must end with the
+    descent's hover airspeed and heading (into the wind); same tolerances as the bounds. (The controls
+    are single-valued at each instant of the trajectory: the OCP keeps the thrust and the pitch
+    continuous across the phase links, :func:`uamlit.trajectory.ocp.phases.link_phases`.)"""
+    o = options or VerifyOptions()
+    rt = o.bound_rel_tol
+    i0, i1 = _cruise_range(traj)
+    # the vertical speed of the re-simulated ascent at its end (the cruise's first point) and of the
+    # descent at its start (0 by its initial state): the second is exact, the first is what is tested
+    vv_jump = abs(float(sim["vv"][i0])) if i0 > 0 else 0.0      # (a hand-built cruise has no ascent)
+    vl_jump = abs(float(sim["vl_pl"][i1]) - float(traj.airspeed_h_ms[i1]))
+    dpsi = float(sim["psi_pl"][i1]) - math.radians(float(traj.heading_deg[i1]))
+    psi_jump = math.degrees(abs(math.remainder(dpsi, 2 * math.pi)))
+    return (BoundCheck("vertical_speed_at_phase_change", vv_jump, rt * limits.max_vertical_speed_ms, "m/s"),
+            BoundCheck("airspeed_at_phase_change", vl_jump, rt * limits.max_horizontal_speed_ms, "m/s"),
+            BoundCheck("heading_at_phase_change", psi_jump, o.heading_continuity_tol_deg, "deg"))
 
 
 def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms: float, alt_m: float,
@@ -443,10 +483,12 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
 
     Returns per-point arrays ``alt`` and ``vv`` (vertical phases re-simulated, cruise copied),
     ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise, planar grid equations), ``east_ll, north_ll``
-    (cruise, lat/lon ellipsoid equations in the true frame, projected to EPSG:32118), ``vv_min, vv_max,
-    vl_max`` (extremes over each interval, at its end point), NaN where not simulated; and the flown
-    planar cruise as a dense polyline ``flown_xy`` (k, 2) with ``flown_deviation_m``, a bound on the
-    flight's distance from it (``1.5 max|x''| dt^2 / 8`` with ``|x''|`` sampled on the re-simulation)."""
+    (cruise, lat/lon ellipsoid equations in the true frame, projected to EPSG:32118), NaN where not
+    simulated; the flight between the points as the ``dense_*`` arrays of :data:`DENSE_KEYS`
+    (``samples_per_interval`` instants of every interval, ends included; angles in rad); the flown planar
+    cruise as a dense polyline ``flown_xy`` (k, 2) with ``flown_deviation_m``, a bound on the flight's
+    distance from it (``1.5 max|x''| dt^2 / 8`` with ``|x''|`` sampled on the re-simulation), and the
+    lat/lon cruise, projected, as ``flown_ll_xy`` at the same instants (same bound)."""
     o = options or VerifyOptions()
     if wind_grid is None:
         i0, i1 = _cruise_range(traj)
@@ -476,10 +518,20 @@ class _Resim:
         n = traj.t_s.size
         self.controls = (traj.thrust_N, np.radians(traj.pitch_deg), np.radians(traj.roll_deg))
         self.out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl",
-                                                     "psi_pl", "vl_pl", "vv_min", "vv_max", "vl_max")}
+                                                     "psi_pl", "vl_pl")}
         self.lat_ll, self.lon_ll = np.full(n, np.nan), np.full(n, np.nan)
         self.flown: list[NDArray[np.float64]] = []
+        self.flown_ll: list[NDArray[np.float64]] = []
         self.flown_dev = 0.0
+        self.dense: dict[str, list[NDArray[np.float64]]] = {k: [] for k in DENSE_KEYS}
+
+    def _sample(self, j: int, ts: NDArray[np.float64], alt: Any, vv: Any, vl: Any) -> None:
+        """The states at the instants ``ts`` of interval ``j`` and the controls the flight flies there."""
+        t = self.traj.t_s
+        T, th, ph = _control_fn(t, list(self.controls), j, self.traj.scheme)(ts)
+        _, dth, dph = _control_fn(t, list(self.controls), j, self.traj.scheme, derivative=True)(ts)
+        for key, v in zip(DENSE_KEYS, (np.full(ts.size, j), ts, alt, vv, vl, T, th, ph, dth, dph)):
+            self.dense[key].append(np.broadcast_to(np.asarray(v, float), ts.shape).copy())
 
     def vertical(self, k: int, k_end: int) -> None:
         """Altitude and vertical speed over intervals ``k..k_end-1``, hovering in the wind (of each
@@ -492,22 +544,24 @@ class _Resim:
             u = _control_fn(t, [T, th], j, traj.scheme)
             vlj = float(traj.airspeed_h_ms[j])
 
-            def rhs(tt, yy, u=u, vlj=vlj):
+            def speed(h, vlj=vlj):
+                return vlj if self.profile is None else self.profile.speed(h)
+
+            def rhs(tt, yy, u=u, speed=speed):
                 Tj, thj = u(tt)
-                vl = vlj if self.profile is None else float(self.profile.speed(yy[0]))
-                return [yy[1], dyn.vertical_acceleration(Tj, thj, vl, yy[1], veh)]
+                return [yy[1], dyn.vertical_acceleration(Tj, thj, float(speed(yy[0])), yy[1], veh)]
 
             if t[j + 1] > t[j]:
-                ys = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol,
-                               t_eval=np.linspace(t[j], t[j + 1], o.samples_per_interval)).y
+                ts = np.linspace(t[j], t[j + 1], o.samples_per_interval)
+                ys = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol, t_eval=ts).y
                 y = ys[:, -1]
-                out["vv_min"][j + 1], out["vv_max"][j + 1] = ys[1].min(), ys[1].max()
+                self._sample(j, ts, ys[0], ys[1], speed(ys[0]))
             out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
 
     def cruise(self, k: int, k_end: int) -> None:
         """The cruise over intervals ``k..k_end-1`` twice: on the ellipsoid in latitude/longitude (true
         wind and heading) and in the planar grid equations (grid wind, turned across the route, and the
-        grid's scale), with the flown planar curve as a dense polyline."""
+        grid's scale), each flown curve as a dense polyline."""
         traj, out, o, veh, t = self.traj, self.out, self.o, self.vehicle, self.traj.t_s
         h = float(traj.alt_m[k])
         vmin = o.min_airspeed_ms
@@ -518,6 +572,7 @@ class _Resim:
         self.lat_ll[k], self.lon_ll[k] = traj.lat[k], traj.lon[k]
         out["east_pl"][k], out["north_pl"][k], out["psi_pl"][k], out["vl_pl"][k] = y_pl
         self.flown.append(y_pl[None, :2].copy())
+        self.flown_ll.append(np.degrees(y_ll[None, :2]))
         for j in range(k, k_end):
             u = _control_fn(t, list(self.controls), j, traj.scheme)
 
@@ -538,33 +593,42 @@ class _Resim:
 
             if t[j + 1] > t[j]:
                 span = (t[j], t[j + 1])
-                y_ll = solve_ivp(rhs_ll, span, y_ll, method="DOP853", rtol=o.rtol, atol=1e-12).y[:, -1]
+                sol_ll = solve_ivp(rhs_ll, span, y_ll, method="DOP853", rtol=o.rtol, atol=1e-12, dense_output=True)
+                y_ll = sol_ll.y[:, -1]
                 sol = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol, dense_output=True)
                 y_pl = sol.y[:, -1]
-                self._flown_piece(sol, span, u, j + 1)
+                self._flown_piece(sol, sol_ll, span, u, j)
             self.lat_ll[j + 1], self.lon_ll[j + 1] = math.degrees(y_ll[0]), math.degrees(y_ll[1])
             out["east_pl"][j + 1], out["north_pl"][j + 1], out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl
             out["alt"][j + 1] = h
 
-    def _flown_piece(self, sol, span: tuple[float, float], u, end: int) -> None:
-        """One interval of the flown planar curve, sampled so that the flight stays within the recorded
-        deviation of the polyline (``|x''| = |(dV_l, V_l dpsi)|`` on the samples, with a safety factor)."""
+    def _flown_piece(self, sol, sol_ll, span: tuple[float, float], u, j: int) -> None:
+        """Interval ``j`` of the flown curves (planar and lat/lon), sampled so that the flight stays
+        within the recorded deviation of the polyline (``|x''| = |(dV_l, V_l dpsi)|`` on the samples,
+        with a safety factor), and its states between the points."""
         o, veh = self.o, self.vehicle
-        ys = sol.sol(np.linspace(*span, o.samples_per_interval))
-        self.out["vl_max"][end] = ys[3].max()
-        Tj, thj, phj = u(np.linspace(*span, o.samples_per_interval))
+        ts = np.linspace(*span, o.samples_per_interval)
+        ys = sol.sol(ts)
+        self._sample(j, ts, float(self.traj.alt_m[j]), 0.0, ys[3])
+        Tj, thj, phj = u(ts)
         lat_acc = dyn.lateral_force_per_mass(Tj, phj, veh) * ys[3] / np.maximum(ys[3], o.min_airspeed_ms)
         acc = np.hypot(dyn.horizontal_acceleration(Tj, thj, phj, ys[3], veh), lat_acc)
         m, d = _n_samples(1.5 * float(np.max(acc)) * (span[1] - span[0]) ** 2, o)
         self.flown_dev = max(self.flown_dev, d)
-        self.flown.append(sol.sol(np.linspace(*span, m + 1)[1:])[:2].T)
+        tm = np.linspace(*span, m + 1)[1:]
+        self.flown.append(sol.sol(tm)[:2].T)
+        self.flown_ll.append(np.degrees(sol_ll.sol(tm)[:2].T))
 
     def result(self) -> dict[str, NDArray[np.float64]]:
         out = self.out
         ok = np.isfinite(self.lat_ll)
         out["east_ll"][ok], out["north_ll"][ok] = to_planar(self.lat_ll[ok], self.lon_ll[ok])
         out["flown_xy"] = np.vstack(self.flown) if self.flown else np.zeros((0, 2))
+        ll = np.vstack(self.flown_ll) if self.flown_ll else np.zeros((0, 2))
+        out["flown_ll_xy"] = np.column_stack(to_planar(ll[:, 0], ll[:, 1])) if len(ll) else np.zeros((0, 2))
         out["flown_deviation_m"] = np.asarray(self.flown_dev)
+        for key, parts in self.dense.items():
+            out[f"dense_{key}"] = np.concatenate(parts) if parts else np.zeros(0)
         return out
 
 
@@ -602,15 +666,18 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     scale = cruise_planar_scale(traj) if planar_scale is None else planar_scale
     turn = cruise_wind_turn(traj) if turn is None else turn
     sim = resimulate(traj, vehicle, wind, o, wind_grid=wg, wind_profile=wind_profile, planar_scale=scale, turn=turn)
-    bounds = check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, limits, o)
+    bounds = (check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, vehicle, limits, o)
+              + check_phase_changes(traj, sim, limits, o))
     planned = curve_clearance(planned_curve(traj, wg, o, scale, turn), fp, o)
     flown = curve_clearance(SampledCurve(sim["flown_xy"], float(sim["flown_deviation_m"])), fp, o)
+    flown_ll = curve_clearance(SampledCurve(sim["flown_ll_xy"], float(sim["flown_deviation_m"])), fp, o)
     drift = _nanmax(np.hypot(sim["east_pl"] - traj.east_m, sim["north_pl"] - traj.north_m))
     frame = _nanmax(np.hypot(sim["east_ll"] - sim["east_pl"], sim["north_ll"] - sim["north_pl"]))
     drift_alt = _nanmax(np.abs(sim["alt"] - traj.alt_m))
     buf = fp.lateral_buffer_m
     failures = []
-    for what, c in (("planned path", planned), ("re-simulated flight", flown)):
+    for what, c in (("planned path", planned), ("re-simulated flight", flown),
+                    ("lat/lon re-simulated flight", flown_ll)):
         if not c.clearance_m >= 0:
             ids = ", ".join(sorted(c.entered)[:5]) + (", ..." if len(c.entered) > 5 else "")
             failures.append(f"{what} enters the {buf:g} m buffer of {len(c.entered)} building(s) ({ids}): "
@@ -626,14 +693,19 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
         failures.append(f"lat/lon and planar re-simulations differ by {frame:.2f} m (> {o.max_frame_error_m:g} m)")
     if not drift_alt <= o.max_alt_drift_m:
         failures.append(f"altitude re-simulation drifts {drift_alt:.2f} m (> {o.max_alt_drift_m:g} m)")
-    nearest = planned if planned.clearance_m <= flown.clearance_m else flown
-    entered = planned.entered | flown.entered
+    curves = (planned, flown, flown_ll)
+    nearest = min(curves, key=lambda c: c.clearance_m)
+    entered = planned.entered | flown.entered | flown_ll.entered
     worst = max(bounds, key=lambda b: b.ratio)
+    between = [b for b in bounds if b.name.endswith("_between_points")]
+    worst_between = max(between, key=lambda b: b.ratio)
     return Verification(
         passed=not failures, failures=tuple(failures),
-        min_clearance_m=min(planned.clearance_m, flown.clearance_m),
+        min_clearance_m=nearest.clearance_m,
         planned_clearance_m=planned.clearance_m, flown_clearance_m=flown.clearance_m,
+        latlon_clearance_m=flown_ll.clearance_m,
         nearest_footprint_id=nearest.nearest_id, enters_obstacle=bool(entered), n_obstacles_entered=len(entered),
-        n_footprints_checked=len(planned.checked | flown.checked), bounds=bounds,
+        n_footprints_checked=len(planned.checked | flown.checked | flown_ll.checked), bounds=bounds,
+        max_between_points_ratio=worst_between.ratio, worst_between_points=worst_between.name,
         max_bound_violation_ratio=worst.ratio, worst_bound=worst.name,
         integration_drift_m=drift, frame_error_m=frame, max_alt_drift_m=drift_alt)

@@ -63,9 +63,9 @@ roll-out during an airspeed change cannot sit in one long interval (a persistent
 **Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
 are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the
 wind because the ascent hovers in the wind, position = origin), and so are the pitch ``theta`` (its
-rate is limited, so it cannot jump in zero time) and ``phi = 0``. The thrust may change there (the
-paper asks continuity of the states only, and thrust has no rate limit). The same holds at the start of
-descent. Boundary conditions ``h(0) = h_0``, ``h(t_F) = h_F``, ``V_v(0) = V_v(t_F) = 0``.
+rate is limited, so it cannot jump in zero time), the thrust (a rotor's thrust cannot jump, and it makes
+the cruise start at the hover pitch, as the lower bound assumes: :func:`uamlit.trajectory.ocp.phases.link_phases`)
+and ``phi = 0``. The paper asks continuity of the states only. The same holds at the start of descent. Boundary conditions ``h(0) = h_0``, ``h(t_F) = h_F``, ``V_v(0) = V_v(t_F) = 0``.
 
 **Obstacles.** GCS-OCP: cruise segment ``j`` (its points, both ends included) lies in region ``j`` of
 the candidate, ``A_j x <= b_j - margin``; a transition point is constrained by both neighbouring
@@ -90,7 +90,10 @@ in sign over the long mid-route intervals with a zero Simpson sum of the turn ra
 heading stays put while the continuous-time controls turn the vehicle; on the real rows 1-2 degrees of
 heading error, i.e. several hundred metres of drift), and the pitch and thrust alternating so that the
 cubic speed profile overshoots V_l,max and V_v,max between the points. ``OcpOptions.continuous_bounds``
-(default) bounds the Hermite cubics and control quadratics on every interval, which removes both; an
+(default) bounds the Hermite cubics and control quadratics on every interval, which removes both, and
+imposes the path constraints between the points too (the thrust, acceleration and power limits at the
+controls' hull point, the level-flight balance within 2 N at the quarter points, the hover balance too
+in a wind profile: :func:`uamlit.trajectory.ocp.phases._cruise_between_points`); an
 optional quadratic penalty on consecutive control differences (``control_smoothing``, default 0, which
 was 1e-3 before) is kept for experiments.
 

@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from uamlit.params import Wind
 from uamlit.trajectory import dynamics as dyn
 from uamlit.trajectory.ocp.guess import _GUESS_POWER_W, CruiseGuess, VerticalGuess, _CruiseSpec
 from uamlit.trajectory.ocp.problem import OcpOptions, OcpProblem, _calm
-from uamlit.trajectory.ocp.transcription import (_block_steps_mx, _Nlp, _quadrature, _quadrature_error_guard,
-                                                 control_hull, points_per_interval, rate_limits, state_hull)
+from uamlit.trajectory.ocp.transcription import (_block_steps_mx, _cubic_at, _hs_continuous, _hs_indices, _Nlp,
+                                                 _quadratic_at, _quadrature, _quadrature_error_guard, control_hull,
+                                                 points_per_interval, rate_limits, state_hull)
 
 #: Name prefixes of the phases' decision variables (``as_h``, ``cr_east``, ``de_dur``, ...): the keys of
 #: :attr:`_Nlp.layout` and of the warm-start values of :func:`uamlit.trajectory.ocp.solve._solve`.
@@ -160,8 +160,104 @@ def vertical_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: 
     rate_limits(nlp, options, th, s.thd_max, dt_pt, s.th_max)
     state_hull(nlp, options, vv, av, dt, vv_lb, vv_ub, lim.max_vertical_speed_ms)
     control_hull(nlp, options, th, s.th_max)
+    if _hs_continuous(options):
+        _vertical_between_points(nlp, problem, scales, prefix, (h, vv, T, th, av, dt), g)
     energy.add(nlp, options.scheme, prefix, P, dt, npt, g.duration)
     return VerticalPhase(prefix, tuple(blocks), h, vv, T, th, vi, c, dur, ca.sum1(dur), dt, dt_pt, av, P)
+
+
+# --------------------------------------------------------------------------------------------------
+# Path constraints between the points (Hermite-Simpson with continuous_bounds)
+# --------------------------------------------------------------------------------------------------
+#: The level-flight balance ``T cos(phi) cos(theta) = m g`` holds within this at the quarter points, N
+#: (verification allows 5 N at every instant, :class:`uamlit.trajectory.verify.VerifyOptions`). Thrust,
+#: pitch and roll are three quadratics, so the balance cannot hold exactly between the points; with
+#: it at five instants of an interval the residual is an interpolation error of a smooth function,
+#: and on Table III's origin 3 at 136 m it stays within 2.5 N everywhere (109 N before, in a roll
+#: reversal inside a 3 s interval). An equality at the quarter points left IPOPT without convergence
+#: (400 iterations, against 100 for the band); a 1 N band cost 0.2 s more flight time than 2 N.
+LEVEL_BAND_N = 2.0
+#: The NLP scale of those band rows, N: with the band's own 2 N IPOPT failed in its step computation on a
+#: free grid without end blocks (tests/test_ocp.py), with m g it needed twice the time per iteration.
+LEVEL_BAND_SCALE_N = 10.0
+
+
+def _hull(u: ca.MX, i0: list[int], im: list[int], i1: list[int]) -> ca.MX:
+    """The middle Bernstein coefficient ``2 u_m - (u_0 + u_1) / 2`` of every interval's control quadratic:
+    the quadratic lies between its smallest and largest of (``u_0``, that, ``u_1``)."""
+    return 2 * u[im] - 0.5 * (u[i0] + u[i1])
+
+
+def _power_rows(nlp: _Nlp, name: str, T: ca.MX, th: ca.MX, vl: ca.MX, vv: ca.MX, scales: Scales, veh,
+                vi_guess, c_guess) -> None:
+    """``P <= P_max`` at the given (interval-wise) thrust, pitch and airspeeds, with the induced velocity
+    and the epigraph climb power as decision variables ``{name}_vi``, ``{name}_c`` (as at the points)."""
+    n = int(T.shape[0])
+    vi = nlp.var(f"{name}_vi", n, scales.vh_ref, vi_guess, 0.0)
+    c = nlp.var(f"{name}_c", n, scales.p_max, c_guess, 0.0)
+    nlp.eq(dyn.induced_velocity_residual(vi, T, th, vl, vv, veh), scales.vh_ref**4)
+    nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, scales.p_max)
+    nlp.constrain(dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh), -np.inf, scales.p_max, scales.p_max)
+
+
+#: The hover's horizontal drag above which the vertical phases keep their horizontal balance
+#: ``T sin(theta) = D cos(gamma)`` within :data:`LEVEL_BAND_N` at the quarter points, N. The pitch's
+#: quadratic cannot follow ``D / T`` through the thrust ramps, and the error grows with the drag: 1.5 N
+#: between the points in the paper's 5.15 m/s wind (19.5 N of drag), 12.7 N in a 20 m/s wind (294 N).
+#: Below this drag (|W| < 5.8 m/s) the balance holds within half its 5 N tolerance without the rows,
+#: which cost IPOPT up to 5 times the time (Table III origin 3 at 136 m: 43 s instead of 6 s with
+#: their scale at 2 N); with a wind profile (the drag changes along the climb) they are always imposed.
+HOVER_BAND_DRAG_N = 25.0
+
+
+def _hover_band(problem: OcpProblem) -> bool:
+    """Whether the vertical phases keep their horizontal balance at the quarter points too."""
+    if problem.wind_profile is not None:
+        return True
+    return float(dyn.drag_horizontal(dyn.hover_airspeed(problem.wind), 0.0, problem.vehicle)) > HOVER_BAND_DRAG_N
+
+
+def _vertical_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, prefix: str, sym: tuple,
+                             g: VerticalGuess) -> None:
+    """The vertical phase's inequality path constraints (thrust, vertical acceleration, power) inside
+    every interval, at the controls' hull point (the middle Bernstein coefficients of the thrust's and
+    the pitch's quadratics, with the midpoint's states): the thrust's quadratic lies between its node
+    values and that coefficient, and the acceleration and the power increase with the thrust, so their
+    bounds then hold on the whole interval up to the change of the states over it (small: these are the
+    short end intervals). The thrust has no rate limit, so the ramps of the climb and the flare are
+    bang-bang within short intervals, where a quadratic through three points on a limit bulges past it
+    between them: on Table III's origin 3 at 136 m by 0.87 m/s^2 of vertical acceleration and 27 kW of
+    power (+5.5 %) before these rows."""
+    h, vv, T, th, av, dt = sym
+    veh, a = problem.vehicle, problem.limits.max_accel_ms2
+    i0, im, i1 = _hs_indices(int(T.shape[0]))
+    for frac in (0.25, 0.75) if _hover_band(problem) else ():
+        Tq, thq = _quadratic_at(T, i0, im, i1, frac), _quadratic_at(th, i0, im, i1, frac)
+        hq, vvq = _cubic_at(h, vv, dt, i0, i1, frac), _cubic_at(vv, av, dt, i0, i1, frac)
+        nlp.constrain(dyn.hover_balance_residual(Tq, thq, problem.vertical_airspeed_ms(hq), vvq, veh),
+                      -LEVEL_BAND_N, LEVEL_BAND_N, LEVEL_BAND_SCALE_N)
+    Ts, ths, vvs = _hull(T, i0, im, i1), _hull(th, i0, im, i1), vv[im]
+    vls = problem.vertical_airspeed_ms(h[im])
+    nlp.constrain(Ts, 0.0, np.inf, scales.mg)
+    nlp.constrain(dyn.vertical_acceleration(Ts, ths, vls, vvs, veh), -a, a, a)
+    _power_rows(nlp, f"{prefix}_hull", Ts, ths, vls, vvs, scales, veh, np.asarray(g.vi)[im], np.asarray(g.c)[im])
+
+
+def _cruise_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, cr: "CruisePhase", g: CruiseGuess
+                           ) -> None:
+    """The cruise's path constraints inside every interval: the level-flight balance within
+    :data:`LEVEL_BAND_N` at the quarter points (the controls on their quadratics), and the thrust, the
+    along-track acceleration and the power at the controls' hull point (with the midpoint's airspeed;
+    see :func:`_vertical_between_points`)."""
+    veh, a = problem.vehicle, problem.limits.max_accel_ms2
+    i0, im, i1 = _hs_indices(cr.n_points)
+    for frac in (0.25, 0.75):
+        Ts, ths, phs = (_quadratic_at(u, i0, im, i1, frac) for u in (cr.T, cr.th, cr.ph))
+        nlp.constrain(dyn.level_flight_residual(Ts, ths, phs, veh), -LEVEL_BAND_N, LEVEL_BAND_N, LEVEL_BAND_SCALE_N)
+    Ts, ths, phs, vls = _hull(cr.T, i0, im, i1), _hull(cr.th, i0, im, i1), _hull(cr.ph, i0, im, i1), cr.vl[im]
+    nlp.constrain(Ts, 0.0, np.inf, scales.mg)
+    nlp.constrain(dyn.horizontal_acceleration(Ts, ths, phs, vls, veh), -a, a, a)
+    _power_rows(nlp, f"{CRUISE}_hull", Ts, ths, vls, 0.0, scales, veh, np.asarray(g.vi)[im], np.asarray(g.c)[im])
 
 
 # --------------------------------------------------------------------------------------------------
@@ -284,6 +380,8 @@ def cruise_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: Sc
                problem.limits.max_horizontal_speed_ms)
     control_hull(nlp, options, th, scales.th_max)
     control_hull(nlp, options, ph, scales.ph_max)
+    if _hs_continuous(options):
+        _cruise_between_points(nlp, problem, scales, cr, g)
     energy.add(nlp, options.scheme, CRUISE, P, dt, npc, float(np.sum(spec.guess_dt)))
     return cr
 
@@ -327,9 +425,15 @@ def _cruise_constraints(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, sca
 # --------------------------------------------------------------------------------------------------
 def link_phases(nlp: _Nlp, ascent: VerticalPhase, cruise: CruisePhase, descent: VerticalPhase, scales: Scales
                 ) -> None:
-    """Phase changes: the states are continuous by the boundary values of the phases; of the controls only
-    the pitch, whose rate is limited, cannot jump. The thrust has no rate limit and may change at the phase
-    change (the paper asks continuity of the states only): forcing it too made dV_v/dt = 0 at the top
-    of the climb and cost ~4 s per ramp."""
+    """Phase changes: the states are continuous by the boundary values of the phases, and so are the
+    thrust and the pitch: a rotor's thrust cannot jump, and the trajectory has one value of each control
+    at each instant (the re-simulation flies exactly what the phases solved). Continuity also makes the
+    model agree with the lower bound (:mod:`uamlit.trajectory.bounds`): at the top of the climb the
+    vehicle hovers (``dV_v/dt = 0``, so ``T cos(theta) = m g``) in the wind (``T sin(theta) = D``), so the
+    cruise starts at the hover pitch ``theta_w``. With the thrust free to jump, a braking climb could end
+    at ``tan(theta) = k W^2 / (m (g - a_max))``, about 3.4 ``theta_w``, and start the cruise with a pitch
+    the bound does not allow (a flight in a 20 m/s head wind then beat the bound by 0.05 s)."""
     for a_, b_ in ((ascent.th[-1], cruise.th[0]), (cruise.th[-1], descent.th[0])):
         nlp.eq(a_ - b_, scales.th_max)
+    for a_, b_ in ((ascent.T[-1], cruise.T[0]), (cruise.T[-1], descent.T[0])):
+        nlp.eq(a_ - b_, scales.mg)
