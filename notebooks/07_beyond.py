@@ -33,7 +33,7 @@
 # integral of the least steady power at its speed; the vertical phases must cover their height and the
 # cruise its distance in the wind (the least-time path among the obstacles, or the displacement), which
 # Jensen's inequality on the convex hull of that power turns into a bound over the phase's duration; roll
-# only adds power. With `--objective energy` Algorithm 1 stops as soon as a verified flight is within 2 %
+# only adds power. With `--objective energy` Algorithm 1 stops as soon as a verified flight is within 5 %
 # of this bound (*certified*), as it does within 1 % of the time bound for `time`.
 #
 # **Wind that varies with altitude.** A profile $W(h)$ (`uamlit.data.wind_profile`) is tabulated

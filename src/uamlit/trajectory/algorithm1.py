@@ -27,7 +27,7 @@ the acceptance test (verification as flown) and, after a verified solve, while r
 **Energy objective** (``OcpOptions.objective == "energy"``): certified against the energy bound
 ``E_LB`` (:func:`uamlit.trajectory.bounds.phase_energy_bound`, passed as ``energy_lower_bound_mj``): the
 search stops with ``certified`` as soon as the least verified energy is within
-``SearchOptions.energy_tolerance`` (2 %) of it. The energy tolerance is wider than the time one because
+``SearchOptions.energy_tolerance`` (5 %) of it. The energy tolerance is wider than the time one because
 the energy bound is looser than the time bound (on Table III 0.8-1.2 % below the minimum-energy flights
 measured, against 0.05-0.5 % for time): a 1 % tolerance would not certify every row. When the bound cannot certify (or none is
 given) the near-ties rule below is the fallback.
@@ -78,9 +78,9 @@ class SearchOptions:
     #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
     tie_tolerance: float = 0.001
     #: Energy objective: stop (``certified``) when the incumbent's energy is within this fraction of the
-    #: energy bound (2 %: the bound is 0.8-1.2 % below the minimum-energy flights of Table III, so a
-    #: flight it certifies is within 2 % of any flight's energy).
-    energy_tolerance: float = 0.02
+    #: energy bound (5 %: the bound is 0.8-1.2 % below the minimum-energy flights of Table III, 4-5 % on
+    #: straight routes in a tail wind; a flight it certifies is within 5 % of any flight's energy).
+    energy_tolerance: float = 0.05
 
 
 @dataclass(frozen=True)
