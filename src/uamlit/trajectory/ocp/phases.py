@@ -152,11 +152,12 @@ def vertical_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: 
     nlp.eq(_quadrature(options.scheme, h, vv, dt), s.h_scale)
     nlp.eq(_quadrature(options.scheme, vv, av, dt), lim.max_vertical_speed_ms)
     nlp.eq(dyn.hover_balance_residual(T, th, vl, vv, veh), 100.0)
-    nlp.constrain(av, -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
+    rows = _rows_at_points(options, npt)
+    nlp.constrain(av[rows], -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
     nlp.eq(dyn.induced_velocity_residual(vi, T, th, vl, vv, veh), s.vh_ref**4)
     nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, s.p_max)
     P = dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh)
-    nlp.constrain(P, -np.inf, s.p_max, s.p_max)
+    nlp.constrain(P[rows], -np.inf, s.p_max, s.p_max)
     rate_limits(nlp, options, th, s.thd_max, dt_pt, s.th_max)
     state_hull(nlp, options, vv, av, dt, vv_lb, vv_ub, lim.max_vertical_speed_ms)
     control_hull(nlp, options, th, s.th_max)
@@ -180,6 +181,15 @@ LEVEL_BAND_N = 2.0
 #: The NLP scale of those band rows, N: with the band's own 2 N IPOPT failed in its step computation on a
 #: free grid without end blocks (tests/test_ocp.py), with m g it needed twice the time per iteration.
 LEVEL_BAND_SCALE_N = 10.0
+
+
+def _rows_at_points(options: OcpOptions, npt: int) -> list[int]:
+    """The points that carry the acceleration and power rows: all of them, or with the hull rows of
+    :func:`_vertical_between_points` only the nodes (the midpoint's row would repeat the hull's where the
+    control sits on its limit over an interval, and the degenerate pair stalls IPOPT)."""
+    if not _hs_continuous(options):
+        return list(range(npt))
+    return list(range(0, npt, 2))
 
 
 def _hull(u: ca.MX, i0: list[int], im: list[int], i1: list[int]) -> ca.MX:
@@ -412,10 +422,11 @@ def _cruise_constraints(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, sca
     nlp.eq(_quadrature(scheme, vl, cr.al, cr.dt), lim.max_horizontal_speed_ms)
     nlp.eq(veh.mass_kg * vl * cr.om - T * ca.sin(ph), s.mg * 0.1)
     nlp.eq(dyn.level_flight_residual(T, th, ph, veh), s.mg)
-    nlp.constrain(cr.al, -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
+    rows = _rows_at_points(options, cr.n_points)
+    nlp.constrain(cr.al[rows], -lim.max_accel_ms2, lim.max_accel_ms2, lim.max_accel_ms2)
     nlp.eq(dyn.induced_velocity_residual(cr.vi, T, th, vl, 0.0, veh), s.vh_ref**4)
     nlp.constrain(cr.c - dyn.climb_power_w(T, th, vl, 0.0), 0.0, np.inf, s.p_max)
-    nlp.constrain(cr.P, -np.inf, s.p_max, s.p_max)
+    nlp.constrain(cr.P[rows], -np.inf, s.p_max, s.p_max)
     rate_limits(nlp, options, th, s.thd_max, cr.dt_pt, s.th_max)
     rate_limits(nlp, options, ph, s.phd_max, cr.dt_pt, s.ph_max)
 
