@@ -306,7 +306,10 @@ pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
 # controls' hull point of every interval (the thrust has no rate limit, so the climb's and the flare's
 # ramps are bang-bang, and a quadratic through three points on a limit bulges past it between them: by
 # 27 kW of power in the landing flare before), and the level-flight balance within 2 N at the quarter
-# points of every cruise interval (it was off by 109 N inside a roll reversal). Verification then checks
+# points of every cruise interval (it was off by 109 N inside a roll reversal). The midpoints carry no
+# acceleration or power row of their own: where the thrust sits on a limit over an interval, that row and
+# the hull point's are one row twice, and the degenerate pair stalled IPOPT (the book's flight took 114 s
+# instead of 6 s). Verification then checks
 # every path constraint of the model on the re-simulated flight, nine instants per interval, with the
 # same tolerances as at the points (`*_between_points`). It costs {glue:text}`bb_cost` % of the flight
 # time here.

@@ -10,7 +10,7 @@ import pytest
 from uamlit.trajectory.algorithm1 import (SearchOptions, candidate_bounds_s, certified, next_candidate_can_improve,
                                run_bound_driven)
 from uamlit.trajectory.bounds import lower_bound, lower_bound_s, phase_energy_bound
-from uamlit.trajectory.ocp import OcpOptions, run_gcs_ocp, solve_gcs_ocp
+from uamlit.trajectory.ocp import OcpOptions, solve_gcs_ocp
 from uamlit.planning.gcs import segment_time
 
 from test_ocp import PATH, PROBLEM, REGIONS

@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 from uamlit.trajectory import dynamics as dyn
 from uamlit.trajectory.bounds import (lower_bound, lower_bound_s, lower_bound_terms, max_horizontal_accel_ms2,
-                           rest_to_rest_time_s, speed_envelope, wind_cruise_time_s)
+                           rest_to_rest_time_s, speed_envelope)
 from uamlit.trajectory.ocp import OcpOptions, OcpProblem, solve_gcs_ocp
 from uamlit.params import G_MS2, RHO_KGM3, Limits, SolverOptions, Vehicle, Wind
 from uamlit.decomposition.regions import Region

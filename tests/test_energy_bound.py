@@ -57,7 +57,7 @@ def test_cruise_floor_is_the_steady_power() -> None:
 
 
 def test_vertical_floor_is_the_steady_power() -> None:
-    veh, lim, w = Vehicle(), Limits(), Wind()
+    veh, w = Vehicle(), Wind()
     f = B.vertical_power_floor((w.speed_ms,))
     for vv in (-1.5, -0.5, 0.5, 1.5):
         fz = veh.weight_n + dyn.drag_constant(veh) * math.hypot(w.speed_ms, vv) * vv

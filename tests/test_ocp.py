@@ -12,7 +12,7 @@ from uamlit.trajectory.bounds import lower_bound_s
 from uamlit.data.geo import to_planar
 from uamlit.trajectory.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
                         solve_d_ocp, solve_gcs_ocp, time_parametrise)
-from uamlit.params import SolverOptions, Transcription, Wind
+from uamlit.params import SolverOptions, Wind
 from uamlit.decomposition.regions import Region
 from uamlit.data.geo import true_wind
 from uamlit.data.obstacles import FootprintSet

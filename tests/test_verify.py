@@ -16,7 +16,7 @@ from uamlit.trajectory import dynamics as dyn
 from uamlit.data.geo import PLANAR_CRS, grid_wind, to_latlon, to_planar, true_wind
 from uamlit.data.obstacles import FootprintSet
 from uamlit.trajectory.ocp import OcpOptions, OcpProblem, Trajectory, solve_gcs_ocp
-from uamlit.params import G_MS2, Limits, Vehicle, Wind
+from uamlit.params import Limits, Vehicle, Wind
 from uamlit.decomposition.regions import Region
 from uamlit.trajectory.verify import (VerifyOptions, curve_clearance, exact_clearance_m, latlon_rates_true, planned_curve,
                            resimulate, verify)
@@ -360,13 +360,20 @@ def test_phase_change_continuity_is_checked(solved) -> None:
     """The re-simulated climb must reach the cruise with the cruise's vertical speed (0): a climb whose
     last thrust is 2 % high arrives still climbing, and verification says so."""
     v = _verify(solved)
-    assert v.bound("vertical_speed_at_phase_change").ok and v.bound("airspeed_at_phase_change").ok
+    assert v.bound("vertical_speed_at_phase_change").ok and v.bound("air_velocity_at_phase_change").ok
     s = solved.cruise_slice()
     T = solved.thrust_N.copy()
     T[s.start - 2:s.start] *= 1.02
     bad = _verify(solved.replace(thrust_N=T))
     assert not bad.bound("vertical_speed_at_phase_change").ok
     assert any("vertical_speed_at_phase_change" in f for f in bad.failures)
+    # a cruise that ends 1 degree off the descent's hover heading: a 0.09 m/s jump of the air velocity at
+    # the hover's 5.15 m/s, against 0.05 m/s allowed (0.2 degrees would pass: 0.018 m/s)
+    for dpsi, ok in ((1.0, False), (0.2, True)):
+        hdg = solved.heading_deg.copy()
+        hdg[s.stop - 1:] += dpsi
+        b = _verify(solved.replace(heading_deg=hdg)).bound("air_velocity_at_phase_change")
+        assert b.ok is ok, (dpsi, b)
 
 
 def test_latlon_flight_is_measured_against_the_buildings(solved) -> None:

@@ -81,9 +81,6 @@ class VerifyOptions:
     #: Re-simulated states sampled at this many instants per interval (ends included) for the bounds
     #: between the points (the transcription imposes them only at its collocation points).
     samples_per_interval: int = 9
-    #: Allowed heading difference of the re-simulated cruise's end from the descent's hover heading
-    #: (into the wind), deg.
-    heading_continuity_tol_deg: float = 0.1
     #: Largest deviation of a curve from its sampled polyline (the bound subtracted from the clearance), m.
     curve_tol_m: float = 0.01
     #: Cap on the samples of one interval of a curve (the bound is then larger, still subtracted).
@@ -440,7 +437,7 @@ def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], l
                         options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
     """The states' continuity at the phase changes, on the re-simulated flight: the re-simulated climb
     must reach the cruise with the cruise's vertical speed (0) and the cruise must end with the
-    descent's hover airspeed and heading (into the wind); same tolerances as the bounds. (The controls
+    descent's hover air velocity (airspeed and heading into the wind); same tolerances as the speed bounds. (The controls
     are single-valued at each instant of the trajectory: the OCP keeps the thrust and the pitch
     continuous across the phase links, :func:`uamlit.trajectory.ocp.phases.link_phases`.)"""
     o = options or VerifyOptions()
@@ -449,12 +446,14 @@ def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], l
     # the vertical speed of the re-simulated ascent at its end (the cruise's first point) and of the
     # descent at its start (0 by its initial state): the second is exact, the first is what is tested
     vv_jump = abs(float(sim["vv"][i0])) if i0 > 0 else 0.0      # (a hand-built cruise has no ascent)
-    vl_jump = abs(float(sim["vl_pl"][i1]) - float(traj.airspeed_h_ms[i1]))
+    # the air velocity (speed and heading) the re-simulated cruise ends with against the descent's hover:
+    # the magnitude of the vector jump, so that a heading error counts by the velocity it makes (at the
+    # hover's low airspeed a tenth of a degree is 0.01 m/s, while the open-loop heading is most sensitive)
+    v_end, v_hover = float(sim["vl_pl"][i1]), float(traj.airspeed_h_ms[i1])
     dpsi = float(sim["psi_pl"][i1]) - math.radians(float(traj.heading_deg[i1]))
-    psi_jump = math.degrees(abs(math.remainder(dpsi, 2 * math.pi)))
+    v_jump = math.sqrt(max((v_end - v_hover) ** 2 + 4 * v_end * v_hover * math.sin(dpsi / 2) ** 2, 0.0))
     return (BoundCheck("vertical_speed_at_phase_change", vv_jump, rt * limits.max_vertical_speed_ms, "m/s"),
-            BoundCheck("airspeed_at_phase_change", vl_jump, rt * limits.max_horizontal_speed_ms, "m/s"),
-            BoundCheck("heading_at_phase_change", psi_jump, o.heading_continuity_tol_deg, "deg"))
+            BoundCheck("air_velocity_at_phase_change", v_jump, rt * limits.max_horizontal_speed_ms, "m/s"))
 
 
 def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms: float, alt_m: float,
@@ -525,13 +524,15 @@ class _Resim:
         self.flown_dev = 0.0
         self.dense: dict[str, list[NDArray[np.float64]]] = {k: [] for k in DENSE_KEYS}
 
-    def _sample(self, j: int, ts: NDArray[np.float64], alt: Any, vv: Any, vl: Any) -> None:
-        """The states at the instants ``ts`` of interval ``j`` and the controls the flight flies there."""
+    def _sample(self, j: int, ts: NDArray[np.float64], alt: Any, vv: Any, vl: Any) -> tuple[NDArray, ...]:
+        """Record the states at the instants ``ts`` of interval ``j`` and the controls the flight flies
+        there; returns those controls (thrust, pitch, roll)."""
         t = self.traj.t_s
         T, th, ph = _control_fn(t, list(self.controls), j, self.traj.scheme)(ts)
         _, dth, dph = _control_fn(t, list(self.controls), j, self.traj.scheme, derivative=True)(ts)
         for key, v in zip(DENSE_KEYS, (np.full(ts.size, j), ts, alt, vv, vl, T, th, ph, dth, dph)):
             self.dense[key].append(np.broadcast_to(np.asarray(v, float), ts.shape).copy())
+        return T, th, ph
 
     def vertical(self, k: int, k_end: int) -> None:
         """Altitude and vertical speed over intervals ``k..k_end-1``, hovering in the wind (of each
@@ -597,20 +598,19 @@ class _Resim:
                 y_ll = sol_ll.y[:, -1]
                 sol = solve_ivp(rhs_pl, span, y_pl, method="DOP853", rtol=o.rtol, atol=o.atol, dense_output=True)
                 y_pl = sol.y[:, -1]
-                self._flown_piece(sol, sol_ll, span, u, j)
+                self._flown_piece(sol, sol_ll, span, j)
             self.lat_ll[j + 1], self.lon_ll[j + 1] = math.degrees(y_ll[0]), math.degrees(y_ll[1])
             out["east_pl"][j + 1], out["north_pl"][j + 1], out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl
             out["alt"][j + 1] = h
 
-    def _flown_piece(self, sol, sol_ll, span: tuple[float, float], u, j: int) -> None:
+    def _flown_piece(self, sol, sol_ll, span: tuple[float, float], j: int) -> None:
         """Interval ``j`` of the flown curves (planar and lat/lon), sampled so that the flight stays
         within the recorded deviation of the polyline (``|x''| = |(dV_l, V_l dpsi)|`` on the samples,
         with a safety factor), and its states between the points."""
         o, veh = self.o, self.vehicle
         ts = np.linspace(*span, o.samples_per_interval)
         ys = sol.sol(ts)
-        self._sample(j, ts, float(self.traj.alt_m[j]), 0.0, ys[3])
-        Tj, thj, phj = u(ts)
+        Tj, thj, phj = self._sample(j, ts, float(self.traj.alt_m[j]), 0.0, ys[3])
         lat_acc = dyn.lateral_force_per_mass(Tj, phj, veh) * ys[3] / np.maximum(ys[3], o.min_airspeed_ms)
         acc = np.hypot(dyn.horizontal_acceleration(Tj, thj, phj, ys[3], veh), lat_acc)
         m, d = _n_samples(1.5 * float(np.max(acc)) * (span[1] - span[0]) ** 2, o)

@@ -35,7 +35,9 @@ intervals at each end, each group with its own free duration, so that the ramps 
 
 "Points" are the nodes (Euler, trapezoid) or the nodes and interval midpoints (Hermite-Simpson,
 separated form: states and controls at the midpoints are variables too, and every path constraint and
-bound holds at them). A phase of ``n`` intervals has ``n + 1`` or ``2 n + 1`` points.
+bound holds at them; with ``continuous_bounds`` the thrust's acceleration and power rows sit at the nodes
+and at each interval's hull point instead of the midpoint, see below). A phase of ``n`` intervals has
+``n + 1`` or ``2 n + 1`` points.
 
 ``v_i`` is the induced velocity, tied to Eq. 2 by the squared residual
 :func:`uamlit.trajectory.dynamics.induced_velocity_residual` ``= 0`` with ``v_i >= 0``. ``c`` is an epigraph
@@ -93,7 +95,11 @@ cubic speed profile overshoots V_l,max and V_v,max between the points. ``OcpOpti
 (default) bounds the Hermite cubics and control quadratics on every interval, which removes both, and
 imposes the path constraints between the points too (the thrust, acceleration and power limits at the
 controls' hull point, the level-flight balance within 2 N at the quarter points, the hover balance too
-in a wind profile: :func:`uamlit.trajectory.ocp.phases._cruise_between_points`); an
+in a wind profile: :func:`uamlit.trajectory.ocp.phases._cruise_between_points`). The midpoint keeps no
+acceleration or power row of its own: on an interval where the thrust sits on its limit the midpoint's
+row and the hull point's are the same row, and the degenerate pair drove IPOPT's regularisation to 1e15
+(the book's flight, origin 5 at 136 m: 114 s instead of 6 s, and a result that moved with the BLAS
+thread count); verification checks the midpoints as every other instant. An
 optional quadratic penalty on consecutive control differences (``control_smoothing``, default 0, which
 was 1e-3 before) is kept for experiments.
 

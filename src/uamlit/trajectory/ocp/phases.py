@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -198,13 +199,26 @@ def _hull(u: ca.MX, i0: list[int], im: list[int], i1: list[int]) -> ca.MX:
     return 2 * u[im] - 0.5 * (u[i0] + u[i1])
 
 
-def _power_rows(nlp: _Nlp, name: str, T: ca.MX, th: ca.MX, vl: ca.MX, vv: ca.MX, scales: Scales, veh,
-                vi_guess, c_guess) -> None:
-    """``P <= P_max`` at the given (interval-wise) thrust, pitch and airspeeds, with the induced velocity
-    and the epigraph climb power as decision variables ``{name}_vi``, ``{name}_c`` (as at the points)."""
+def _quarter_point_band(nlp: _Nlp, residual_at: Callable[[float], ca.MX]) -> None:
+    """A force balance, ``residual_at(s)`` at fraction ``s`` of every interval, within
+    :data:`LEVEL_BAND_N` at the quarter points."""
+    for frac in (0.25, 0.75):
+        nlp.constrain(residual_at(frac), -LEVEL_BAND_N, LEVEL_BAND_N, LEVEL_BAND_SCALE_N)
+
+
+def _hull_rows(nlp: _Nlp, problem: OcpProblem, scales: Scales, name: str, hull: tuple, accel: ca.MX,
+               g: VerticalGuess | CruiseGuess, im: list[int]) -> None:
+    """The inequality rows at every interval's hull point ``hull`` = (thrust, pitch, horizontal and
+    vertical airspeed; see :func:`_vertical_between_points`): ``T >= 0``, ``|accel| <= a_max`` and
+    ``P <= P_max``, with the induced velocity and the epigraph climb power there decision variables
+    ``{name}_vi``, ``{name}_c`` (as at the points; guessed from the midpoints', ``im``)."""
+    T, th, vl, vv = hull
+    veh, a = problem.vehicle, problem.limits.max_accel_ms2
     n = int(T.shape[0])
-    vi = nlp.var(f"{name}_vi", n, scales.vh_ref, vi_guess, 0.0)
-    c = nlp.var(f"{name}_c", n, scales.p_max, c_guess, 0.0)
+    nlp.constrain(T, 0.0, np.inf, scales.mg)
+    nlp.constrain(accel, -a, a, a)
+    vi = nlp.var(f"{name}_vi", n, scales.vh_ref, np.asarray(g.vi)[im], 0.0)
+    c = nlp.var(f"{name}_c", n, scales.p_max, np.asarray(g.c)[im], 0.0)
     nlp.eq(dyn.induced_velocity_residual(vi, T, th, vl, vv, veh), scales.vh_ref**4)
     nlp.constrain(c - dyn.climb_power_w(T, th, vl, vv), 0.0, np.inf, scales.p_max)
     nlp.constrain(dyn.power_from_parts_w(T, vi, th, vl, vv, c, veh), -np.inf, scales.p_max, scales.p_max)
@@ -216,15 +230,19 @@ def _power_rows(nlp: _Nlp, name: str, T: ca.MX, th: ca.MX, vl: ca.MX, vv: ca.MX,
 #: between the points in the paper's 5.15 m/s wind (19.5 N of drag), 12.7 N in a 20 m/s wind (294 N).
 #: Below this drag (|W| < 5.8 m/s) the balance holds within half its 5 N tolerance without the rows,
 #: which cost IPOPT up to 5 times the time (Table III origin 3 at 136 m: 43 s instead of 6 s with
-#: their scale at 2 N); with a wind profile (the drag changes along the climb) they are always imposed.
+#: their scale at 2 N); with a wind profile the largest drag over the phases' altitudes decides.
 HOVER_BAND_DRAG_N = 25.0
 
 
 def _hover_band(problem: OcpProblem) -> bool:
-    """Whether the vertical phases keep their horizontal balance at the quarter points too."""
-    if problem.wind_profile is not None:
-        return True
-    return float(dyn.drag_horizontal(dyn.hover_airspeed(problem.wind), 0.0, problem.vehicle)) > HOVER_BAND_DRAG_N
+    """Whether the vertical phases keep their horizontal balance at the quarter points too: where the
+    hover's drag exceeds :data:`HOVER_BAND_DRAG_N` at some altitude of the vertical phases (a wind
+    profile sampled at 200 heights; the band's rows only add constraints, and verification checks the
+    balance at every instant either way)."""
+    lo = min(problem.origin_elevation_m, problem.destination_elevation_m)
+    speeds = np.atleast_1d(np.asarray(problem.vertical_airspeed_ms(np.linspace(lo, problem.cruise_altitude_m, 200)),
+                                      float))
+    return float(np.max(dyn.drag_horizontal(speeds, 0.0, problem.vehicle))) > HOVER_BAND_DRAG_N
 
 
 def _vertical_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, prefix: str, sym: tuple,
@@ -239,18 +257,20 @@ def _vertical_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, pre
     between them: on Table III's origin 3 at 136 m by 0.87 m/s^2 of vertical acceleration and 27 kW of
     power (+5.5 %) before these rows."""
     h, vv, T, th, av, dt = sym
-    veh, a = problem.vehicle, problem.limits.max_accel_ms2
+    veh = problem.vehicle
     i0, im, i1 = _hs_indices(int(T.shape[0]))
-    for frac in (0.25, 0.75) if _hover_band(problem) else ():
+
+    def hover_balance(frac: float) -> ca.MX:
         Tq, thq = _quadratic_at(T, i0, im, i1, frac), _quadratic_at(th, i0, im, i1, frac)
         hq, vvq = _cubic_at(h, vv, dt, i0, i1, frac), _cubic_at(vv, av, dt, i0, i1, frac)
-        nlp.constrain(dyn.hover_balance_residual(Tq, thq, problem.vertical_airspeed_ms(hq), vvq, veh),
-                      -LEVEL_BAND_N, LEVEL_BAND_N, LEVEL_BAND_SCALE_N)
+        return dyn.hover_balance_residual(Tq, thq, problem.vertical_airspeed_ms(hq), vvq, veh)
+
+    if _hover_band(problem):
+        _quarter_point_band(nlp, hover_balance)
     Ts, ths, vvs = _hull(T, i0, im, i1), _hull(th, i0, im, i1), vv[im]
     vls = problem.vertical_airspeed_ms(h[im])
-    nlp.constrain(Ts, 0.0, np.inf, scales.mg)
-    nlp.constrain(dyn.vertical_acceleration(Ts, ths, vls, vvs, veh), -a, a, a)
-    _power_rows(nlp, f"{prefix}_hull", Ts, ths, vls, vvs, scales, veh, np.asarray(g.vi)[im], np.asarray(g.c)[im])
+    _hull_rows(nlp, problem, scales, f"{prefix}_hull", (Ts, ths, vls, vvs),
+               dyn.vertical_acceleration(Ts, ths, vls, vvs, veh), g, im)
 
 
 def _cruise_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, cr: "CruisePhase", g: CruiseGuess
@@ -259,15 +279,13 @@ def _cruise_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, cr: "
     :data:`LEVEL_BAND_N` at the quarter points (the controls on their quadratics), and the thrust, the
     along-track acceleration and the power at the controls' hull point (with the midpoint's airspeed;
     see :func:`_vertical_between_points`)."""
-    veh, a = problem.vehicle, problem.limits.max_accel_ms2
+    veh = problem.vehicle
     i0, im, i1 = _hs_indices(cr.n_points)
-    for frac in (0.25, 0.75):
-        Ts, ths, phs = (_quadratic_at(u, i0, im, i1, frac) for u in (cr.T, cr.th, cr.ph))
-        nlp.constrain(dyn.level_flight_residual(Ts, ths, phs, veh), -LEVEL_BAND_N, LEVEL_BAND_N, LEVEL_BAND_SCALE_N)
+    _quarter_point_band(nlp, lambda frac: dyn.level_flight_residual(
+        *(_quadratic_at(u, i0, im, i1, frac) for u in (cr.T, cr.th, cr.ph)), veh))
     Ts, ths, phs, vls = _hull(cr.T, i0, im, i1), _hull(cr.th, i0, im, i1), _hull(cr.ph, i0, im, i1), cr.vl[im]
-    nlp.constrain(Ts, 0.0, np.inf, scales.mg)
-    nlp.constrain(dyn.horizontal_acceleration(Ts, ths, phs, vls, veh), -a, a, a)
-    _power_rows(nlp, f"{CRUISE}_hull", Ts, ths, vls, 0.0, scales, veh, np.asarray(g.vi)[im], np.asarray(g.c)[im])
+    _hull_rows(nlp, problem, scales, f"{CRUISE}_hull", (Ts, ths, vls, 0.0),
+               dyn.horizontal_acceleration(Ts, ths, phs, vls, veh), g, im)
 
 
 # --------------------------------------------------------------------------------------------------
