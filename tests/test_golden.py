@@ -14,13 +14,15 @@ from test_ocp import PATH, PROBLEM, REGIONS
 #: (2724 variables, 5874 constraints since the thrust is continuous at the phase links and the path
 #: constraints hold between the points: hull rows with their induced velocity and climb power, the level
 #: balance at the quarter points; 2508 / 5172 and 344.268 s before; 5658 constraints and 344.836 s since
-#: the acceleration and power rows left the midpoints, where they repeated the hull rows: 5874 and 344.863 s.)
-SMALL = dict(n_variables=2724, n_constraints=5658, flight_time_s=344.836)
+#: the acceleration and power rows left the midpoints, where they repeated the hull rows: 5874 and 344.863 s;
+#: 5498 and 344.540 s since the cruise flies the level thrust between its points and has no level band.)
+SMALL = dict(n_variables=2724, n_constraints=5498, flight_time_s=344.540)
 #: Table III row origin 1 at 163 m, bound-driven GCS-OCP: the chosen solve and the bound.
 #: (3282 / 7150 and 555.788 s since the thrust link and the path constraints between the points; 3026 / 6308
 #: and 555.611 s before; the bound, 555.276 s, did not change; 6894 constraints and 555.761 s since the
-#: midpoints lost their acceleration and power rows: 7150 and 555.788 s.)
-ROW = dict(best="cand0/N40", n_variables=3282, n_constraints=6894, flight_time_s=555.761, lower_bound_s=555.276)
+#: midpoints lost their acceleration and power rows: 7150 and 555.788 s; 6694 and 556.589 s since the
+#: cruise flies the level thrust between its points and has no level band.)
+ROW = dict(best="cand0/N40", n_variables=3282, n_constraints=6694, flight_time_s=556.589, lower_bound_s=555.276)
 
 
 def test_golden_small_solve() -> None:

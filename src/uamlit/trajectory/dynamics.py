@@ -293,6 +293,13 @@ def hover_balance_residual(thrust: Any, theta: Any, vl: Any, vv: Any, vehicle: V
     return thrust * _ns(thrust, theta).sin(theta) - drag_horizontal(vl, vv, vehicle)
 
 
+def level_thrust(theta: Any, phi: Any, vehicle: Vehicle) -> Any:
+    """``T = m g / (cos(theta) cos(phi))`` (N): the thrust of level flight at a pitch and roll, which
+    the cruise flies between its points (it holds the altitude, as an altitude-hold loop does)."""
+    m = _ns(theta, phi)
+    return vehicle.weight_n / (m.cos(theta) * m.cos(phi))
+
+
 def level_flight_residual(thrust: Any, theta: Any, phi: Any, vehicle: Vehicle) -> Any:
     """``T cos(phi) cos(theta) - m g`` (N): zero in level cruise."""
     m = _ns(thrust, theta, phi)

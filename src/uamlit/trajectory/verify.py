@@ -524,11 +524,27 @@ class _Resim:
         self.flown_dev = 0.0
         self.dense: dict[str, list[NDArray[np.float64]]] = {k: [] for k in DENSE_KEYS}
 
-    def _sample(self, j: int, ts: NDArray[np.float64], alt: Any, vv: Any, vl: Any) -> tuple[NDArray, ...]:
+    def _flown_controls(self, j: int, level: bool):
+        """The controls flown on interval ``j`` (a function of time returning thrust, pitch, roll): the
+        interpolants the transcription assumed; with ``level`` (the cruise) the thrust that keeps the
+        flight level at the flown pitch and roll, ``T = m g / (cos(theta) cos(phi))``, as an altitude
+        hold flies it (the OCP's thrust equals it at every point, within the level balance's tolerance)."""
+        u = _control_fn(self.traj.t_s, list(self.controls), j, self.traj.scheme)
+        if not level:
+            return u
+
+        def hold(tt):
+            _, th, ph = u(tt)
+            return dyn.level_thrust(th, ph, self.vehicle), th, ph
+
+        return hold
+
+    def _sample(self, j: int, ts: NDArray[np.float64], alt: Any, vv: Any, vl: Any, level: bool = False
+                ) -> tuple[NDArray, ...]:
         """Record the states at the instants ``ts`` of interval ``j`` and the controls the flight flies
-        there; returns those controls (thrust, pitch, roll)."""
+        there (see :meth:`_flown_controls`); returns those controls (thrust, pitch, roll)."""
         t = self.traj.t_s
-        T, th, ph = _control_fn(t, list(self.controls), j, self.traj.scheme)(ts)
+        T, th, ph = self._flown_controls(j, level)(ts)
         _, dth, dph = _control_fn(t, list(self.controls), j, self.traj.scheme, derivative=True)(ts)
         for key, v in zip(DENSE_KEYS, (np.full(ts.size, j), ts, alt, vv, vl, T, th, ph, dth, dph)):
             self.dense[key].append(np.broadcast_to(np.asarray(v, float), ts.shape).copy())
@@ -575,7 +591,7 @@ class _Resim:
         self.flown.append(y_pl[None, :2].copy())
         self.flown_ll.append(np.degrees(y_ll[None, :2]))
         for j in range(k, k_end):
-            u = _control_fn(t, list(self.controls), j, traj.scheme)
+            u = self._flown_controls(j, level=True)
 
             def common(tt, vl, u=u):
                 Tj, thj, phj = u(tt)
@@ -610,7 +626,7 @@ class _Resim:
         o, veh = self.o, self.vehicle
         ts = np.linspace(*span, o.samples_per_interval)
         ys = sol.sol(ts)
-        Tj, thj, phj = self._sample(j, ts, float(self.traj.alt_m[j]), 0.0, ys[3])
+        Tj, thj, phj = self._sample(j, ts, float(self.traj.alt_m[j]), 0.0, ys[3], level=True)
         lat_acc = dyn.lateral_force_per_mass(Tj, phj, veh) * ys[3] / np.maximum(ys[3], o.min_airspeed_ms)
         acc = np.hypot(dyn.horizontal_acceleration(Tj, thj, phj, ys[3], veh), lat_acc)
         m, d = _n_samples(1.5 * float(np.max(acc)) * (span[1] - span[0]) ** 2, o)

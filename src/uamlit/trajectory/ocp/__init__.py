@@ -94,8 +94,9 @@ heading error, i.e. several hundred metres of drift), and the pitch and thrust a
 cubic speed profile overshoots V_l,max and V_v,max between the points. ``OcpOptions.continuous_bounds``
 (default) bounds the Hermite cubics and control quadratics on every interval, which removes both, and
 imposes the path constraints between the points too (the thrust, acceleration and power limits at the
-controls' hull point, the level-flight balance within 2 N at the quarter points, the hover balance too
-in a wind profile: :func:`uamlit.trajectory.ocp.phases._cruise_between_points`). The midpoint keeps no
+controls' hull point; between its points the cruise flies the level thrust of its pitch and roll, so its
+level balance holds at every instant; the hover balance within 2 N at the quarter points in a strong
+wind: :func:`uamlit.trajectory.ocp.phases._cruise_between_points`). The midpoint keeps no
 acceleration or power row of its own: on an interval where the thrust sits on its limit the midpoint's
 row and the hull point's are the same row, and the degenerate pair drove IPOPT's regularisation to 1e15
 (the book's flight, origin 5 at 136 m: 114 s instead of 6 s, and a result that moved with the BLAS

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -171,17 +170,18 @@ def vertical_phase(nlp: _Nlp, problem: OcpProblem, options: OcpOptions, scales: 
 # --------------------------------------------------------------------------------------------------
 # Path constraints between the points (Hermite-Simpson with continuous_bounds)
 # --------------------------------------------------------------------------------------------------
-#: The level-flight balance ``T cos(phi) cos(theta) = m g`` holds within this at the quarter points, N
-#: (verification allows 5 N at every instant, :class:`uamlit.trajectory.verify.VerifyOptions`). Thrust,
-#: pitch and roll are three quadratics, so the balance cannot hold exactly between the points; with
-#: it at five instants of an interval the residual is an interpolation error of a smooth function,
-#: and on Table III's origin 3 at 136 m it stays within 2.5 N everywhere (109 N before, in a roll
-#: reversal inside a 3 s interval). An equality at the quarter points left IPOPT without convergence
-#: (400 iterations, against 100 for the band); a 1 N band cost 0.2 s more flight time than 2 N.
-LEVEL_BAND_N = 2.0
+#: The vertical phases' horizontal balance ``T sin(theta) = D cos(gamma)`` holds within this at the
+#: quarter points where the hover's drag is large (:data:`HOVER_BAND_DRAG_N`), N (verification allows
+#: 5 N at every instant, :class:`uamlit.trajectory.verify.VerifyOptions`). (The cruise needs no such
+#: band: between its points it flies the level thrust of its pitch and roll, see
+#: :func:`_cruise_between_points`. A band on its level balance, 2 N at the quarter points, was
+#: degenerate with the balance at the points and the rate and hull rows of a roll reversal: IPOPT's
+#: iterations then cost up to 0.7 s instead of 0.04 s, Table III's origin 4 at 220 m took 100 s
+#: instead of 5 s.)
+BAND_N = 2.0
 #: The NLP scale of those band rows, N: with the band's own 2 N IPOPT failed in its step computation on a
 #: free grid without end blocks (tests/test_ocp.py), with m g it needed twice the time per iteration.
-LEVEL_BAND_SCALE_N = 10.0
+BAND_SCALE_N = 10.0
 
 
 def _rows_at_points(options: OcpOptions, npt: int) -> list[int]:
@@ -197,13 +197,6 @@ def _hull(u: ca.MX, i0: list[int], im: list[int], i1: list[int]) -> ca.MX:
     """The middle Bernstein coefficient ``2 u_m - (u_0 + u_1) / 2`` of every interval's control quadratic:
     the quadratic lies between its smallest and largest of (``u_0``, that, ``u_1``)."""
     return 2 * u[im] - 0.5 * (u[i0] + u[i1])
-
-
-def _quarter_point_band(nlp: _Nlp, residual_at: Callable[[float], ca.MX]) -> None:
-    """A force balance, ``residual_at(s)`` at fraction ``s`` of every interval, within
-    :data:`LEVEL_BAND_N` at the quarter points."""
-    for frac in (0.25, 0.75):
-        nlp.constrain(residual_at(frac), -LEVEL_BAND_N, LEVEL_BAND_N, LEVEL_BAND_SCALE_N)
 
 
 def _hull_rows(nlp: _Nlp, problem: OcpProblem, scales: Scales, name: str, hull: tuple, accel: ca.MX,
@@ -225,7 +218,7 @@ def _hull_rows(nlp: _Nlp, problem: OcpProblem, scales: Scales, name: str, hull: 
 
 
 #: The hover's horizontal drag above which the vertical phases keep their horizontal balance
-#: ``T sin(theta) = D cos(gamma)`` within :data:`LEVEL_BAND_N` at the quarter points, N. The pitch's
+#: ``T sin(theta) = D cos(gamma)`` within :data:`BAND_N` at the quarter points, N. The pitch's
 #: quadratic cannot follow ``D / T`` through the thrust ramps, and the error grows with the drag: 1.5 N
 #: between the points in the paper's 5.15 m/s wind (19.5 N of drag), 12.7 N in a 20 m/s wind (294 N).
 #: Below this drag (|W| < 5.8 m/s) the balance holds within half its 5 N tolerance without the rows,
@@ -265,8 +258,8 @@ def _vertical_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, pre
         hq, vvq = _cubic_at(h, vv, dt, i0, i1, frac), _cubic_at(vv, av, dt, i0, i1, frac)
         return dyn.hover_balance_residual(Tq, thq, problem.vertical_airspeed_ms(hq), vvq, veh)
 
-    if _hover_band(problem):
-        _quarter_point_band(nlp, hover_balance)
+    for frac in (0.25, 0.75) if _hover_band(problem) else ():
+        nlp.constrain(hover_balance(frac), -BAND_N, BAND_N, BAND_SCALE_N)
     Ts, ths, vvs = _hull(T, i0, im, i1), _hull(th, i0, im, i1), vv[im]
     vls = problem.vertical_airspeed_ms(h[im])
     _hull_rows(nlp, problem, scales, f"{prefix}_hull", (Ts, ths, vls, vvs),
@@ -275,15 +268,17 @@ def _vertical_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, pre
 
 def _cruise_between_points(nlp: _Nlp, problem: OcpProblem, scales: Scales, cr: "CruisePhase", g: CruiseGuess
                            ) -> None:
-    """The cruise's path constraints inside every interval: the level-flight balance within
-    :data:`LEVEL_BAND_N` at the quarter points (the controls on their quadratics), and the thrust, the
-    along-track acceleration and the power at the controls' hull point (with the midpoint's airspeed;
-    see :func:`_vertical_between_points`)."""
+    """The cruise's path constraints inside every interval. Between its points the cruise flies its
+    pitch and roll on their quadratics and the thrust that keeps it level at them,
+    ``T = m g / (cos(theta) cos(phi))`` (:func:`uamlit.trajectory.dynamics.level_thrust`; the NLP's
+    thrust equals it at every point, where the level balance is a row), so the balance holds at every
+    instant and the thrust is no quadratic of its own there. The along-track acceleration and the power
+    are bounded at the controls' hull point (the level thrust of the pitch's and roll's middle Bernstein
+    coefficients, with the midpoint's airspeed; see :func:`_vertical_between_points`)."""
     veh = problem.vehicle
     i0, im, i1 = _hs_indices(cr.n_points)
-    _quarter_point_band(nlp, lambda frac: dyn.level_flight_residual(
-        *(_quadratic_at(u, i0, im, i1, frac) for u in (cr.T, cr.th, cr.ph)), veh))
-    Ts, ths, phs, vls = _hull(cr.T, i0, im, i1), _hull(cr.th, i0, im, i1), _hull(cr.ph, i0, im, i1), cr.vl[im]
+    ths, phs, vls = _hull(cr.th, i0, im, i1), _hull(cr.ph, i0, im, i1), cr.vl[im]
+    Ts = dyn.level_thrust(ths, phs, veh)
     _hull_rows(nlp, problem, scales, f"{CRUISE}_hull", (Ts, ths, vls, 0.0),
                dyn.horizontal_acceleration(Ts, ths, phs, vls, veh), g, im)
 

@@ -234,8 +234,9 @@ def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: N
     transcription's increment of heading and position over an interval) must agree with Boole's
     five-point rule within ``heading_error_tol_rad`` and ``position_error_tol_m``.
 
-    Boole's two extra points, at 1/4 and 3/4 of the interval, take the thrust and roll on their
-    quadratics (what the re-simulation flies), the airspeed and the heading on their Hermite cubics, and
+    Boole's two extra points, at 1/4 and 3/4 of the interval, take the pitch and roll on their quadratics
+    and the level thrust there (what the re-simulation flies), the airspeed and the heading on their
+    Hermite cubics, and
     evaluate the turn rate ``T sin(phi) / (m V_l)`` and the ground velocity there. Simpson's rule
     integrates the quadratic through the node, midpoint and node values: it is exact when the turn rate
     is, and errs where a roll transition and an airspeed change share one long interval (``1 / V_l``
@@ -248,7 +249,7 @@ def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: N
     q = intervals.tolist()
     i0, im, i1 = (2 * intervals).tolist(), (2 * intervals + 1).tolist(), (2 * intervals + 2).tolist()
     h = dt[q]
-    mass, wind = problem.vehicle.mass_kg, problem.wind
+    vehicle, wind = problem.vehicle, problem.wind
 
     def rates(s: float) -> tuple[ca.MX, ca.MX, ca.MX]:
         """(omega, east', north') at fraction ``s`` of every interval."""
@@ -260,8 +261,9 @@ def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: N
             return c.om[i1], c.ve[i1], c.vn[i1]
         v = _cubic_at(c.vl, c.al, h, i0, i1, s)
         psi = _cubic_at(c.psi, c.om, h, i0, i1, s)
-        omega = _quadratic_at(c.T, i0, im, i1, s) * ca.sin(_quadratic_at(c.ph, i0, im, i1, s)) \
-            / (mass * ca.fmax(v, 1.0))
+        ph = _quadratic_at(c.ph, i0, im, i1, s)
+        omega = dyn.level_thrust(_quadratic_at(c.th, i0, im, i1, s), ph, vehicle) * ca.sin(ph) \
+            / (vehicle.mass_kg * ca.fmax(v, 1.0))
         ve, vn = dyn.planar_velocity(v, psi, wind)
         return omega, ve, vn
 
