@@ -271,10 +271,11 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 # of every building within reach (distance to the raw footprint minus 25 m, not the polygonal buffer the
 # planner uses). (d) Every bound and path constraint of the model (speeds, angles, rates, accelerations,
 # thrust, power, energy and the force balances) holds at the points and between them (`*_between_points`:
-# on the re-simulated flight and the control interpolant it flies, nine instants per interval, with the
+# on the re-simulated flight and the controls it flies, the cruise's thrust the level thrust of its pitch
+# and roll, nine instants per interval, with the
 # same tolerances), each reported as a fraction of its own tolerance. (e) At the phase changes the
 # re-simulated climb reaches the cruise with no vertical speed, and the re-simulated cruise ends with the
-# descent's hover airspeed and heading (`*_at_phase_change`). (f) The planar re-simulation ends within 5 m
+# descent's hover air velocity, airspeed and heading as one vector (`*_at_phase_change`). (f) The planar re-simulation ends within 5 m
 # of the solution (integration drift) and the latitude/longitude re-simulation within 1 m of the planar
 # one (frame error). No tolerance is a percentage of the route. Between the checked instants the flight
 # is smooth (cubic states, quadratic controls), but a limit could still be exceeded there by the
@@ -305,11 +306,14 @@ pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
 # Bernstein coefficients) and the quadratics; it imposes the thrust, acceleration and power limits at the
 # controls' hull point of every interval (the thrust has no rate limit, so the climb's and the flare's
 # ramps are bang-bang, and a quadratic through three points on a limit bulges past it between them: by
-# 27 kW of power in the landing flare before), and the level-flight balance within 2 N at the quarter
-# points of every cruise interval (it was off by 109 N inside a roll reversal). The midpoints carry no
-# acceleration or power row of their own: where the thrust sits on a limit over an interval, that row and
-# the hull point's are one row twice, and the degenerate pair stalled IPOPT (the book's flight took 114 s
-# instead of 6 s). Verification then checks
+# 27 kW of power in the landing flare before). The midpoints carry no acceleration or power row of their
+# own: where the thrust sits on a limit over an interval, that row and the hull point's are one row twice,
+# and the degenerate pair stalled IPOPT (the book's flight took 114 s instead of 6 s). Between its points
+# the cruise flies the thrust that keeps it level at its pitch and roll, $T = m g / (\cos\theta \cos\phi)$,
+# as an altitude hold does; the NLP's thrust equals it at every point. (A quadratic thrust of its own was
+# off the level balance by 109 N inside a roll reversal, and a band on the balance at the quarter points,
+# degenerate with the rate and hull rows there, made IPOPT's iterations up to 20 times dearer.)
+# Verification then checks
 # every path constraint of the model on the re-simulated flight, nine instants per interval, with the
 # same tolerances as at the points (`*_between_points`). It costs {glue:text}`bb_cost` % of the flight
 # time here.

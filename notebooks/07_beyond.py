@@ -57,7 +57,9 @@
 #
 # The results below come from `uamlit results` (`uamlit.studies.beyond`, run on Dask and cached like
 # Table III, written to `data/results/pareto.csv`, `wind.csv` and `altitudes.csv`); every flight is
-# GCS-OCP, verified as flown.
+# GCS-OCP, verified as flown. (The wind and altitude flights are planned by Algorithm 1, which moves on
+# until a solve verifies; each Pareto point is one solve of the route's candidate, and the table says
+# whether it verified.)
 
 # %% tags=["parameters"]
 results_dir = None  # the result tables; None: the committed data/results (uamlit results)
