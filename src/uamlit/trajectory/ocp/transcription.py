@@ -7,8 +7,11 @@ Hermite-Simpson point indices, the duration blocks, the rate limits, the bounds 
 
 from __future__ import annotations
 
+import ctypes
 import math
 import time
+from functools import lru_cache
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
 import casadi as ca
@@ -99,6 +102,7 @@ class _Nlp:
         return self.value(x, sym.name())
 
     def solve(self, objective: ca.MX, opts: dict[str, Any]) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        _single_threaded_blas()
         x = ca.vertcat(*self.syms)
         g = ca.vertcat(*self.g)
         t0 = time.perf_counter()
@@ -107,6 +111,19 @@ class _Nlp:
         sol = solver(x0=np.concatenate(self.x0), lbx=np.concatenate(self.lbx), ubx=np.concatenate(self.ubx),
                      lbg=np.concatenate(self.lbg), ubg=np.concatenate(self.ubg))
         return np.asarray(sol["x"], float).ravel(), {**solver.stats(), "create_s": create_s}
+
+
+@lru_cache(maxsize=1)
+def _single_threaded_blas() -> bool:
+    """Pin CasADi's bundled OpenBLAS, on which IPOPT's linear solver (MUMPS) runs, to one thread, so that
+    a solve's iterates do not depend on the thread count: with 2 threads chapter 4's first short route
+    flew 226.0682 s, with 1 (as on Dask's workers, which set ``OPENBLAS_NUM_THREADS=1``) 226.0745 s. The
+    KKT systems are small; one thread is as fast. Returns whether the library was found."""
+    lib = Path(ca.__file__).parent / "libcasadi-tp-openblas.so.0"
+    if not lib.exists():
+        return False
+    ctypes.CDLL(str(lib)).openblas_set_num_threads(1)
+    return True
 
 
 def points_per_interval(scheme: str) -> int:
