@@ -317,3 +317,37 @@ def test_profile_client_rejects_units_that_are_not_an_object() -> None:
     with LocalServer(lambda p, q, n: (200, json.dumps(body).encode()), base_path="/v1/forecast") as srv:
         with pytest.raises(WindDataError, match="hourly_units"):
             wp.fetch_openmeteo_profile(_query(srv))
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_an_energy_leaning_flight_is_verified_and_counts_its_energy(buildings) -> None:
+    """Table III row 3 (136 m), its first candidate at N_cr = 40, cost index 100 s/MJ: with the guards of
+    the objectives that weigh energy the flight verifies and its energy as flown is the NLP's within
+    0.1 % (measured: drift 1.1 m, 0.007 %); without them (the energy and midpoint guards off, no
+    smoothing) the pitch chatters between nodes and midpoints, the flight drifts beyond 5 m and its
+    energy is under-counted (measured 22.1 m and 0.41 %)."""
+    from dataclasses import replace
+
+    from uamlit.data.scenarios import table3_scenarios
+    from uamlit.pipeline import PlanConfig, decompose_regions, ocp_problem, plan_candidates, prepare
+
+    s = next(s for s in table3_scenarios() if (s.origin_id, s.altitude_m) == ("3", 136.0))
+    prepared = prepare(s, buildings)
+    dec = decompose_regions(prepared)
+    cand = plan_candidates(prepared, dec, PlanConfig()).candidates[0]
+    by_id = {int(r.id): r for r in dec.regions}
+    regions = [by_id[int(i)] for i in cand.region_ids]
+    guarded = OcpOptions(objective="cost-index", cost_index_s_per_mj=100.0)
+    bare = replace(guarded, energy_error_tol_j=math.inf, midpoint_error_tol_m=math.inf, energy_control_smoothing=0.0)
+    v = {}
+    for name, opts in (("guarded", guarded), ("bare", bare)):
+        r = solve_gcs_ocp(ocp_problem(prepared), regions, cand.path, 40, opts)
+        assert r.ok, name
+        v[name] = prepared.verify(r.trajectory)
+        print(name, f"drift {v[name].integration_drift_m:.2f} m, energy excess "
+              f"{v[name].bound('energy_as_flown').max_violation * 1e3:.1f} kJ", v[name].failures)
+    assert v["guarded"].passed, v["guarded"].failures
+    assert v["guarded"].bound("energy_as_flown").ratio < 0.5
+    assert not v["bare"].passed and v["bare"].integration_drift_m > 5.0
+    assert not v["bare"].bound("energy_as_flown").ok

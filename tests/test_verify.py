@@ -15,7 +15,7 @@ from pyproj import Geod, Proj
 from uamlit.trajectory import dynamics as dyn
 from uamlit.data.geo import PLANAR_CRS, grid_wind, to_latlon, to_planar, true_wind
 from uamlit.data.obstacles import FootprintSet
-from uamlit.trajectory.ocp import OcpOptions, OcpProblem, Trajectory, solve_gcs_ocp
+from uamlit.trajectory.ocp import OcpOptions, OcpProblem, Trajectory, cumulative_integral, solve_gcs_ocp
 from uamlit.params import Limits, Vehicle, Wind
 from uamlit.decomposition.regions import Region
 from uamlit.trajectory.verify import (VerifyOptions, curve_clearance, exact_clearance_m, latlon_rates_true, planned_curve,
@@ -56,15 +56,19 @@ def _verify(traj, footprints=FOOTPRINTS, wind=TRUE_WIND, vehicle=PROBLEM.vehicle
 # Hand-built flights (Hermite-Simpson layout: nodes at even points, midpoints between)
 # --------------------------------------------------------------------------------------------------
 def _flight(t, east, north, psi, vl, phi, theta, thrust, alt=150.0, scheme="hermite-simpson") -> Trajectory:
-    """A level cruise (every point "cruise" but the last, "descent") from per-point arrays."""
+    """A level cruise (every point "cruise" but the last, "descent") from per-point arrays, with its power
+    and energy."""
     n = t.size
     lat, lon = to_latlon(east, north)
     z = np.zeros(n)
+    vi = dyn.induced_velocity(thrust, theta, vl, z, VEH)
+    power_w = dyn.power_w(thrust, vi, theta, vl, z, VEH)
     phase = np.array(["cruise"] * (n - 1) + ["descent"])
     return Trajectory(t_s=t, phase=phase, east_m=east, north_m=north, alt_m=np.full(n, alt), lat=lat, lon=lon,
                       heading_deg=np.degrees(psi), airspeed_h_ms=vl, airspeed_v_ms=z, ground_speed_ms=vl,
-                      pitch_deg=np.degrees(theta), roll_deg=np.degrees(phi), thrust_N=thrust, power_kW=z,
-                      energy_MJ=z, induced_velocity_ms=z, scheme=scheme)
+                      pitch_deg=np.degrees(theta), roll_deg=np.degrees(phi), thrust_N=thrust,
+                      power_kW=power_w / 1e3, energy_MJ=cumulative_integral(t, power_w, scheme) / 1e6,
+                      induced_velocity_ms=vi, scheme=scheme)
 
 
 def _level_trim(v: float, phi: float = 0.0) -> tuple[float, float]:
@@ -293,6 +297,18 @@ def test_energy_and_power_bounds(solved) -> None:
     assert v.worst_bound in ("power", "energy")
 
 
+def test_energy_is_checked_as_flown(solved) -> None:
+    """The flight's energy, integrated on the re-simulation, agrees with the trajectory's within
+    ``bound_rel_tol`` (the solve over-counts it by 0.04 %); an under-counted energy fails, an over-counted one
+    is conservative and passes."""
+    assert _verify(solved).bound("energy_as_flown").ratio < 0.1
+    e = solved.energy_MJ
+    low = _verify(solved.replace(energy_MJ=e * 0.997))
+    assert not low.passed and not low.bound("energy_as_flown").ok
+    assert 0.002 * e[-1] < low.bound("energy_as_flown").max_violation < 0.003 * e[-1]
+    assert _verify(solved.replace(energy_MJ=e * 1.003)).passed
+
+
 def test_bounds_are_ratios_and_constants_are_not_checked(solved) -> None:
     v = _verify(solved)
     names = {b.name for b in v.bounds}
@@ -349,7 +365,8 @@ def test_every_path_constraint_is_checked_between_the_points(solved) -> None:
     v = _verify(solved)
     at_points = {b.name: b for b in v.bounds if not b.name.endswith(("_between_points", "_at_phase_change"))}
     between = {b.name.removesuffix("_between_points"): b for b in v.bounds if b.name.endswith("_between_points")}
-    assert set(at_points) - set(between) <= {"energy", "time_monotone"}      # integrals and the clock
+    # integrals and the clock (the energy is checked as flown, test_energy_is_checked_as_flown)
+    assert set(at_points) - set(between) <= {"energy", "energy_as_flown", "time_monotone"}
     for name, b in between.items():
         assert b.tolerance == at_points[name].tolerance, name
         assert b.ok, (name, b)

@@ -6,10 +6,13 @@ takes longer. Between them, minimising ``t_F + c E`` for cost indices ``c`` (s/M
 front. The route is held fixed: every point is solved on the candidate polygon sequence and the N_cr
 of the minimum-time plan, so the front shows the speed and power trade-off along one route, not a
 change of route. Each point is verified as flown (:func:`uamlit.trajectory.verify.verify`); a point
-that does not verify is solved again at the next finer N_cr of the set, as Algorithm 1 does (the
-slower flights vary their controls more: on the book's flight the minimum-energy solve drifted 16.6 m
-at N_cr = 40, 5.7 m at 60 and 2.7 m at 80, verified). The ends are the minimum-time plan itself and the
-``energy`` objective on the same route.
+that does not verify is solved again at the next finer N_cr of the set, as Algorithm 1 does. The ends
+are the minimum-time plan itself and the ``energy`` objective on the same route. Objectives that weigh
+energy are transcribed with two more mesh guards and a control smoothing
+(:class:`uamlit.trajectory.ocp.OcpOptions`: ``energy_error_tol_j``, ``midpoint_error_tol_m``,
+``energy_control_smoothing``): without them the least-energy cruise, a singular arc, chattered between
+nodes and midpoints, drifted 11-12 m from its re-simulation and under-counted its energy by up to 1.4 %,
+and half of the front failed verification even at N_cr = 100.
 
 For exact optima the front is monotone: a larger ``c`` never gives a shorter time nor a larger
 energy. IPOPT returns local optima, so :attr:`ParetoFront.monotone` checks it on the result.

@@ -21,7 +21,9 @@ Four checks, none of which trusts the NLP:
    checked *between* the points, with the same tolerances (``*_between_points``,
    :func:`check_between_points`): on the re-simulated states at ``samples_per_interval`` instants of
    every interval and the control interpolant the re-simulation flies there; and the re-simulated
-   states must be continuous at the phase changes (:func:`check_phase_changes`). Values the trajectory
+   states must be continuous at the phase changes (:func:`check_phase_changes`), and the energy of the
+   flight as flown (the power on the re-simulation, Simpson's rule on every interval's samples) may
+   exceed the trajectory's by ``bound_rel_tol`` of it (:func:`check_energy_as_flown`). Values the trajectory
    assembler writes as constants (hover ground speed, cruise altitude, cruise vertical speed) are not
    "checked".
 3. **Integration drift.** The solved controls (held between points for ``scheme="euler"``, linear for
@@ -51,7 +53,7 @@ from typing import Any, Sequence
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
+from scipy.integrate import simpson, solve_ivp
 
 from uamlit.trajectory import dynamics as dyn
 from uamlit.data.geo import grid_wind, meridian_convergence_deg, to_planar
@@ -433,6 +435,24 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
     return tuple(BoundCheck(f"{name}_between_points", float(v), tol, unit) for name, v, tol, unit in checks)
 
 
+def check_energy_as_flown(traj: Trajectory, sim: dict[str, NDArray[np.float64]], vehicle: Vehicle,
+                          options: VerifyOptions | None = None) -> BoundCheck:
+    """The battery energy of the flight as flown against the trajectory's: the power of the
+    re-simulated states and flown controls, integrated over every interval by Simpson's rule on its
+    ``samples_per_interval`` instants. Only an excess counts (a trajectory that over-counts its energy
+    is conservative); the tolerance is ``bound_rel_tol`` of the trajectory's energy."""
+    o = options or VerifyOptions()
+    d = {k: sim[f"dense_{k}"] for k in ("interval", "t", "thrust", "pitch", "vl", "vv")}
+    Tp = np.maximum(d["thrust"], 0.0)
+    P = dyn.power_w(Tp, dyn.induced_velocity(Tp, d["pitch"], d["vl"], d["vv"], vehicle), d["pitch"], d["vl"],
+                    d["vv"], vehicle)
+    iv = d["interval"]
+    cuts = np.flatnonzero(np.diff(iv)) + 1
+    flown_j = sum(float(simpson(p, x=t)) for p, t in zip(np.split(P, cuts), np.split(d["t"], cuts)) if t.size > 1)
+    e_mj = float(traj.energy_MJ[-1])
+    return BoundCheck("energy_as_flown", max(flown_j / 1e6 - e_mj, 0.0), o.bound_rel_tol * e_mj, "MJ")
+
+
 def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], limits: Limits,
                         options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
     """The states' continuity at the phase changes, on the re-simulated flight: the re-simulated climb
@@ -683,7 +703,7 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     turn = cruise_wind_turn(traj) if turn is None else turn
     sim = resimulate(traj, vehicle, wind, o, wind_grid=wg, wind_profile=wind_profile, planar_scale=scale, turn=turn)
     bounds = (check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, vehicle, limits, o)
-              + check_phase_changes(traj, sim, limits, o))
+              + check_phase_changes(traj, sim, limits, o) + (check_energy_as_flown(traj, sim, vehicle, o),))
     planned = curve_clearance(planned_curve(traj, wg, o, scale, turn), fp, o)
     flown = curve_clearance(SampledCurve(sim["flown_xy"], float(sim["flown_deviation_m"])), fp, o)
     flown_ll = curve_clearance(SampledCurve(sim["flown_ll_xy"], float(sim["flown_deviation_m"])), fp, o)

@@ -61,6 +61,12 @@ acceleration from hover into one long interval. A second (Hermite-Simpson): on e
 outside the end blocks, Simpson's heading increment agrees with Boole's five-point rule on the flown
 interpolants within ``OcpOptions.heading_error_tol_rad`` (:func:`_quadrature_error_guard`), so that a
 roll-out during an airspeed change cannot sit in one long interval (a persistent heading error).
+When the objective weighs energy (``energy``, a cost index > 0) the same guard holds the energy
+increment (``OcpOptions.energy_error_tol_j``), the Hermite midpoint stays within
+``OcpOptions.midpoint_error_tol_m`` of the flight its acceleration describes, and the controls are
+smoothed (``OcpOptions.energy_control_smoothing``): the least-energy cruise is a singular arc, on which
+the pitch otherwise chatters between nodes and midpoints, the flight drifts and its energy is
+under-counted.
 
 **Phase changes.** The last ascent node and the first cruise node are the *same instant*: the states
 are continuous (``h = h_c``, ``V_v = 0`` because cruise is level, ``V_l = |W|`` and ``psi`` into the

@@ -202,6 +202,20 @@ class OcpOptions:
     #: The same guard on the positions (``east' = V_l sin(psi) + W_E``, north likewise, with the heading
     #: on its Hermite cubic), m per interval (``inf`` disables it).
     position_error_tol_m: float = math.inf
+    #: The same guard on the battery energy (``E' = P`` with the power of the flown controls at the
+    #: quarter points), J per interval (``inf`` disables it), when the objective weighs energy
+    #: (:attr:`weighs_energy`). Simpson's rule is exact for a quadratic power, but the power is not
+    #: quadratic where the pitch swings within one long interval (the climb term ``max(T V sin(alpha),
+    #: 0)`` and the induced power): minimising energy, the NLP put such swings into 24 s intervals and
+    #: under-counted the energy they cost, by 1.4 % on Table III row 3 (136 m) at N_cr = 100 (the
+    #: flown energy, integrated densely on the re-simulation, 116.22 MJ against the NLP's 114.60 MJ);
+    #: with 1 kJ it errs by 0.003 %. Minimum-time flights are not guarded: their energy is a tie-break,
+    #: and the NLP over-counts it there (0.06 % on the same row).
+    energy_error_tol_j: float = 1000.0
+    #: Mesh-accuracy guard at the midpoints, m, when the objective weighs energy: the Hermite cubic puts
+    #: an interval's midpoint ``h^2 (a_0 - 2 a_m + a_1) / 96`` from the flight whose acceleration is the
+    #: quadratic through the point values ``a`` (along the path ``a_l``, across it ``V_l omega``).
+    midpoint_error_tol_m: float = 1.0
     #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
     #: in continuous time) instead of by point differences (implied by ``continuous_bounds``).
     quadratic_rate_limits: bool = False
@@ -218,6 +232,14 @@ class OcpOptions:
     #: It suppressed node/midpoint roll ringing before ``continuous_bounds``, which now does that job
     #: (see the package docstring); with both, IPOPT needed 20-60 % more time for the same solutions.
     control_smoothing: float = 0.0
+    #: The control smoothing used instead when the objective weighs energy (:attr:`weighs_energy`). The
+    #: least-energy cruise is a singular arc: its power is nearly linear in the pitch (``T V sin(theta)``
+    #: at the level thrust), so the NLP is almost indifferent to how the pitch is spread over an
+    #: interval and Hermite-Simpson's pitch chatters between nodes and midpoints (7.8 degrees at the
+    #: nodes, 0 at the midpoints, on the same mean), a flight the midpoints describe 14 m away from the
+    #: one flown. The penalty picks the smooth representative: on that row the re-simulation drifts
+    #: 1.2 m instead of 11-15 m for 0.07 % more energy.
+    energy_control_smoothing: float = 0.1
     #: Weight of the battery energy E(t_F) / E_guess added to the objective t_F / t_ref. The minimum
     #: time is nearly degenerate in cruise (pitch and thrust can alternate between node and midpoint at
     #: the same mean acceleration while V_l sits on its bound); a tiny energy term picks the
@@ -244,6 +266,17 @@ class OcpOptions:
 
     def __post_init__(self) -> None:
         check_objective(self.objective, self.cost_index_s_per_mj)
+
+    @property
+    def weighs_energy(self) -> bool:
+        """Whether the objective weighs the energy beyond a tie-break (``energy``, or a cost index > 0)."""
+        return self.objective == "energy" or (self.objective == "cost-index" and self.cost_index_s_per_mj > 0)
+
+    @property
+    def smoothing(self) -> float:
+        """The control smoothing weight of this objective (``control_smoothing``, or
+        ``energy_control_smoothing`` when it weighs energy)."""
+        return self.energy_control_smoothing if self.weighs_energy else self.control_smoothing
 
     def objective_value(self, flight_time_s: float, energy_mj: float) -> float:
         """The value this objective gives a flight (s for time and cost index, MJ for energy)."""

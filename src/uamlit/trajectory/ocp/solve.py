@@ -81,7 +81,8 @@ def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent:
     (e.g. thrust alternating about the same mean), so the NLP can have near-free "ringing"
     directions; a tiny quadratic penalty on consecutive control differences picks the smooth
     representative (on the real rows the roll ringing cost several hundred metres of re-simulation
-    drift; the penalty ~0.1 % of t_F)."""
+    drift; the penalty ~0.1 % of t_F). Minimising energy, the pitch chatters likewise on the cruise's
+    singular arc (``OcpOptions.energy_control_smoothing``)."""
     t_f = ascent.duration + cruise.duration + descent.duration
     e_ref = max(energy.guess_end, 1.0)
     if options.objective == "energy":
@@ -92,7 +93,7 @@ def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent:
         objective = t_f / scales.t_ref
         if options.energy_weight > 0:
             objective = objective + options.energy_weight * energy.final / e_ref
-    w = options.control_smoothing
+    w = options.smoothing
     if w > 0:
         mg, th_max = scales.mg, scales.th_max
         reg = 0

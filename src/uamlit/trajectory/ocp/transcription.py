@@ -248,13 +248,14 @@ def _cubic_at(x: ca.MX, f: ca.MX, h: ca.MX, i0: list[int], i1: list[int], s: flo
 def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: NDArray[np.int64],
                             problem: OcpProblem, options: OcpOptions) -> None:
     """Hermite-Simpson mesh-accuracy guard on the cruise ``intervals``: Simpson's rule (the
-    transcription's increment of heading and position over an interval) must agree with Boole's
-    five-point rule within ``heading_error_tol_rad`` and ``position_error_tol_m``.
+    transcription's increment of heading, position and (when the objective weighs energy) energy over
+    an interval) must agree with Boole's five-point rule within ``heading_error_tol_rad``,
+    ``position_error_tol_m`` and ``energy_error_tol_j``.
 
     Boole's two extra points, at 1/4 and 3/4 of the interval, take the pitch and roll on their quadratics
     and the level thrust there (what the re-simulation flies), the airspeed and the heading on their
-    Hermite cubics, and
-    evaluate the turn rate ``T sin(phi) / (m V_l)`` and the ground velocity there. Simpson's rule
+    Hermite cubics and the induced velocity on its quadratic, and evaluate the turn rate
+    ``T sin(phi) / (m V_l)``, the ground velocity and the power there. Simpson's rule
     integrates the quadratic through the node, midpoint and node values: it is exact when the turn rate
     is, and errs where a roll transition and an airspeed change share one long interval (``1 / V_l``
     times a curved roll). The difference of the two rules estimates that error (Boole's is of higher
@@ -268,25 +269,34 @@ def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: N
     h = dt[q]
     vehicle, wind = problem.vehicle, problem.wind
 
-    def rates(s: float) -> tuple[ca.MX, ca.MX, ca.MX]:
-        """(omega, east', north') at fraction ``s`` of every interval."""
-        if s == 0.0:
-            return c.om[i0], c.ve[i0], c.vn[i0]
-        if s == 0.5:
-            return c.om[im], c.ve[im], c.vn[im]
-        if s == 1.0:
-            return c.om[i1], c.ve[i1], c.vn[i1]
+    def power(v: ca.MX, th: ca.MX, ph: ca.MX, vi: ca.MX) -> ca.MX:
+        """The power at the level thrust, the climb term's ``max(., 0)`` smoothed (by at most 50 W, the
+        same at all five points, so that the rules' difference does not see it)."""
+        thrust = dyn.level_thrust(th, ph, vehicle)
+        climb = dyn.climb_power_w(thrust, th, v, 0.0)
+        return dyn.power_from_parts_w(thrust, vi, th, v, 0.0, 0.5 * (climb + ca.sqrt(climb**2 + 1e4)), vehicle)
+
+    def rates(s: float) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX]:
+        """(omega, east', north', P) at fraction ``s`` of every interval."""
+        for s_, i in ((0.0, i0), (0.5, im), (1.0, i1)):
+            if s == s_:
+                return c.om[i], c.ve[i], c.vn[i], power(c.vl[i], c.th[i], c.ph[i], c.vi[i])
         v = _cubic_at(c.vl, c.al, h, i0, i1, s)
         psi = _cubic_at(c.psi, c.om, h, i0, i1, s)
-        ph = _quadratic_at(c.ph, i0, im, i1, s)
-        omega = dyn.level_thrust(_quadratic_at(c.th, i0, im, i1, s), ph, vehicle) * ca.sin(ph) \
-            / (vehicle.mass_kg * ca.fmax(v, 1.0))
+        th, ph = _quadratic_at(c.th, i0, im, i1, s), _quadratic_at(c.ph, i0, im, i1, s)
+        omega = dyn.level_thrust(th, ph, vehicle) * ca.sin(ph) / (vehicle.mass_kg * ca.fmax(v, 1.0))
         ve, vn = dyn.planar_velocity(v, psi, wind)
-        return omega, ve, vn
+        return omega, ve, vn, power(v, th, ph, _quadratic_at(c.vi, i0, im, i1, s))
 
     r = [rates(s) for s in _BOOLE_S]
+    energy_tol = options.energy_error_tol_j if options.weighs_energy else math.inf
+    mid_tol = options.midpoint_error_tol_m if options.weighs_energy else math.inf
+    if math.isfinite(mid_tol):   # the Hermite midpoint's error, along and across the path
+        for acc in (c.al, c.vl * c.om):
+            err = h**2 * (acc[i0] - 2 * acc[im] + acc[i1]) / 96
+            nlp.constrain(err, -mid_tol, mid_tol, mid_tol)
     for k, tol in ((0, options.heading_error_tol_rad), (1, options.position_error_tol_m),
-                   (2, options.position_error_tol_m)):
+                   (2, options.position_error_tol_m), (3, energy_tol)):
         if not math.isfinite(tol):
             continue
         simpson = h * (r[0][k] + 4 * r[2][k] + r[4][k]) / 6
