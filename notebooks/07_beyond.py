@@ -98,7 +98,15 @@ glue("frame_max", f"{max(wind['frame_error_m'].max(), altitudes['frame_error_m']
 # West Side, at 136 m), the cost index sweeps from 0 (minimum time) to 100 s/MJ, and the energy
 # objective closes the front. The route is held fixed (the candidate polygon sequence and $N_{cr}$ of the
 # minimum-time plan), so the front shows the speed and power trade-off along one route; a point that does
-# not verify is solved again at the next finer $N_{cr}$.
+# not verify is solved again at the next finer $N_{cr}$. Every point is verified as flown, its energy
+# included: the power of the re-simulated flight, integrated over every interval, may exceed the
+# flight's energy by at most 0.5 % (the flights below that weigh energy are exact to 0.01 %). That check is why the energy-leaning points are transcribed with
+# more care than the minimum-time ones. The least-energy cruise is a singular arc (its power is nearly
+# linear in the pitch), so without guards Hermite-Simpson's pitch chattered between nodes and midpoints:
+# the flight drifted 11-22 m from its re-simulation and under-counted its energy by up to 1.4 %. With
+# an energy quadrature guard, a bound on the Hermite midpoint's error and a small control smoothing
+# (`OcpOptions.energy_error_tol_j`, `midpoint_error_tol_m`, `energy_control_smoothing`) they verify at the
+# first $N_{cr}$.
 
 # %% tags=[]
 fig, ax = plt.subplots(figsize=(7, 4.5))

@@ -324,9 +324,9 @@ def test_profile_client_rejects_units_that_are_not_an_object() -> None:
 def test_an_energy_leaning_flight_is_verified_and_counts_its_energy(buildings) -> None:
     """Table III row 3 (136 m), its first candidate at N_cr = 40, cost index 100 s/MJ: with the guards of
     the objectives that weigh energy the flight verifies and its energy as flown is the NLP's within
-    0.1 % (measured: drift 1.1 m, 0.007 %); without them (the energy and midpoint guards off, no
+    0.01 % (measured: drift 1.1 m, 0.005 %); without them (the energy and midpoint guards off, no
     smoothing) the pitch chatters between nodes and midpoints, the flight drifts beyond 5 m and its
-    energy is under-counted (measured 22.1 m and 0.41 %)."""
+    energy is under-counted by more than 0.2 % (measured 22.1 m and 0.41 %)."""
     from dataclasses import replace
 
     from uamlit.data.scenarios import table3_scenarios
@@ -340,14 +340,15 @@ def test_an_energy_leaning_flight_is_verified_and_counts_its_energy(buildings) -
     regions = [by_id[int(i)] for i in cand.region_ids]
     guarded = OcpOptions(objective="cost-index", cost_index_s_per_mj=100.0)
     bare = replace(guarded, energy_error_tol_j=math.inf, midpoint_error_tol_m=math.inf, energy_control_smoothing=0.0)
-    v = {}
+    v, under = {}, {}
     for name, opts in (("guarded", guarded), ("bare", bare)):
         r = solve_gcs_ocp(ocp_problem(prepared), regions, cand.path, 40, opts)
         assert r.ok, name
         v[name] = prepared.verify(r.trajectory)
-        print(name, f"drift {v[name].integration_drift_m:.2f} m, energy excess "
-              f"{v[name].bound('energy_as_flown').max_violation * 1e3:.1f} kJ", v[name].failures)
+        under[name] = v[name].bound("energy_as_flown").max_violation / r.trajectory.energy_MJ[-1]
+        print(name, f"drift {v[name].integration_drift_m:.2f} m, energy under-counted by {100 * under[name]:.3f} %",
+              v[name].failures)
     assert v["guarded"].passed, v["guarded"].failures
-    assert v["guarded"].bound("energy_as_flown").ratio < 0.5
+    assert under["guarded"] < 1e-4
     assert not v["bare"].passed and v["bare"].integration_drift_m > 5.0
-    assert not v["bare"].bound("energy_as_flown").ok
+    assert under["bare"] > 2e-3

@@ -277,8 +277,10 @@ def test_time_parametrisation_respects_wind() -> None:
 
 
 def test_calm_air_leaves_hover_heading_free() -> None:
+    # N_cr = 30: IPOPT needs 236 iterations here, 885 at N_cr = 40 (why the
+    # calm-air solve is so sensitive to the mesh is not known), so the test takes a quarter of the time
     prob = OcpProblem(PROBLEM.origin_xy, PROBLEM.destination_xy, 10.0, 5.0, 150.0, wind=Wind(0.0, 0.0))
-    r = solve_gcs_ocp(prob, REGIONS, PATH, 40)
+    r = solve_gcs_ocp(prob, REGIONS, PATH, 30)
     assert r.ok
     traj = r.trajectory
     s = traj.cruise_slice()

@@ -299,14 +299,15 @@ def test_energy_and_power_bounds(solved) -> None:
 
 def test_energy_is_checked_as_flown(solved) -> None:
     """The flight's energy, integrated on the re-simulation, agrees with the trajectory's within
-    ``bound_rel_tol`` (the solve over-counts it by 0.04 %); an under-counted energy fails, an over-counted one
-    is conservative and passes."""
-    assert _verify(solved).bound("energy_as_flown").ratio < 0.1
+    ``energy_rel_tol`` (the solve over-counts it by 0.04 %); an under-counted energy fails, an over-counted
+    one is conservative and passes."""
+    assert _verify(solved).bound("energy_as_flown").max_violation == 0.0
     e = solved.energy_MJ
-    low = _verify(solved.replace(energy_MJ=e * 0.997))
+    low = _verify(solved.replace(energy_MJ=e * 0.993))
     assert not low.passed and not low.bound("energy_as_flown").ok
-    assert 0.002 * e[-1] < low.bound("energy_as_flown").max_violation < 0.003 * e[-1]
-    assert _verify(solved.replace(energy_MJ=e * 1.003)).passed
+    assert 0.006 * e[-1] < low.bound("energy_as_flown").max_violation < 0.007 * e[-1]
+    assert _verify(solved.replace(energy_MJ=e * 0.997)).passed
+    assert _verify(solved.replace(energy_MJ=e * 1.01)).passed
 
 
 def test_bounds_are_ratios_and_constants_are_not_checked(solved) -> None:

@@ -23,7 +23,7 @@ Four checks, none of which trusts the NLP:
    every interval and the control interpolant the re-simulation flies there; and the re-simulated
    states must be continuous at the phase changes (:func:`check_phase_changes`), and the energy of the
    flight as flown (the power on the re-simulation, Simpson's rule on every interval's samples) may
-   exceed the trajectory's by ``bound_rel_tol`` of it (:func:`check_energy_as_flown`). Values the trajectory
+   exceed the trajectory's by ``energy_rel_tol`` of it (:func:`check_energy_as_flown`). Values the trajectory
    assembler writes as constants (hover ground speed, cruise altitude, cruise vertical speed) are not
    "checked".
 3. **Integration drift.** The solved controls (held between points for ``scheme="euler"``, linear for
@@ -77,6 +77,13 @@ class VerifyOptions:
     max_frame_error_m: float = 1.0
     #: Largest allowed altitude drift of the re-simulation, m.
     max_alt_drift_m: float = 5.0
+    #: Largest excess of the energy as flown over the trajectory's, as a fraction of it. Flights that
+    #: weigh energy are transcribed so that their energy is exact to 0.01 % (measured; see
+    #: ``OcpOptions.energy_error_tol_j``); the minimum-time ones, whose energy is only a tie-break,
+    #: under-count it by up to 0.13 % (Table III, measured: a pitch-down within one long interval at the
+    #: end of the cruise, where the climb power's ``max(., 0)`` has its kink) -- a tenth of the energy
+    #: certificate's 5 %, and 3 times below what the unguarded least-energy cruise under-counted (1.4 %).
+    energy_rel_tol: float = 5e-3
     #: Airspeed floor in the heading equation psi' = T sin(phi) / (m V_l) of the re-simulation, m/s
     #: (only reached without wind, where the cruise starts at V_l = 0).
     min_airspeed_ms: float = 0.5
@@ -440,7 +447,7 @@ def check_energy_as_flown(traj: Trajectory, sim: dict[str, NDArray[np.float64]],
     """The battery energy of the flight as flown against the trajectory's: the power of the
     re-simulated states and flown controls, integrated over every interval by Simpson's rule on its
     ``samples_per_interval`` instants. Only an excess counts (a trajectory that over-counts its energy
-    is conservative); the tolerance is ``bound_rel_tol`` of the trajectory's energy."""
+    is conservative); the tolerance is ``energy_rel_tol`` of the trajectory's energy."""
     o = options or VerifyOptions()
     d = {k: sim[f"dense_{k}"] for k in ("interval", "t", "thrust", "pitch", "vl", "vv")}
     Tp = np.maximum(d["thrust"], 0.0)
@@ -450,7 +457,7 @@ def check_energy_as_flown(traj: Trajectory, sim: dict[str, NDArray[np.float64]],
     cuts = np.flatnonzero(np.diff(iv)) + 1
     flown_j = sum(float(simpson(p, x=t)) for p, t in zip(np.split(P, cuts), np.split(d["t"], cuts)) if t.size > 1)
     e_mj = float(traj.energy_MJ[-1])
-    return BoundCheck("energy_as_flown", max(flown_j / 1e6 - e_mj, 0.0), o.bound_rel_tol * e_mj, "MJ")
+    return BoundCheck("energy_as_flown", max(flown_j / 1e6 - e_mj, 0.0), o.energy_rel_tol * e_mj, "MJ")
 
 
 def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], limits: Limits,
