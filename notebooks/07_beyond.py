@@ -105,8 +105,8 @@ glue("frame_max", f"{max(wind['frame_error_m'].max(), altitudes['frame_error_m']
 # linear in the pitch), so without guards Hermite-Simpson's pitch chattered between nodes and midpoints:
 # the flight drifted 11-22 m from its re-simulation and under-counted its energy by up to 1.4 %. With
 # an energy quadrature guard, a bound on the Hermite midpoint's error and a small control smoothing
-# (`OcpOptions.energy_error_tol_j`, `midpoint_error_tol_m`, `energy_control_smoothing`) they verify at the
-# first $N_{cr}$.
+# (`OcpOptions.energy_error_tol_j`, `midpoint_error_tol_m`, `energy_control_smoothing`)
+# {glue:text}`p_first_n` of the {glue:text}`p_points` points verify at the route's own $N_{cr}$.
 
 # %% tags=[]
 fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -142,6 +142,9 @@ for origin, front in pareto.groupby("origin", sort=False):
     glue(f"p{origin}_2pct", f"{-ok['energy_pct'].min():.1f}", display=False)
     glue(f"p{origin}_verified", f"{int(front['verified'].sum())} of {len(front)}", display=False)
 book = table3[(table3["origin"] == "5") & (table3["altitude_m"] == 136) & (table3["method"] == "gcs-ocp")].iloc[0]
+glue("p_points", len(pareto), display=False)
+glue("p_first_n", int((pareto["verified"] & (pareto["n_cruise"] == pareto["route"].str.split("/N").str[1].astype(int))).sum()),
+     display=False)
 glue("p5_ebound", f"{book['energy_lower_bound_MJ']:.1f}", display=False)
 glue("p5_ebound_pct", f"{100 * (pareto[pareto['origin'] == '5']['energy_mj'].min() / book['energy_lower_bound_MJ'] - 1):.1f}",
      display=False)

@@ -229,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated studies of " + ", ".join(STUDIES) + " (default %(default)s)")
     res.add_argument("--protocols", action="store_true",
                      help="also GCS-OCP exhaustive and with the paper's transcription on every Table III row "
-                          "(data/results/protocols.csv, read by chapter 6; about 15 minutes)")
+                          "(data/results/protocols.csv, read by chapter 6; about 30 minutes)")
     res.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
     res.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
     res.add_argument("--out", type=Path, default=None, metavar="DIR",

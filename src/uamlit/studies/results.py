@@ -17,7 +17,7 @@ The tables, by the study that writes them (:data:`STUDIES`):
   experiments of chapter 4 on the book's flight (:mod:`uamlit.studies.ablations`);
 * ``pareto``, ``wind``, ``altitudes``: chapter 7 (:mod:`uamlit.studies.beyond`, cached);
 * ``protocols``: GCS-OCP exhaustive and with the paper's transcription on every row (chapter 6; only
-  with ``--protocols``, about 15 minutes);
+  with ``--protocols``, about 30 minutes);
 * ``scaling``: the stage times on denser corridors (``benchmarks/bench_scaling.py --out``; measured, so
   never recomputed here).
 """
@@ -137,7 +137,7 @@ STUDIES: dict[str, Callable[..., dict[str, pd.DataFrame]]] = {
     "beyond": _beyond,
     "protocols": lambda b, p, w: {"protocols": _protocols(b, p, w)},
 }
-#: The studies ``uamlit results`` runs by default (``protocols`` takes about 15 minutes more).
+#: The studies ``uamlit results`` runs by default (``protocols`` takes about 30 minutes more).
 DEFAULT_STUDIES = ("table3", "stages", "ablations", "beyond")
 
 
