@@ -277,7 +277,11 @@ maps.trajectory_map(traj, dec.regions, obstacles, highlight=best.region_ids)
 # re-simulated climb reaches the cruise with no vertical speed, and the re-simulated cruise ends with the
 # descent's hover air velocity, airspeed and heading as one vector (`*_at_phase_change`). (f) The planar re-simulation ends within 5 m
 # of the solution (integration drift) and the latitude/longitude re-simulation within 1 m of the planar
-# one (frame error). No tolerance is a percentage of the route. Between the checked instants the flight
+# one (frame error). (g) The energy of the flight as flown (the power of the re-simulation, integrated
+# over every interval) exceeds the trajectory's by at most 0.5 % (`energy_as_flown`; this minimum-time
+# flight, whose energy is only a tie-break of the objective, under-counts it by 0.13 %, in one long
+# interval where the pitch goes below 0 and the climb power's $\max(\cdot, 0)$ has its kink; the flights
+# that weigh energy, chapter 7, are exact to 0.01 %). No tolerance is a percentage of the route. Between the checked instants the flight
 # is smooth (cubic states, quadratic controls), but a limit could still be exceeded there by the
 # interpolation error of nine samples: that is what "every instant" means here.
 
