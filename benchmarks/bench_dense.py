@@ -1,8 +1,8 @@
 """Benchmark: GCS-OCP among the towers (issue 21), beside Table III's figures measured in the same run.
 
 Routes: tower-side origins (free, within 60 m of a buffered footprint) in Lower Manhattan, Midtown and
-Downtown Brooklyn to JFK at 136 m (:func:`uamlit.studies.dense.dense_scenarios`, 4 per district by
-default), each planned by GCS-OCP (bound-driven Algorithm 1, verified as flown) on a local Dask cluster.
+Downtown Brooklyn to JFK at 136 m that the planner accepts (not enclosed, not cut off;
+:func:`uamlit.studies.dense.dense_scenarios`, 4 per district by default), each planned by GCS-OCP (bound-driven Algorithm 1, verified as flown) on a local Dask cluster.
 The anchors are Table III rows planned in the same run (``--anchors``; default the book's flight 5/136
 and the dense Manhattan row 3/136): the ratios are the dense routes' median and worst run times
 against the anchors' median.
@@ -48,7 +48,7 @@ def main() -> None:
         wall = time.perf_counter() - t0
     df["route"] = df["origin"].astype(str).map({s.origin_id: s.name for s in anchors + routes})
     cols = ["origin", "route", "origin_lat", "origin_lon", "n_obstacles", "status", "status_reason", "stop_reason",
-            "n_solves", "flight_time_s", "lower_bound_s", "gap_pct", "runtime_s"]
+            "n_solves", "flight_time_s", "lower_bound_s", "gap_pct", "runtime_s", "error"]
     dense = df[df["origin"].astype(str).str.startswith("dense-")]
     anchor = df[~df.index.isin(dense.index)]
     print("dense routes (GCS-OCP to JFK):")

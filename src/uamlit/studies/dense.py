@@ -4,15 +4,16 @@ Table III's origins lie in open neighbourhoods; the vertiports that matter are b
 towers. :func:`tower_side_origins` picks, deterministically, free points at a cruise altitude that lie
 close to the buffered footprints of a district (within ``max_clearance_m`` of a buffer, so that the
 first metres of every flight already thread between obstacles), spread over the district by
-farthest-point sampling from the point nearest its centre. :func:`dense_scenarios` turns them into
-flights to JFK (the destination of Table III), the routes of ``benchmarks/bench_dense.py``.
+farthest-point sampling from the point nearest its centre. :func:`dense_scenarios` turns the first
+of them that the planner accepts (not enclosed by buildings, not cut off from the route) into flights to
+JFK (the destination of Table III), the routes of ``benchmarks/bench_dense.py``.
 
 The districts are circles around a named centre (:data:`DENSE_DISTRICTS`); the points are on a
 ``spacing_m`` grid of EPSG:32118 metres, so the same building file gives the same origins on any
 machine. A point is *free* when its exact clearance to every raw footprint that is an obstacle at the
 altitude (:func:`uamlit.data.obstacles.footprints_at_altitude`) exceeds the lateral buffer. Whether it
 is joined to the destination through the free space is the planner's check (an enclosed origin is a
-planning error with its reason, reported by the benchmark as such).
+planning error with its reason; at 136 m about half of Midtown's tower-side points are enclosed).
 """
 
 from __future__ import annotations
@@ -78,11 +79,11 @@ def _spread(points: NDArray[np.float64], centre: NDArray[np.float64], n: int) ->
     return chosen
 
 
-def tower_side_points(footprints: FootprintSet, district: District, n: int = 4, max_clearance_m: float = 60.0,
+def tower_side_points(footprints: FootprintSet, district: District, n: int | None = 4, max_clearance_m: float = 60.0,
                       spacing_m: float = 25.0) -> list[tuple[float, float, float]]:
-    """``n`` free points of ``district`` within ``max_clearance_m`` of a buffered footprint (clearance in
-    ``(0, max_clearance_m]``), spread over it: ``(lat, lon, clearance_m)`` each. Fewer when the
-    district has fewer."""
+    """``n`` (None: all) free points of ``district`` within ``max_clearance_m`` of a buffered footprint
+    (clearance in ``(0, max_clearance_m]``), spread over it, in the order of the farthest-point sampling:
+    ``(lat, lon, clearance_m)`` each. Fewer when the district has fewer."""
     cx, cy = (float(v) for v in to_planar(district.lat, district.lon))
     r = district.radius_m
     ticks = np.arange(-r, r + spacing_m / 2, spacing_m)
@@ -93,23 +94,39 @@ def tower_side_points(footprints: FootprintSet, district: District, n: int = 4, 
     keep = (c > 0.0) & (c <= max_clearance_m)
     pts, c = pts[keep], c[keep]
     out = []
-    for k in _spread(pts, np.array([cx, cy]), n):
+    for k in _spread(pts, np.array([cx, cy]), len(pts) if n is None else n):
         lat, lon = to_latlon(pts[k, 0], pts[k, 1])
         out.append((float(lat), float(lon), float(c[k])))
     return out
 
 
 def dense_scenarios(buildings, altitude_m: float = 136.0, per_district: int = 4,
-                    districts: tuple[District, ...] = DENSE_DISTRICTS, max_clearance_m: float = 60.0
-                    ) -> list[Scenario]:
+                    districts: tuple[District, ...] = DENSE_DISTRICTS, max_clearance_m: float = 60.0,
+                    flyable_only: bool = True, max_tries: int = 40) -> list[Scenario]:
     """Flights to JFK at ``altitude_m`` from ``per_district`` tower-side origins of every district
-    (:func:`tower_side_points`), named ``"<district> (a)"``, ``"(b)"``, ... and with ids ``dense-<k>``.
+    (:func:`tower_side_points`, in their sampling order), named ``"<district> (a)"``, ``"(b)"``, ... and
+    with ids ``dense-<k>``. With ``flyable_only`` an origin is kept only when the planner's first stage
+    accepts the flight (:func:`uamlit.pipeline.prepare`: not enclosed by buildings at the altitude, not cut
+    off from the destination within the corridor), trying at most ``max_tries`` points per district.
     The origins' ground elevation is 0 m (no terrain model is embedded; it moves only the vertical
     phases, which both the flights and their bounds climb alike)."""
+    from uamlit.pipeline import PlanningError, prepare
+
     fp = footprints_at_altitude(buildings, altitude_m)
-    out = []
+    out: list[Scenario] = []
     for d in districts:
-        for j, (lat, lon, _) in enumerate(tower_side_points(fp, d, per_district, max_clearance_m)):
-            out.append(Scenario(lat, lon, altitude_m, origin_id=f"dense-{len(out) + 1}",
-                                name=f"{d.name} ({chr(ord('a') + j)})"))
+        kept = 0
+        for lat, lon, _ in tower_side_points(fp, d, None if flyable_only else per_district,
+                                             max_clearance_m)[:max_tries]:
+            if kept == per_district:
+                break
+            s = Scenario(lat, lon, altitude_m, origin_id=f"dense-{len(out) + 1}",
+                         name=f"{d.name} ({chr(ord('a') + kept)})")
+            if flyable_only:
+                try:
+                    prepare(s, buildings)
+                except PlanningError:
+                    continue
+            out.append(s)
+            kept += 1
     return out
