@@ -1,7 +1,7 @@
 """Dense routes: tower-side origins in the districts where air taxis would actually fly.
 
 Table III's origins lie in open neighbourhoods; the vertiports that matter are beside Manhattan's
-towers. :func:`tower_side_origins` picks, deterministically, free points at a cruise altitude that lie
+towers. :func:`tower_side_points` picks, deterministically, free points at a cruise altitude that lie
 close to the buffered footprints of a district (within ``max_clearance_m`` of a buffer, so that the
 first metres of every flight already thread between obstacles), spread over the district by
 farthest-point sampling from the point nearest its centre. :func:`dense_scenarios` turns the first
@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from uamlit.data.geo import to_latlon, to_planar
@@ -55,8 +56,6 @@ def clearances_m(points_xy: NDArray[np.float64], footprints: FootprintSet) -> ND
     pts = np.asarray(points_xy, float).reshape(-1, 2)
     if len(footprints) == 0:
         return np.full(len(pts), np.inf)
-    import shapely
-
     geoms = shapely.points(pts)
     idx = footprints.tree.query_nearest(geoms, return_distance=False, all_matches=False)
     d = shapely.distance(geoms[idx[0]], footprints.geometries[idx[1]])
@@ -116,8 +115,7 @@ def dense_scenarios(buildings, altitude_m: float = 136.0, per_district: int = 4,
     out: list[Scenario] = []
     for d in districts:
         kept = 0
-        for lat, lon, _ in tower_side_points(fp, d, None if flyable_only else per_district,
-                                             max_clearance_m)[:max_tries]:
+        for lat, lon, _ in tower_side_points(fp, d, max_tries if flyable_only else per_district, max_clearance_m):
             if kept == per_district:
                 break
             s = Scenario(lat, lon, altitude_m, origin_id=f"dense-{len(out) + 1}",

@@ -400,13 +400,23 @@ def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str
 DENSE_KEYS = ("interval", "t", "alt", "vv", "vl", "thrust", "pitch", "roll", "pitch_rate", "roll_rate")
 
 
+def flown_power_w(sim: dict[str, NDArray[np.float64]], vehicle: Vehicle) -> NDArray[np.float64]:
+    """The battery power (W) of the re-simulated flight at its dense instants (``sim`` from
+    :func:`resimulate`): Eq. 1 on the re-simulated states and the controls flown there."""
+    T, th, vl, vv = (sim[f"dense_{k}"] for k in ("thrust", "pitch", "vl", "vv"))
+    Tp = np.maximum(T, 0.0)
+    return dyn.power_w(Tp, dyn.induced_velocity(Tp, th, vl, vv, vehicle), th, vl, vv, vehicle)
+
+
 def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], vehicle: Vehicle, limits: Limits,
-                         options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
+                         options: VerifyOptions | None = None, power_w: NDArray[np.float64] | None = None
+                         ) -> tuple[BoundCheck, ...]:
     """Every bound and path constraint of :func:`check_bounds` *between* the points, with the same
     tolerances: on the re-simulated flight (``sim`` from :func:`resimulate`: its states at
     ``samples_per_interval`` instants of every interval, ends included) and the control interpolant it
     flies (the rates from the interpolant's derivative). The model quantities (accelerations, induced
-    velocity, power, the force balances) are recomputed there from those states and controls."""
+    velocity, power, the force balances) are recomputed there from those states and controls
+    (``power_w``: :func:`flown_power_w`, if already computed)."""
     o = options or VerifyOptions()
     rt = o.bound_rel_tol
     d = {k: sim[f"dense_{k}"] for k in DENSE_KEYS}
@@ -415,8 +425,7 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
     vert = asc | des
     T, th, ph, vv, vl = d["thrust"], d["pitch"], d["roll"], d["vv"], d["vl"]
     vvm, vlm, a_max = limits.max_vertical_speed_ms, limits.max_horizontal_speed_ms, limits.max_accel_ms2
-    Tp = np.maximum(T, 0.0)
-    P = dyn.power_w(Tp, dyn.induced_velocity(Tp, th, vl, vv, vehicle), th, vl, vv, vehicle)
+    P = flown_power_w(sim, vehicle) if power_w is None else power_w
     a_v = dyn.vertical_acceleration(T, th, vl, vv, vehicle)
     a_l = dyn.horizontal_acceleration(T, th, ph, vl, vehicle)
     th_max, ph_max = math.radians(limits.max_pitch_deg), math.radians(limits.max_roll_deg)
@@ -443,19 +452,18 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
 
 
 def check_energy_as_flown(traj: Trajectory, sim: dict[str, NDArray[np.float64]], vehicle: Vehicle,
-                          options: VerifyOptions | None = None) -> BoundCheck:
+                          options: VerifyOptions | None = None, power_w: NDArray[np.float64] | None = None
+                          ) -> BoundCheck:
     """The battery energy of the flight as flown against the trajectory's: the power of the
-    re-simulated states and flown controls, integrated over every interval by Simpson's rule on its
-    ``samples_per_interval`` instants. Only an excess counts (a trajectory that over-counts its energy
-    is conservative); the tolerance is ``energy_rel_tol`` of the trajectory's energy."""
+    re-simulated states and flown controls (``power_w``: :func:`flown_power_w`, if already computed),
+    integrated over every interval by Simpson's rule on its ``samples_per_interval`` instants. Only an
+    excess counts (a trajectory that over-counts its energy is conservative); the tolerance is
+    ``energy_rel_tol`` of the trajectory's energy."""
     o = options or VerifyOptions()
-    d = {k: sim[f"dense_{k}"] for k in ("interval", "t", "thrust", "pitch", "vl", "vv")}
-    Tp = np.maximum(d["thrust"], 0.0)
-    P = dyn.power_w(Tp, dyn.induced_velocity(Tp, d["pitch"], d["vl"], d["vv"], vehicle), d["pitch"], d["vl"],
-                    d["vv"], vehicle)
-    iv = d["interval"]
-    cuts = np.flatnonzero(np.diff(iv)) + 1
-    flown_j = sum(float(simpson(p, x=t)) for p, t in zip(np.split(P, cuts), np.split(d["t"], cuts)) if t.size > 1)
+    P = flown_power_w(sim, vehicle) if power_w is None else power_w
+    cuts = np.flatnonzero(np.diff(sim["dense_interval"])) + 1
+    flown_j = sum(float(simpson(p, x=t)) for p, t in zip(np.split(P, cuts), np.split(sim["dense_t"], cuts))
+                  if t.size > 1)
     e_mj = float(traj.energy_MJ[-1])
     return BoundCheck("energy_as_flown", max(flown_j / 1e6 - e_mj, 0.0), o.energy_rel_tol * e_mj, "MJ")
 
@@ -709,8 +717,9 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     scale = cruise_planar_scale(traj) if planar_scale is None else planar_scale
     turn = cruise_wind_turn(traj) if turn is None else turn
     sim = resimulate(traj, vehicle, wind, o, wind_grid=wg, wind_profile=wind_profile, planar_scale=scale, turn=turn)
-    bounds = (check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, vehicle, limits, o)
-              + check_phase_changes(traj, sim, limits, o) + (check_energy_as_flown(traj, sim, vehicle, o),))
+    power = flown_power_w(sim, vehicle)
+    bounds = (check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, vehicle, limits, o, power)
+              + check_phase_changes(traj, sim, limits, o) + (check_energy_as_flown(traj, sim, vehicle, o, power),))
     planned = curve_clearance(planned_curve(traj, wg, o, scale, turn), fp, o)
     flown = curve_clearance(SampledCurve(sim["flown_xy"], float(sim["flown_deviation_m"])), fp, o)
     flown_ll = curve_clearance(SampledCurve(sim["flown_ll_xy"], float(sim["flown_deviation_m"])), fp, o)

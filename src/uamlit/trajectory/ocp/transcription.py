@@ -276,29 +276,31 @@ def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: N
         climb = dyn.climb_power_w(thrust, th, v, 0.0)
         return dyn.power_from_parts_w(thrust, vi, th, v, 0.0, 0.5 * (climb + ca.sqrt(climb**2 + 1e4)), vehicle)
 
-    def rates(s: float) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX]:
-        """(omega, east', north', P) at fraction ``s`` of every interval."""
-        for s_, i in ((0.0, i0), (0.5, im), (1.0, i1)):
-            if s == s_:
-                return c.om[i], c.ve[i], c.vn[i], power(c.vl[i], c.th[i], c.ph[i], c.vi[i])
+    def at(s: float) -> tuple[tuple[ca.MX, ...], tuple[ca.MX, ...]]:
+        """At fraction ``s`` of every interval: (V_l, theta, phi, v_i), and the rates (omega, east',
+        north'); the variables at the points, the interpolants between them."""
+        if s in (0.0, 0.5, 1.0):
+            i = {0.0: i0, 0.5: im, 1.0: i1}[s]
+            return (c.vl[i], c.th[i], c.ph[i], c.vi[i]), (c.om[i], c.ve[i], c.vn[i])
         v = _cubic_at(c.vl, c.al, h, i0, i1, s)
         psi = _cubic_at(c.psi, c.om, h, i0, i1, s)
         th, ph = _quadratic_at(c.th, i0, im, i1, s), _quadratic_at(c.ph, i0, im, i1, s)
         omega = dyn.level_thrust(th, ph, vehicle) * ca.sin(ph) / (vehicle.mass_kg * ca.fmax(v, 1.0))
-        ve, vn = dyn.planar_velocity(v, psi, wind)
-        return omega, ve, vn, power(v, th, ph, _quadratic_at(c.vi, i0, im, i1, s))
+        return (v, th, ph, _quadratic_at(c.vi, i0, im, i1, s)), (omega, *dyn.planar_velocity(v, psi, wind))
 
-    r = [rates(s) for s in _BOOLE_S]
-    energy_tol = options.energy_error_tol_j if options.weighs_energy else math.inf
-    mid_tol = options.midpoint_error_tol_m if options.weighs_energy else math.inf
-    if math.isfinite(mid_tol):   # the Hermite midpoint's error, along and across the path
-        for acc in (c.al, c.vl * c.om):
-            err = h**2 * (acc[i0] - 2 * acc[im] + acc[i1]) / 96
-            nlp.constrain(err, -mid_tol, mid_tol, mid_tol)
-    for k, tol in ((0, options.heading_error_tol_rad), (1, options.position_error_tol_m),
-                   (2, options.position_error_tol_m), (3, energy_tol)):
-        if not math.isfinite(tol):
-            continue
+    points = [at(s) for s in _BOOLE_S]
+    r = [rates for _, rates in points]
+    checks = [(k, tol) for k, tol in ((0, options.heading_error_tol_rad), (1, options.position_error_tol_m),
+                                      (2, options.position_error_tol_m)) if math.isfinite(tol)]
+    if options.weighs_energy:
+        if math.isfinite(options.midpoint_error_tol_m):   # the Hermite midpoint's error, along and across the path
+            tol = options.midpoint_error_tol_m
+            for acc in (c.al, c.vl * c.om):
+                nlp.constrain(h**2 * (acc[i0] - 2 * acc[im] + acc[i1]) / 96, -tol, tol, tol)
+        if math.isfinite(options.energy_error_tol_j):     # the energy increment (the power is built only here)
+            r = [ri + (power(*state),) for ri, (state, _) in zip(r, points)]
+            checks.append((3, options.energy_error_tol_j))
+    for k, tol in checks:
         simpson = h * (r[0][k] + 4 * r[2][k] + r[4][k]) / 6
         boole = h * sum(w * ri[k] for w, ri in zip(_BOOLE_W, r))
         nlp.constrain(boole - simpson, -tol, tol, tol)
