@@ -8,7 +8,10 @@ and the dense Manhattan row 3/136): the ratios are the dense routes' median and 
 against the anchors' median.
 
 Targets (issue 21, 2 cores): gap to the bound <= 1 % on every dense route; per flight a median <= 10 s
-and a worst <= 30 s; every route ok or a clear reason.
+and a worst <= 30 s; every route ok or a clear reason. A route the planner cannot fly is a ``failed`` row
+with its one-line reason (an origin within the trajectory's 2 m margin of a buffer is rejected when the
+routes are drawn; a passage too narrow for the margin is named with its width and the altitude that
+avoids it); the figures are over the routes that fly.
 
 Run: ``python benchmarks/bench_dense.py [--per-district 4] [--workers 2] [--anchors 5/136,3/136]``.
 """
@@ -57,7 +60,7 @@ def main() -> None:
     print(anchor[[c for c in cols if c in anchor]].round(3).to_string(index=False))
     ok = dense[dense["status"] == "ok"]
     figures = {"worst gap %": ok["gap_pct"].max() if len(ok) else float("nan"),
-               "median run s": dense["runtime_s"].median(), "worst run s": dense["runtime_s"].max()}
+               "median run s": ok["runtime_s"].median(), "worst run s": ok["runtime_s"].max()}
     a_med = anchor["runtime_s"].median()
     print(f"\n{len(dense)} dense routes, {len(ok)} ok; {wall:.0f} s wall on {args.workers} workers")
     for k, v in figures.items():
@@ -66,6 +69,8 @@ def main() -> None:
           f"worst / anchor median: {dense['runtime_s'].max() / a_med:.1f}x (anchor median {a_med:.1f} s)")
     print("  statuses:", dense["status"].value_counts().to_dict(), " stops:",
           dense["stop_reason"].value_counts(dropna=False).to_dict())
+    print(f"  routes not flown: {len(dense) - len(ok)}, each with its reason (the 'error' column); "
+          f"their run times: {', '.join(f'{t:.1f}' for t in dense[dense['status'] != 'ok']['runtime_s'])} s")
 
 
 if __name__ == "__main__":

@@ -56,10 +56,35 @@ def test_stops_on_a_certified_incumbent() -> None:
 def test_continues_while_a_candidate_bound_is_lower_and_stops_on_bounds() -> None:
     # uncertifiable (a bound of 1 s): with a tight tolerance the second candidate's bound is still below
     # the incumbent, so it is solved; with a loose one it cannot beat the incumbent by the tolerance
-    tight = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=SearchOptions(tolerance=1e-6))
+    proven = SearchOptions(tolerance=1e-6, calibrated_stop=False)
+    tight = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=proven)
     assert tight.stop_reason == "exhausted" and len(tight.ocp.records) == 2
     loose = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=SearchOptions(tolerance=0.5))
     assert loose.stop_reason == "bounds" and len(loose.ocp.records) == 1
+
+
+@pytest.mark.slow
+def test_calibrated_stop_keeps_the_first_verified_candidate_near_its_own_bound() -> None:
+    """Uncertifiable (a global bound of 1 s): the second candidate's bound equals the first's, so if
+    candidates' flights exceed their bounds by the incumbent's ratio it cannot beat the incumbent: one
+    solve, stop ``calibrated`` (and no refinement, which cannot reach the certificate). An incumbent
+    further above its own bound than ``calibrated_ratio_max`` does not stop the search."""
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40, 60), search=SearchOptions(tolerance=1e-6))
+    assert sr.stop_reason == "calibrated" and [r.label for r in sr.ocp.records] == ["cand0/N40"]
+    (b,) = candidate_bounds_s(PROBLEM, [CAND])
+    assert sr.ocp.flight_time_s <= SearchOptions().calibrated_ratio_max * b
+    strict = SearchOptions(tolerance=1e-6, calibrated_ratio_max=1.0)
+    go_on = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40,), search=strict)
+    assert go_on.stop_reason == "exhausted" and len(go_on.ocp.records) == 2
+
+
+def test_refinement_only_within_reach_of_the_certificate() -> None:
+    """A verified solve far above the bound is not refined; one just above the certificate is."""
+    t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40).flight_time_s
+    far = run_bound_driven(PROBLEM, REGIONS, [CAND], t / 1.05, (40, 60))
+    assert [r.label for r in far.ocp.records] == ["cand0/N40"] and far.stop_reason == "exhausted"
+    near = run_bound_driven(PROBLEM, REGIONS, [CAND], t / 1.015, (40, 60))
+    assert [r.label for r in near.ocp.records] == ["cand0/N40", "cand0/N60"]
 
 
 @pytest.mark.slow
@@ -82,6 +107,21 @@ def test_energy_objective_is_certified_by_the_energy_bound() -> None:
     # the time objective ignores the energy bound
     t = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40,), energy_lower_bound_mj=1e9)
     assert t.stop_reason == "exhausted"
+
+
+@pytest.mark.slow
+def test_a_locally_infeasible_candidate_is_not_refined() -> None:
+    """Two regions overlapping in a 3 m strip, which the 2 m margin empties: IPOPT finds the NLP locally
+    infeasible, and the search moves to the next candidate instead of the finer N_cr (unless asked)."""
+    from test_ocp import _E, _N, box
+
+    thin = [box(10, _E - 200, _E + 1501.5, _N - 200, _N + 200), box(11, _E + 1498.5, _E + 1700, _N - 200, _N + 1700),
+            REGIONS[2]]
+    cand = Cand(tuple(int(r.id) for r in thin), PATH, CAND.time_s)
+    sr = run_bound_driven(PROBLEM, thin, [cand], 1.0, (40, 60))
+    assert [(r.label, r.status) for r in sr.ocp.records] == [("cand0/N40", "Infeasible_Problem_Detected")]
+    both = run_bound_driven(PROBLEM, thin, [cand], 1.0, (40, 60), search=SearchOptions(refine_infeasible=True))
+    assert [r.label for r in both.ocp.records] == ["cand0/N40", "cand0/N60"]
 
 
 def test_unverified_solves_move_to_the_next_n_cr() -> None:

@@ -48,3 +48,35 @@ def test_dense_scenarios_are_tower_side_in_every_district(buildings) -> None:
     fp = footprints_at_altitude(buildings, 136.0)
     c = clearances_m(np.column_stack(to_planar([s.origin_lat for s in routes], [s.origin_lon for s in routes])), fp)
     assert np.all(c > 0) and np.all(c <= 60.0)
+
+
+@pytest.mark.realdata
+def test_an_origin_closer_to_a_buffer_than_the_margin_is_one_line(buildings) -> None:
+    """A tower-side origin 1.76 m from a buffered planform at 136 m: the trajectory keeps 2 m from the
+    buffers, so the planner says so at once (it was 20 infeasible solves and 750 s before)."""
+    from uamlit.data.scenarios import Scenario
+    from uamlit.pipeline import PlanningError, prepare
+
+    with pytest.raises(PlanningError, match=r"is 1\.7\d m from the buffered planform of osm:\d+ at 136 m, and the "
+                                            r"trajectory keeps 2 m from the buffers: move it at least 0\.2\d m away"):
+        prepare(Scenario(40.74572, -73.98083, 136.0), buildings)
+
+
+@pytest.mark.realdata
+def test_a_route_only_joined_through_a_narrow_passage_names_it(buildings) -> None:
+    """Midtown at 136 m: the free space joins this origin to JFK only through a passage narrower than the
+    5 m the planner needs (the OCP keeps 2 m inside its regions): one line naming the passage, its width,
+    the free space's width and the altitude at which a building beside it stops being an obstacle."""
+    import re
+
+    from uamlit.data.scenarios import Scenario
+    from uamlit.pipeline import PlanningError, decompose_regions, prepare
+
+    p = prepare(Scenario(40.753150, -73.988529, 136.0), buildings)
+    with pytest.raises(PlanningError) as e:
+        decompose_regions(p)
+    msg = str(e.value)
+    assert "only through a passage" in msg and " m wide at 40.74" in msg and "needs passages 5 m wide" in msg, msg
+    width = float(re.search(r"widest way from the origin to the destination is (\d+\.\d) m wide", msg).group(1))
+    assert 0 < width < 5.0
+    assert re.search(r"at \d+ m or higher one of the buildings beside it", msg)

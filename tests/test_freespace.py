@@ -160,9 +160,11 @@ def test_check_endpoints_ok_on_open_corridor():
 
 @pytest.mark.realdata
 def test_hudson_yards_to_jfk_at_136(buildings):
+    """IRIS's regions join Hudson Yards to the route only through a sliver about 3 m wide, which the OCP
+    (2 m inside every region) cannot pass; the bridge rectangles along the free space's wide path join it."""
     pr = prepare(Scenario(40.7536, -74.0022, 136.0, 10.0), buildings)
     dec = decompose_regions(pr)
-    assert any(r.contains(pr.start_xy) for r in dec.regions)
+    assert any(r.contains(pr.start_xy) for r in dec.regions) and dec.endpoints_connected
     res = gcs.find_candidates(dec.regions, pr.start_xy, pr.goal_xy, pr.wind_grid, pr.params.limits, FAST)
     assert res.candidates
 
@@ -179,3 +181,14 @@ def test_columbus_circle_at_136_is_cut_off_with_a_freeing_altitude(buildings):
     h = int(re.search(r"the lowest cruise altitude that frees it is (\d+) m$", msg).group(1))
     assert h > 136
     prepare(Scenario(40.7681, -73.9819, float(h), 10.0), buildings)
+
+
+def test_endpoints_joined_counts_only_overlaps_holding_the_disc() -> None:
+    """Two rooms overlapping in a 4 m strip are joined by area, not when the overlap must hold a 2.5 m
+    disc (the planner's rule: the OCP keeps 2 m inside every region)."""
+    from uamlit.decomposition.regions import Region
+
+    rooms = [Region.box(0, 0, 1000, 0, 1000), Region.box(1, 996, 2000, 0, 1000)]
+    assert endpoints_joined(rooms, (100.0, 500.0), (1900.0, 500.0))
+    assert not endpoints_joined(rooms, (100.0, 500.0), (1900.0, 500.0), radius_m=2.5)
+    assert endpoints_joined(rooms, (100.0, 500.0), (1900.0, 500.0), radius_m=1.9)

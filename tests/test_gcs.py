@@ -29,15 +29,7 @@ NO_WIND = (0.0, 0.0)
 
 def region_of(poly: shapely.Polygon, rid: int) -> Region:
     """A ``Region`` for a convex polygon (unit-normal rows, CCW vertices)."""
-    poly = shapely.geometry.polygon.orient(shapely.convex_hull(poly), 1.0)
-    v = np.asarray(poly.exterior.coords)[:-1]
-    e = np.roll(v, -1, axis=0) - v
-    keep = np.linalg.norm(e, axis=1) > 1e-9
-    v, e = v[keep], e[keep]
-    nrm = np.stack([e[:, 1], -e[:, 0]], 1)
-    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
-    c = np.asarray(poly.centroid.coords[0])
-    return Region(rid, nrm, np.sum(nrm * v, 1), c, np.eye(2), c, 0, v)
+    return Region.from_convex_polygon(rid, poly)
 
 
 def greedy_regions(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, seeds: np.ndarray) -> list[Region]:
@@ -212,6 +204,23 @@ def test_overlap_fraction_prunes_slivers_but_never_disconnects():
     far = [big[0], region_of(shapely.box(1100, 0, 2000, 1000), 1)]
     with pytest.raises(ValueError, match="no chain of overlapping regions"):
         gcs.build_graph(far, (100, 500), (1900, 500), NO_WIND)
+
+
+def test_overlaps_too_thin_for_the_ocp_are_not_edges_and_a_narrow_passage_is_named():
+    # two rooms whose overlap is 4 m wide: the OCP keeps 2 m inside each region, so it holds no 2.5 m disc
+    a, b = region_of(shapely.box(0, 0, 1000, 1000), 0), region_of(shapely.box(996, 0, 2000, 1000), 1)
+    with pytest.raises(gcs.NarrowPassageError, match="narrower than 5 m: the widest is 4.0 m wide") as e:
+        gcs.build_graph([a, b], (100, 500), (1900, 500), NO_WIND)
+    assert e.value.width_m == pytest.approx(4.0, abs=1e-6) and e.value.needed_m == 5.0
+    assert 996 - 1e-6 <= e.value.xy[0] <= 1000 + 1e-6 and 0 <= e.value.xy[1] <= 1000
+    # a third room overlapping both widely: the thin edge is dropped, the graph joins through the room
+    c = region_of(shapely.box(900, 0, 1100, 1000), 2)
+    assert gcs.build_graph([a, b, c], (100, 500), (1900, 500), NO_WIND).n_region_edges == 4
+    g0 = gcs.build_graph([a, b, c], (100, 500), (1900, 500), NO_WIND, options=GcsOptions(min_overlap_radius_m=0, min_overlap_fraction=0))
+    assert g0.n_region_edges == 6
+    # 5.2 m holds the disc: joined
+    wide = region_of(shapely.box(994.8, 0, 2000, 1000), 1)
+    assert gcs.build_graph([a, wide], (100, 500), (1900, 500), NO_WIND).n_region_edges == 2
 
 
 def test_several_start_and_goal_regions_use_virtual_source_and_sink():

@@ -317,6 +317,20 @@ def test_curve_control_points_inside_the_regions(dogleg) -> None:
     assert np.max(out) > 0.0
 
 
+def test_a_start_closer_to_its_region_edge_than_the_margin_is_flown() -> None:
+    """The margin is the flown flight's allowance for drift, which is zero at the pinned start: a start 1 m
+    inside its region's west edge (less than the 2 m margin) eases that row to 0.95 m instead of making the
+    NLP infeasible; the other rows keep the full margin."""
+    from uamlit.trajectory.ocp.obstacles import END_ROW_SLACK_M, _end_margins
+
+    tight = [box(10, _E - 1.0, _E + 1700, _N - 200, _N + 200), *REGIONS[1:]]
+    r = solve_gcs_ocp(PROBLEM, tight, PATH, 20)
+    assert r.ok and _pieces_inside(r.trajectory, tight)
+    margins = _end_margins(tight[0].A, tight[0].b, PATH[0], OcpOptions().obstacle_margin_m)
+    assert margins[1] == pytest.approx(1.0 - END_ROW_SLACK_M) and np.all(margins[[0, 2, 3]] == 2.0)
+    assert _end_margins(REGIONS[0].A, REGIONS[0].b, PATH[0], 2.0).tolist() == [2.0] * 4
+
+
 def test_vertical_phases_within_one_percent_of_their_bounds(dogleg) -> None:
     from uamlit.trajectory.bounds import vertical_phase_bounds_s
 

@@ -42,8 +42,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["CONTAIN_TOL_M", "FLOW_TIE", "LENGTH_TIE_M", "OBJECTIVE_TIE", "SNAP_BITS", "SNAP_NORMAL", "SNAP_STEP_M",
-           "TIME_TIE_S", "ranked", "snapped"]
+__all__ = ["CONTAIN_TOL_M", "FLOW_TIE", "LENGTH_TIE_M", "OBJECTIVE_TIE", "OBSTACLE_MARGIN_M", "SNAP_BITS", "SNAP_NORMAL",
+           "SNAP_STEP_M", "TIME_TIE_S", "ranked", "snapped"]
+
+#: The OCP's safety margin inside its regions, m (``OcpOptions.obstacle_margin_m``): the flown flight
+#: differs from the solved curve by the re-simulation's drift and IPOPT's tolerance. Written here because
+#: the planner needs it too: an overlap of two regions narrower than twice this is empty for the OCP
+#: (``GcsOptions.min_overlap_radius_m``).
+OBSTACLE_MARGIN_M = 2.0
 
 #: Two positions closer than this are the same, m: a point on a line (a seed on a region's edge, the
 #: start on its region's edge), an obstacle piece touching a separating line (the line is then moved onto

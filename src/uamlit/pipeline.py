@@ -12,9 +12,11 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import geopandas as gpd
 import numpy as np
+import shapely
 
 from uamlit.trajectory.baselines import BL1Result, bl1
 from uamlit.data.buildings import BuildingData
+from uamlit.margins import OBSTACLE_MARGIN_M
 from uamlit.data.geo import CorridorGeometry, to_planar
 from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.io import rounded
@@ -95,6 +97,24 @@ def check_coverage(scenario: Scenario, buildings: gpd.GeoDataFrame) -> None:
             )
 
 
+def _check_margin(what: str, xy, obstacles: ObstacleSet, altitude_m: float) -> None:
+    """An end point closer than ``OBSTACLE_MARGIN_M`` to a buffered planform cannot start (or end) a
+    flight that keeps that margin (the OCP's regions are shrunk by it): one line, instead of an NLP that
+    IPOPT finds infeasible on every candidate (measured: 20 solves, 350-750 s, on a tower-side origin
+    1.46 m from a buffer)."""
+    if not len(obstacles.gdf):
+        return
+    dist = shapely.distance(obstacles.gdf.geometry.values, shapely.Point(*xy))
+    k = int(np.argmin(dist))
+    if dist[k] < OBSTACLE_MARGIN_M:
+        from uamlit.data.freespace import format_latlon
+
+        raise PlanningError(
+            f"the {what} {format_latlon(xy)} is {dist[k]:.2f} m from the buffered planform of "
+            f"{obstacles.gdf['id'].iloc[k]} at {altitude_m:g} m, and the trajectory keeps {OBSTACLE_MARGIN_M:g} m "
+            f"from the buffers: move it at least {OBSTACLE_MARGIN_M - dist[k]:.2f} m away")
+
+
 def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, params: Params | None = None,
             obstacle_options: ObstacleOptions | None = None, wind_profile: Any = None) -> Prepared:
     """Validate ``scenario`` and compute its corridor and obstacles at the cruise altitude. With a
@@ -117,6 +137,7 @@ def prepare(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, para
                 f"the {what} lies inside obstacle {hits[0]} (buffered planform) at cruise altitude "
                 f"{scenario.altitude_m:g} m: choose another point or a higher altitude"
             )
+        _check_margin(what, xy, obstacles, scenario.altitude_m)
     footprints = footprints_at_altitude(gdf, scenario.altitude_m, params.limits, obstacle_options)
     return check_free_space(Prepared(scenario, params, corridor, obstacles, gdf, footprints, wind_profile))
 
@@ -425,10 +446,20 @@ def decompose_regions(prepared: Prepared):
                     priority_seeds=[c.start, c.goal])
     if not dec.endpoints_connected:
         check_free_space(prepared)  # raises when the free space itself does not join them
+        from uamlit.decomposition.iris import endpoints_joined
+        from uamlit.planning.graph import NarrowPassageError, build_graph
+
+        if endpoints_joined(dec.regions, c.start, c.goal):   # joined, but only through thin overlaps
+            try:
+                build_graph(dec.regions, c.start, c.goal, prepared.wind_grid, prepared.params.limits)
+            except NarrowPassageError as e:
+                raise PlanningError(narrow_passage_message(prepared, e)) from None
+        w = _free_width_m(prepared, 25.0)
+        width = "" if w is None else (f", its widest way at least 50 m wide" if w >= 50.0 else f", its widest way {w:.1f} m wide")
         raise PlanningError(
             f"the IRIS regions do not join the origin {format_latlon(c.start)} to the destination "
-            f"{format_latlon(c.goal)} at {prepared.scenario.altitude_m:g} m although the free space does "
-            f"({len(dec.regions)} regions, {dec.path_seeds} seeds along the free path)")
+            f"{format_latlon(c.goal)} at {prepared.scenario.altitude_m:g} m although the free space does"
+            f"{width} ({len(dec.regions)} regions, {dec.path_seeds} seeds along the free path)")
     return dec
 
 
@@ -436,9 +467,51 @@ def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
     """The GCS planner on the regions (chapter 3)."""
     from uamlit.planning.gcs import GcsOptions, find_candidates
 
+    from uamlit.planning.graph import NarrowPassageError
+
     opts = replace(GcsOptions(), max_candidates=config.n_candidates, seed=config.seed)
-    return find_candidates(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
-                    prepared.params.limits, opts)
+    try:
+        return find_candidates(decomposition.regions, prepared.start_xy, prepared.goal_xy, prepared.wind_grid,
+                               prepared.params.limits, opts)
+    except NarrowPassageError as e:
+        raise PlanningError(narrow_passage_message(prepared, e)) from None
+
+
+def _free_width_m(prepared: Prepared, upper_m: float) -> float | None:
+    """The width of the free space's widest way from the origin to the destination, m, searched up to
+    ``2 * upper_m`` (:func:`uamlit.data.freespace.passage_width_m`); None without the building frame."""
+    from uamlit.data.freespace import _options_of, passage_width_m
+
+    if prepared.buildings is None:
+        return None
+    return passage_width_m(prepared.buildings, prepared.corridor, prepared.scenario.altitude_m,
+                           prepared.params.limits, _options_of(prepared.obstacles), upper_m)
+
+
+def narrow_passage_message(prepared: Prepared, e) -> str:
+    """One line for a route joined only through a passage too narrow to fly (``e``, a
+    :class:`uamlit.planning.graph.NarrowPassageError`): where it is, how wide, and the lowest cruise
+    altitude at which one of the buildings beside it is no longer an obstacle (its top + L_v)."""
+    from uamlit.data.freespace import format_latlon
+
+    obs = prepared.obstacles.gdf
+    h = prepared.scenario.altitude_m
+    lim = prepared.params.limits
+    point = shapely.Point(*e.xy)
+    dist = shapely.distance(obs.geometry.values, point)
+    near = np.asarray(dist <= float(np.min(dist)) + e.needed_m) if len(obs) else np.zeros(0, bool)
+    tops = np.ceil(obs["top_amsl_m"].to_numpy(float)[near] + lim.vertical_buffer_m)
+    tops = tops[np.isfinite(tops) & (tops > h) & (tops <= lim.max_altitude_m)]
+    ids = ", ".join(sorted(obs["id"].astype(str).to_numpy()[near])[:4])
+    higher = (f"; at {float(tops.min()):.0f} m or higher one of the buildings beside it ({ids}) is no longer an "
+              f"obstacle" if len(tops) else "")
+    free_w = _free_width_m(prepared, e.needed_m / 2)
+    free = ("" if free_w is None else f"; the free space's widest way from the origin to the destination is "
+            + (f"at least {e.needed_m:g} m wide, so the regions miss it" if free_w >= e.needed_m
+               else f"{free_w:.1f} m wide"))
+    return (f"at {h:g} m the free regions join the origin to the destination only through a passage "
+            f"{e.width_m:.1f} m wide at {format_latlon(e.xy)} (the trajectory keeps {OBSTACLE_MARGIN_M:g} m "
+            f"inside the regions and the planner needs passages {e.needed_m:g} m wide){free}{higher}")
 
 
 def scenario_bound(prepared: Prepared) -> "LowerBound":

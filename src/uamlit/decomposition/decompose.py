@@ -16,9 +16,10 @@ most ``max_gap_rounds`` rounds).
 
 *Joining the start to the goal.* Grid seeds every 141 m can miss a passage between towers narrower than the
 grid, and a pocket around an endpoint may touch the rest only through thin overlaps. So when the kept regions'
-overlap graph (regions joined when they overlap by more than ``connect_overlap_m2``, 1 m² as in
-:mod:`uamlit.planning.gcs`) does not join the first and the last priority seed, a path between them through
-the free space is sampled every ``connect_step_m`` (20 m) and regions are grown from every sample no region
+overlap graph (regions joined when they overlap by more than ``connect_overlap_m2``, 1 m², in an overlap
+holding a disc of radius ``connect_overlap_radius_m``, 2.5 m, as in :mod:`uamlit.planning.gcs`: the OCP
+keeps 2 m inside every region) does not join the first and the last priority seed, a path between them
+through the free space is sampled every ``connect_step_m`` (20 m) and regions are grown from every sample no region
 holds and from the midpoint of every pair of consecutive samples whose regions lie in different components.
 The path is :func:`uamlit.data.freespace.channel_path`: the shortest route through the constrained Delaunay
 triangles of the free part holding both endpoints, via the triangles' centroids and the midpoints of their
@@ -30,6 +31,14 @@ buffer vertices) against ~50 ms for the triangulation. This repeats with half th
 exists the polygonal free space itself is disconnected; :mod:`uamlit.data.freespace` says why. Nothing of this
 runs when the grid regions already join the endpoints, so the common case costs one overlap test. Everything
 is deterministic.
+
+IRIS grows towards the largest ellipse, so a seed in a passage between two open areas gives one of the
+open areas' regions again, joined to the other only through a sliver. When the seeding rounds leave the
+endpoints apart, :func:`_bridge` lays free rectangles along a path through the free space eroded by
+``1.2 r`` across every such passage (the synthetic courtyard of ``tests/test_freespace.py``, a 25 m gap
+that IRIS's regions met in a 4.8 m sliver; at 136 m Hudson Yards, 3.1 m, and four tower-side origins in
+Lower Manhattan and Midtown). A passage too narrow even for them (the free space's widest way below
+``2.4 r`` = 6 m) is named by :func:`uamlit.pipeline.decompose_regions` in one line.
 """
 
 from __future__ import annotations
@@ -46,7 +55,7 @@ from uamlit.data.freespace import channel_path
 from uamlit.data.geo import CorridorGeometry
 from uamlit.decomposition.growth import IrisOptions, grow_region
 from uamlit.decomposition.pieces import ConvexPieces
-from uamlit.decomposition.regions import Region
+from uamlit.decomposition.regions import Region, overlaps_joining
 from uamlit.decomposition.sets import Decomposition
 from uamlit.margins import CONTAIN_TOL_M, LENGTH_TIE_M
 
@@ -112,9 +121,9 @@ def _filter_regions(regions: list[Region], options: IrisOptions) -> list[int]:
     return kept
 
 
-def _overlap_labels(regions: Sequence[Region], overlap_m2: float) -> NDArray[np.int64]:
+def _overlap_labels(regions: Sequence[Region], overlap_m2: float, radius_m: float = 0.0) -> NDArray[np.int64]:
     """Connected-component label of every region in the graph joining regions that overlap by more
-    than ``overlap_m2``."""
+    than ``overlap_m2`` in an overlap holding a disc of radius ``radius_m`` (:func:`overlaps_joining`)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -125,7 +134,7 @@ def _overlap_labels(regions: Sequence[Region], overlap_m2: float) -> NDArray[np.
     a, b = shapely.STRtree(polys).query(polys, predicate="intersects")
     a, b = a[a < b], b[a < b]
     if len(a):
-        ok = shapely.area(shapely.intersection(polys[a], polys[b])) > overlap_m2
+        ok = overlaps_joining(shapely.intersection(polys[a], polys[b]), overlap_m2, radius_m)
         a, b = a[ok], b[ok]
     adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
     return connected_components(adj, directed=False)[1].astype(np.int64)
@@ -139,12 +148,13 @@ def _containing(regions: Sequence[Region], pts: FloatArray, tol: float = CONTAIN
 
 
 def endpoints_joined(regions: Sequence[Region], a: ArrayLike, b: ArrayLike, overlap_m2: float = 1.0,
-                     contain_tol_m: float = CONTAIN_TOL_M) -> bool:
-    """Whether a chain of regions, consecutive ones overlapping by more than ``overlap_m2``, leads from a
-    region holding ``a`` to one holding ``b`` (the connectivity :func:`uamlit.planning.gcs.build_graph` needs)."""
+                     contain_tol_m: float = CONTAIN_TOL_M, radius_m: float = 0.0) -> bool:
+    """Whether a chain of regions, consecutive ones overlapping by more than ``overlap_m2`` in overlaps
+    holding a disc of radius ``radius_m``, leads from a region holding ``a`` to one holding ``b`` (the
+    connectivity :func:`uamlit.planning.gcs.build_graph` needs)."""
     ends = np.asarray([a, b], float).reshape(2, 2)
     inside = _containing(regions, ends, contain_tol_m)
-    labels = _overlap_labels(regions, overlap_m2)
+    labels = _overlap_labels(regions, overlap_m2, radius_m)
     return bool(set(labels[inside[0]]) & set(labels[inside[1]]))
 
 
@@ -157,11 +167,12 @@ def _polyline_samples(path: FloatArray, step: float) -> FloatArray:
     return np.concatenate(out)
 
 
-def _connect_seeds(regions: Sequence[Region], samples: FloatArray, overlap_m2: float) -> FloatArray:
+def _connect_seeds(regions: Sequence[Region], samples: FloatArray, overlap_m2: float,
+                   radius_m: float = 0.0) -> FloatArray:
     """Seeds that may join the regions along a path sampled by ``samples``: every sample no region holds,
     and the midpoint of every pair of consecutive samples whose regions lie in different components."""
     inside = _containing(regions, samples)
-    labels = _overlap_labels(regions, overlap_m2)
+    labels = _overlap_labels(regions, overlap_m2, radius_m)
     comps = [set(labels[row]) for row in inside]
     seeds = [samples[i] for i in range(len(samples)) if not comps[i]]
     seeds += [0.5 * (samples[i] + samples[i + 1]) for i in range(len(samples) - 1)
@@ -331,7 +342,8 @@ def _join_endpoints(grower: _Grower, a: FloatArray, b: FloatArray, ends_free: bo
     endpoints are joined and the number of path seeds grown."""
     options = grower.options
     regions = grower.regions
-    joined = endpoints_joined([regions[i] for i in kept], a, b, options.connect_overlap_m2)
+    ov, rad = options.connect_overlap_m2, options.connect_overlap_radius_m
+    joined = endpoints_joined([regions[i] for i in kept], a, b, ov, radius_m=rad)
     path = None
     if not joined and ends_free:
         path = channel_path(grower.free, a, b)  # None: the polygonal free space does not join them
@@ -340,8 +352,7 @@ def _join_endpoints(grower: _Grower, a: FloatArray, b: FloatArray, ends_free: bo
     for _ in range(options.max_connect_rounds if path is not None else 0):
         if joined:
             break
-        cand = _connect_seeds([regions[i] for i in kept], _polyline_samples(path, step),
-                              options.connect_overlap_m2)
+        cand = _connect_seeds([regions[i] for i in kept], _polyline_samples(path, step), ov, rad)
         cand = cand[grower.usable(cand)] if len(cand) else cand
         grown_now = _grow_round(grower, cand)
         n_path += grown_now
@@ -349,8 +360,80 @@ def _join_endpoints(grower: _Grower, a: FloatArray, b: FloatArray, ends_free: bo
         if grown_now == 0:
             continue
         kept = refilter()
-        joined = endpoints_joined([regions[i] for i in kept], a, b, options.connect_overlap_m2)
+        joined = endpoints_joined([regions[i] for i in kept], a, b, ov, radius_m=rad)
+    if not joined and path is not None and rad > 0:
+        added = _bridge(grower, [regions[i] for i in kept], a, b)
+        if added:
+            n_path += added
+            kept = sorted(set(refilter()) | set(range(len(regions) - added, len(regions))))
+            joined = endpoints_joined([regions[i] for i in kept], a, b, ov, radius_m=rad)
     return kept, joined, n_path
+
+
+def _bridge(grower: _Grower, regions: Sequence[Region], a: FloatArray, b: FloatArray) -> int:
+    """Bridge regions where the grown ones join only through overlaps too thin to hold a disc of radius
+    ``r = connect_overlap_radius_m`` (IRIS grows towards the largest ellipse, so a seed in a narrow
+    passage between two open areas gives one of the open areas' regions again). The path is
+    :func:`uamlit.data.freespace.channel_path` through the free space eroded by ``1.2 r`` (so it keeps
+    that clearance everywhere; none when the eroded space does not join ``a`` to ``b``: the passage is
+    too narrow for any bridge). Along it (sampled every ``r``), every stretch between two points held with ``2 r`` to spare by regions of
+    different components gets free rectangles centred on the path and aligned with it
+    (:func:`_bridge_box`), a new one wherever the last one holds the next sample with less than ``2 r``
+    to spare, so that consecutive ones overlap in discs of about their half-width. Returns the number of
+    regions added."""
+    opts = grower.options
+    r = opts.connect_overlap_radius_m
+    path = channel_path(grower.free.buffer(-1.2 * r), a, b)
+    if path is None:
+        return 0
+    samples = _polyline_samples(path, r)
+    labels = _overlap_labels(regions, opts.connect_overlap_m2, r)
+    slack = np.stack([np.min(reg.b[None] - samples @ reg.A.T, axis=1) for reg in regions], axis=1)
+    deep = [set(labels[row >= 2 * r]) for row in slack]
+    stretches, last = [], None
+    for i, comps in enumerate(deep):
+        if not comps:
+            continue
+        if last is not None and not comps & deep[last]:
+            stretches.append((last, i))
+        last = i
+    added = 0
+    for i, j in stretches:
+        box: Region | None = None
+        for k in range(i, j + 1):
+            if box is not None and np.min(box.b - box.A @ samples[k]) >= 2 * r:
+                continue
+            u = samples[min(k + 1, len(samples) - 1)] - samples[max(k - 1, 0)]
+            box = _bridge_box(grower, samples[k], u / max(float(np.hypot(*u)), 1e-12), r)
+            if box is not None:
+                grower.regions.append(box)
+                grower.times.append(0.0)
+                added += 1
+    return added
+
+
+def _clearance(grower: _Grower, geom: shapely.Geometry) -> float:
+    """Distance from ``geom`` to the nearest obstacle, m (inf without obstacles)."""
+    if not grower.polys:
+        return math.inf
+    near = grower.obst_tree.query_nearest(geom)
+    return float(min(shapely.distance(grower.polys[k], geom) for k in np.atleast_1d(near)))
+
+
+def _bridge_box(grower: _Grower, centre: FloatArray, u: FloatArray, r: float) -> Region | None:
+    """A free rectangle centred on ``centre`` along the unit direction ``u``, clipped to the corridor: half
+    as wide as 0.9 times the clearance there (at most 40 m), and 4, 3, 2 or 1 times as long as wide,
+    whichever is the longest free one; None where the half-width would be below ``r``."""
+    w = min(0.9 * _clearance(grower, shapely.Point(*centre)), 40.0)
+    if w < r:
+        return None
+    n = np.array([-u[1], u[0]])
+    for f in (4.0, 3.0, 2.0, 1.0):
+        a, b = centre - f * w * u, centre + f * w * u
+        rect = shapely.Polygon([a - w * n, b - w * n, b + w * n, a + w * n]).intersection(grower.rect)
+        if rect.area > 0 and (not grower.polys or not len(grower.obst_tree.query(rect, predicate="intersects"))):
+            return Region.from_convex_polygon(len(grower.regions), rect).snapped()
+    return None
 
 
 # ----------------------------------------------------------------------------------------------------

@@ -34,7 +34,7 @@ from uamlit.decomposition.ellipse import MvieResult, mvie, mvie_refine
 from uamlit.decomposition.halfspaces import _separating_planes, halfspace_polygon
 from uamlit.decomposition.pieces import ConvexPieces, _as_pieces
 from uamlit.decomposition.regions import Region
-from uamlit.margins import LENGTH_TIE_M
+from uamlit.margins import LENGTH_TIE_M, OBSTACLE_MARGIN_M
 
 __all__ = ["IrisOptions", "grow_region", "growth_steps"]
 
@@ -82,6 +82,9 @@ class IrisOptions:
     #: Two regions overlap (are joined) when their intersection exceeds this, m^2 (as
     #: :attr:`uamlit.planning.gcs.GcsOptions.overlap_tol_m2`).
     connect_overlap_m2: float = 1.0
+    #: ... and holds a disc of this radius, m (as :attr:`uamlit.planning.gcs.GcsOptions.min_overlap_radius_m`:
+    #: thinner overlaps are empty for the OCP, so the planner does not join regions through them).
+    connect_overlap_radius_m: float = OBSTACLE_MARGIN_M + 0.5
     #: Rounds of seeding along the shortest path at most (the sample spacing halves every round).
     max_connect_rounds: int = 5
     #: Sample spacing along the shortest path in the first connecting round, m.

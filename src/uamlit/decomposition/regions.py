@@ -40,6 +40,21 @@ class Region:
         v = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
         return cls(rid, A, np.array([x1, -x0, y1, -y0], float), v.mean(0), np.eye(2), v.mean(0), 1, v)
 
+    @classmethod
+    def from_convex_polygon(cls, rid: int, polygon: shapely.Polygon) -> "Region":
+        """A convex polygon as a region: unit-normal rows of its edges, counter-clockwise vertices, the
+        centroid as seed and ellipse centre (unit ellipse shape). For regions made by construction rather
+        than grown (the bridges of :mod:`uamlit.decomposition.decompose`, tests)."""
+        poly = shapely.geometry.polygon.orient(shapely.convex_hull(polygon), 1.0)
+        v = np.asarray(poly.exterior.coords)[:-1]
+        e = np.roll(v, -1, axis=0) - v
+        keep = np.linalg.norm(e, axis=1) > 1e-9
+        v, e = v[keep], e[keep]
+        nrm = np.stack([e[:, 1], -e[:, 0]], 1)
+        nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+        c = np.asarray(poly.centroid.coords[0])
+        return cls(rid, nrm, np.sum(nrm * v, 1), c, np.eye(2), c, 0, v)
+
     @property
     def polygon(self) -> shapely.Polygon:
         return shapely.Polygon(self.vertices)
@@ -89,6 +104,18 @@ class Region:
         arr = lambda k: np.asarray(d[k], float)  # noqa: E731
         return cls(int(d["id"]), arr("A"), arr("b"), arr("seed"), arr("C"), arr("d"), int(d["iterations"]),
                    arr("vertices"))
+
+
+def overlaps_joining(overlaps: NDArray, min_area_m2: float, min_radius_m: float = 0.0) -> NDArray[np.bool_]:
+    """Which of the ``overlaps`` (intersections of two convex regions, shapely polygons) join their two
+    regions: area above ``min_area_m2`` and, with ``min_radius_m`` > 0, holding a disc of that radius
+    (a convex polygon does iff its inward offset by the radius is not empty). The one rule of the
+    decomposition's connectivity and of the planner's graph."""
+    overlaps = np.asarray(overlaps, dtype=object)
+    ok = shapely.area(overlaps) > min_area_m2 if len(overlaps) else np.zeros(0, bool)
+    if min_radius_m > 0 and ok.any():
+        ok &= ~shapely.is_empty(shapely.buffer(overlaps, -min_radius_m, join_style="mitre"))
+    return ok
 
 
 def save_regions(regions: Sequence[Region], path: str | Path, meta: dict | None = None) -> None:

@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike
 
 from uamlit.params import Limits, Wind
 from uamlit.decomposition.regions import Region
-from uamlit.planning.graph import GcsGraph, build_graph, ground_speed, segment_time
+from uamlit.planning.graph import GcsGraph, NarrowPassageError, build_graph, ground_speed, segment_time
 from uamlit.planning.options import CostModel, GcsOptions
 from uamlit.planning.relaxation import Relaxation, solve_relaxation
 from uamlit.planning.rounding import _sequence_edges, round_candidates
@@ -36,7 +36,8 @@ from uamlit.planning.sequences import Candidate, GcsResult, GcsTimings, sequence
 from uamlit.planning.sparse import _UNIT_M  # noqa: F401  (used as gcs._UNIT_M by benchmarks/bench_gcs.py)
 
 __all__ = [
-    "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "Relaxation", "build_graph",
+    "Candidate", "CostModel", "GcsGraph", "GcsOptions", "GcsResult", "GcsTimings", "NarrowPassageError", "Relaxation",
+    "build_graph",
     "find_candidates", "ground_speed", "round_candidates", "segment_time",
     "sequence_times", "solve_relaxation",
 ]

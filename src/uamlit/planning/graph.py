@@ -29,6 +29,9 @@ Vertices are the regions :math:`P_i = \{x : A_i x \le b_i\}` plus a virtual *sou
 :math:`\mathrm{area}(P_i \cap P_j) >` ``GcsOptions.overlap_tol_m2`` (1 m² by default, so that regions
 that merely touch along a boundary, or whose overlap is a numerical sliver, are not joined) and, by
 default, also exceeds 5 % of the smaller region's area (``min_overlap_fraction``; see "Pruning" below).
+An overlap must also hold a disc of radius ``min_overlap_radius_m`` (2.5 m): the OCP keeps 2 m inside
+every region, so a thinner overlap is empty for it; when only such overlaps join the start to the goal,
+:class:`NarrowPassageError` names the widest of them (its width and place).
 Regions lying inside another region are dropped first (``prune_contained``). ``s->i``
 for every region containing the start and ``i->t`` for every region containing the goal (within
 ``contain_tol_m``), so that several start (goal) regions are handled by one flow problem.
@@ -75,7 +78,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uamlit.data.freespace import format_xy
 from uamlit.params import Limits, Wind
-from uamlit.decomposition.regions import Region
+from uamlit.decomposition.regions import Region, overlaps_joining
 from uamlit.planning.options import GcsOptions
 
 __all__ = ["GcsGraph", "build_graph", "ground_speed", "segment_time"]
@@ -265,7 +268,8 @@ def build_graph(
     a, b = tree.query(polys, predicate="intersects")
     upper = a < b
     a, b = a[upper], b[upper]
-    area = shapely.area(shapely.intersection(polys[a], polys[b])) if len(a) else np.zeros(0)
+    inter = shapely.intersection(polys[a], polys[b]) if len(a) else np.zeros(0, dtype=object)
+    area = shapely.area(inter) if len(a) else np.zeros(0)
     ok = area > options.overlap_tol_m2
     s_idx = np.flatnonzero(in_start)
     g_idx = np.flatnonzero(in_goal)
@@ -277,6 +281,12 @@ def build_graph(
             np.stack([g_idx, np.full(len(g_idx), n + 1)], 1),
         ]).astype(np.int64)
 
+    if options.min_overlap_radius_m > 0 and ok.any():
+        r = options.min_overlap_radius_m
+        wide = overlaps_joining(inter, options.overlap_tol_m2, r)
+        if not _connected(edge_list(wide), n) and _connected(edge_list(ok), n):
+            raise _narrow_passage(regions, a[ok & ~wide], b[ok & ~wide], n, edge_list(wide), r)
+        ok = wide
     if options.min_overlap_fraction > 0 and len(a):
         areas = shapely.area(polys)
         thick = ok & (area > options.min_overlap_fraction * np.minimum(areas[a], areas[b]))
@@ -294,6 +304,43 @@ def build_graph(
     return GcsGraph(tuple(regions), start, goal, edges, overlap, direction, vg, weight, centroids,
                     tuple(int(i) for i in s_idx), tuple(int(i) for i in g_idx), (float(w[0]), float(w[1])),
                     float(vmax), pruned)
+
+
+class NarrowPassageError(ValueError):
+    """Only overlaps too narrow for the OCP join the start to the goal: ``width_m`` is the width of the
+    widest of them (the diameter of its largest disc), ``xy`` that disc's centre (EPSG:32118 m),
+    ``needed_m`` the width the planner asks for (``2 * GcsOptions.min_overlap_radius_m``)."""
+
+    def __init__(self, width_m: float, xy: NDArray[np.float64], needed_m: float):
+        self.width_m, self.xy, self.needed_m = float(width_m), np.asarray(xy, float), float(needed_m)
+        super().__init__(f"the regions join the start to the goal only through overlaps narrower than "
+                         f"{needed_m:g} m: the widest is {width_m:.1f} m wide at {format_xy(xy)} (EPSG:32118 m)")
+
+
+def _largest_disc(p: Region, q: Region) -> tuple[float, NDArray[np.float64]]:
+    """Radius and centre of the largest disc in ``p`` and ``q`` (the Chebyshev centre, one LP)."""
+    from scipy.optimize import linprog
+
+    A = np.vstack([np.asarray(p.A, float), np.asarray(q.A, float)])
+    b = np.concatenate([np.asarray(p.b, float), np.asarray(q.b, float)])
+    res = linprog([0.0, 0.0, -1.0], A_ub=np.column_stack([A, np.linalg.norm(A, axis=1)]), b_ub=b,
+                  bounds=[(None, None), (None, None), (0.0, None)], method="highs")
+    return (float(res.x[2]), res.x[:2]) if res.status == 0 else (0.0, np.mean(p.vertices, axis=0))
+
+
+def _narrow_passage(regions: Sequence[Region], a: NDArray[np.int64], b: NDArray[np.int64], n: int,
+                    wide_edges: NDArray[np.int64], radius_m: float) -> NarrowPassageError:
+    """The bottleneck of the thin overlaps ``(a, b)``: adding them to ``wide_edges`` widest first, the one
+    that joins the start to the goal (the widest chain's narrowest overlap)."""
+    discs = [_largest_disc(regions[i], regions[j]) for i, j in zip(a, b)]
+    order = sorted(range(len(discs)), key=lambda k: (-discs[k][0], int(a[k]), int(b[k])))
+    edges = wide_edges
+    for k in order:
+        pair = np.array([[a[k], b[k]], [b[k], a[k]]], dtype=np.int64)
+        edges = np.concatenate([edges, pair])
+        if _connected(edges, n):
+            return NarrowPassageError(2 * discs[k][0], discs[k][1], 2 * radius_m)
+    raise AssertionError("the thin overlaps were found to join the start to the goal")  # pragma: no cover
 
 
 def _connected(edges: NDArray[np.int64], n: int) -> bool:

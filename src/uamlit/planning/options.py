@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from uamlit.margins import CONTAIN_TOL_M
+from uamlit.margins import CONTAIN_TOL_M, OBSTACLE_MARGIN_M
 
 __all__ = ["CostModel", "GcsOptions"]
 
@@ -41,6 +41,14 @@ class GcsOptions:
     #: relaxed flow without adding useful routes; ignored (every overlapping pair kept) when the pruning
     #: would disconnect the start from the goal.
     min_overlap_fraction: float = 0.05
+    #: Join two regions only when their overlap holds a disc of this radius, m. The OCP keeps
+    #: ``OBSTACLE_MARGIN_M`` (2 m) inside every region, so an overlap that does not hold a disc of that
+    #: radius is empty for it and every candidate through it is infeasible (measured on tower-side origins
+    #: in Lower Manhattan and Midtown: overlaps 1.2-1.4 m wide and at Hudson Yards 3.1 m, IPOPT's "local infeasibility" after 60-200
+    #: iterations on every candidate); 0.5 m more leaves the position a window of 1 m. No edge of Table
+    #: III's graphs is this thin (their thinnest overlaps hold discs of 5 m). When only such overlaps join the start to the goal, :func:`build_graph` raises
+    #: :class:`NarrowPassageError` naming the widest of them.
+    min_overlap_radius_m: float = OBSTACLE_MARGIN_M + 0.5
     #: CVXPY solver name.
     solver: str = "CLARABEL"
 
@@ -55,5 +63,7 @@ class GcsOptions:
             raise ValueError(f"unknown cost model {self.cost_model!r}: use 'exact' or 'constant'")
         if self.overlap_tol_m2 < 0 or self.contain_tol_m < 0 or self.flow_tol < 0:
             raise ValueError("tolerances must be non-negative")
+        if self.min_overlap_radius_m < 0:
+            raise ValueError("min_overlap_radius_m must be non-negative")
         if not (0 <= self.min_overlap_fraction < 1):
             raise ValueError("min_overlap_fraction must be in [0, 1)")

@@ -6,7 +6,19 @@ close to the buffered footprints of a district (within ``max_clearance_m`` of a 
 first metres of every flight already thread between obstacles), spread over the district by
 farthest-point sampling from the point nearest its centre. :func:`dense_scenarios` turns the first
 of them that the planner accepts (not enclosed by buildings, not cut off from the route) into flights to
-JFK (the destination of Table III), the routes of ``benchmarks/bench_dense.py``.
+JFK (the destination of Table III), the routes of ``benchmarks/bench_dense.py`` and of
+:func:`dense_table` (the committed ``data/results/dense.csv`` that chapters 4 and 5 read).
+
+:func:`dense_table` plans every route by GCS-OCP as ``uamlit plan`` does and asks which side of each
+gap is loose: the global bound's gap is split at the chosen candidate's own bound (the regions' least
+time, :func:`uamlit.trajectory.algorithm1.candidate_bounds_s`, or the global bound where that is higher:
+on open routes the displacement in the wind binds, which the candidate bound leaves out) into the part between the global bound and
+the candidate bound (the homotopy and the regions: what the best path through the candidate's regions
+gives up against the visibility-graph path in the exact free space) and the part between the candidate
+bound and the flight (what the candidate bound leaves out: the turns, which the bank and roll-rate limits
+make 1.4 km wide at V_l,max); and the flight is re-solved on the same candidate at twice the N_cr and from
+another initial guess (70 % instead of 90 % of V_l,max), so that a flight that a finer or other start
+beats by more than the tolerance would show.
 
 The districts are circles around a named centre (:data:`DENSE_DISTRICTS`); the points are on a
 ``spacing_m`` grid of EPSG:32118 metres, so the same building file gives the same origins on any
@@ -18,9 +30,12 @@ planning error with its reason; at 136 m about half of Midtown's tower-side poin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Sequence
 
 import numpy as np
+import pandas as pd
 import shapely
 from numpy.typing import NDArray
 
@@ -128,3 +143,70 @@ def dense_scenarios(buildings, altitude_m: float = 136.0, per_district: int = 4,
             out.append(s)
             kept += 1
     return out
+
+
+def _flight_checks(result, n_cruise: int, config) -> dict:
+    """The flight side of a dense route: the chosen candidate re-solved at ``2 n_cruise`` and from the
+    slower guess, each verified as flown; the fastest verified of them and how much it beats the flight."""
+    from uamlit.pipeline import ocp_problem
+    from uamlit.trajectory.ocp import solve_gcs_ocp
+
+    cand = result.chosen_candidate
+    by_id = {int(r.id): r for r in result.decomposition.regions}
+    regions = [by_id[int(i)] for i in cand.region_ids]
+    problem = ocp_problem(result.prepared)
+    base = config.ocp_options()
+    out, best = {}, result.flight_time_s
+    for name, n, opts in (("finer", 2 * n_cruise, base),
+                          ("other_guess", n_cruise, replace(base, guess_speed_fraction=0.7))):
+        r = solve_gcs_ocp(problem, regions, cand.path, n, opts)
+        ok = r.trajectory is not None and result.prepared.verify(r.trajectory).passed
+        out[f"{name}_s"] = float(r.flight_time_s) if ok else None
+        if ok:
+            best = min(best, float(r.flight_time_s))
+    out["flight_slack_pct"] = 100.0 * (result.flight_time_s - best) / result.flight_time_s
+    return out
+
+
+def dense_table(buildings, scenarios: Sequence[Scenario] | None = None, config=None, check_flights: bool = True,
+                progress: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """Per dense route (default :func:`dense_scenarios`): GCS-OCP's status and reason (a route the planner
+    cannot fly is a row with its one-line reason), stop, solves, flight time, global bound and gap, run
+    time; the gap split at the chosen candidate's bound (``bound_side_pct``: global bound to candidate
+    bound; ``flight_side_pct``: candidate bound to the flight, both in % of the global bound); and, with
+    ``check_flights``, the flight side (:func:`_flight_checks`; ``flight_slack_pct``: how much the fastest
+    verified re-solve beats the flight, %). See the module docstring."""
+    from uamlit.pipeline import PlanConfig, PlanningError, ocp_problem, plan
+    from uamlit.trajectory.algorithm1 import candidate_bounds_s
+
+    config = config or PlanConfig()
+    scenarios = dense_scenarios(buildings) if scenarios is None else scenarios
+    rows = []
+    for s in scenarios:
+        base = {"origin": s.origin_id, "route": s.name, "origin_lat": s.origin_lat, "origin_lon": s.origin_lon,
+                "altitude_m": s.altitude_m}
+        t0 = time.perf_counter()
+        try:
+            r = plan(s, buildings, "gcs-ocp", config)
+        except PlanningError as e:
+            rows.append({**base, "status": "not flyable", "status_reason": str(e),
+                         "runtime_s": time.perf_counter() - t0})
+            if progress:
+                progress(f"{s.origin_id} {s.name}: not flyable: {e}")
+            continue
+        row = {**base, **{k: r.row()[k] for k in ("status", "status_reason", "stop_reason", "n_solves",
+                                                  "n_obstacles", "n_regions", "flight_time_s", "lower_bound_s",
+                                                  "gap_pct", "runtime_s")}}
+        if r.trajectory is not None:
+            lb = float(r.lower_bound_s)
+            # no flight through the candidate's regions beats its own bound, nor the global one
+            b_c = max(candidate_bounds_s(ocp_problem(r.prepared), [r.chosen_candidate])[0], lb)
+            row.update(best_solve=r.ocp.best_label, candidate_bound_s=b_c,
+                       bound_side_pct=100.0 * (b_c - lb) / lb,
+                       flight_side_pct=100.0 * (r.flight_time_s - b_c) / lb)
+            if check_flights:
+                row.update(_flight_checks(r, int(r.ocp.best_label.split("/N")[1]), config))
+        rows.append(row)
+        if progress:
+            progress(f"{s.origin_id} {s.name}: {row['status']} {row.get('gap_pct')} % in {row['runtime_s']:.0f} s")
+    return pd.DataFrame(rows)

@@ -18,6 +18,9 @@ The tables, by the study that writes them (:data:`STUDIES`):
 * ``pareto``, ``wind``, ``altitudes``: chapter 7 (:mod:`uamlit.studies.beyond`, cached);
 * ``protocols``: GCS-OCP exhaustive and with the paper's transcription on every row (chapter 6; only
   with ``--protocols``, about 30 minutes);
+* ``dense``: GCS-OCP from tower-side origins in Lower Manhattan, Midtown and Downtown Brooklyn, with
+  which side of each gap is loose (chapters 4-5; :mod:`uamlit.studies.dense`; only with ``--studies dense``,
+  about 20 minutes);
 * ``scaling``: the stage times on denser corridors (``benchmarks/bench_scaling.py --out``; measured, so
   never recomputed here).
 """
@@ -129,6 +132,13 @@ def _ablations(buildings, progress: Progress, workers: int) -> dict[str, pd.Data
     return book_flight_studies(load_buildings(buildings), progress=progress)
 
 
+def _dense(buildings, progress: Progress, workers: int) -> dict[str, pd.DataFrame]:
+    from uamlit.data.buildings import load_buildings
+    from uamlit.studies.dense import dense_table
+
+    return {"dense": dense_table(load_buildings(buildings).buildings, progress=progress)}
+
+
 #: The studies of ``uamlit results``, by name: each returns its tables by name.
 STUDIES: dict[str, Callable[..., dict[str, pd.DataFrame]]] = {
     "table3": lambda b, p, w: {"table3": _table3(b, p, w)},
@@ -136,8 +146,10 @@ STUDIES: dict[str, Callable[..., dict[str, pd.DataFrame]]] = {
     "ablations": _ablations,
     "beyond": _beyond,
     "protocols": lambda b, p, w: {"protocols": _protocols(b, p, w)},
+    "dense": _dense,
 }
-#: The studies ``uamlit results`` runs by default (``protocols`` takes about 30 minutes more).
+#: The studies ``uamlit results`` runs by default (``protocols`` takes about 30 minutes more, ``dense``
+#: about 20: ``--studies dense``).
 DEFAULT_STUDIES = ("table3", "stages", "ablations", "beyond")
 
 

@@ -22,7 +22,30 @@ the acceptance test (verification as flown) and, after a verified solve, while r
   energy objective: the least-energy one within ``energy_tolerance`` of ``E_LB``, see below);
 * ``bounds``: no remaining candidate's bound can beat the incumbent by more than ``tolerance``
   (``b_c >= t_inc / (1 + tolerance)``);
+* ``calibrated`` (``SearchOptions.calibrated_stop``): no remaining candidate's bound is more than
+  ``tolerance`` below the incumbent's own candidate bound (``b_c >= b_inc / (1 + tolerance)``);
 * ``exhausted``: every candidate was tried (no verified solve, or none certified).
+
+**The calibrated stop.** Among the towers the candidate bounds are loose in the same way for every
+candidate: they leave out the turns (the bank and roll-rate limits give a turn radius of 1.4 km at
+V_l,max), so a flight exceeds its candidate's bound by 2-3 % and the ``bounds`` rule never fires; the
+paper's loop then solved every candidate at every N_cr (13-20 solves, 100-480 s) for flights within
+0.1 % of the first. The calibrated stop assumes that a candidate's flight exceeds its own bound at least
+by the incumbent's ratio ``t_inc / b_inc``: then candidate ``c`` can beat the incumbent by the
+tolerance only if ``b_c < b_inc / (1 + tolerance)``. Since the candidates are taken in increasing
+bound, this keeps the first verified candidate -- but only when its ratio is at most
+``calibrated_ratio_max`` (1.05): an incumbent far above its own bound is a poor local optimum (one
+converged at 2.1 times its bound on Lower Manhattan (b)), and the search goes on. Measured on the
+tower-side routes of :mod:`uamlit.studies.dense` (every candidate solved): the ratios of the converged
+candidates of one route agreed within 0.05 % (Lower Manhattan (b): 1.0212 and 1.0207; Downtown Brooklyn
+(c): 1.0305-1.0310 on four candidates), against the 1 % tolerance. It is an assumption, not a proof, so the stop reason says so, and the gap reported is still the one to
+the global bound. It never acts on a certified incumbent (the search has stopped before), so Table III
+is unchanged.
+
+**Refinement only where it can certify.** A verified solve is refined to the next finer N_cr (while the
+last refinement gained more than ``refine_gain``) only while its gap is within ``refine_reach`` of the
+certificate: refinements gained 0.005-0.11 % on the dense routes and Table III, so a flight 3 % above
+its bound cannot be certified by refining, and the refinement (10-20 s among the towers) is skipped.
 
 **Energy objective** (``OcpOptions.objective == "energy"``): certified against the energy bound
 ``E_LB`` (:func:`uamlit.trajectory.bounds.phase_energy_bound`, passed as ``energy_lower_bound_mj``): the
@@ -59,7 +82,9 @@ from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem
 from uamlit.decomposition.regions import Region
 from uamlit.margins import TIME_TIE_S, ranked
 
-STOP_REASONS = ("certified", "bounds", "exhausted", "near-ties")
+STOP_REASONS = ("certified", "bounds", "calibrated", "exhausted", "near-ties")
+#: IPOPT's status of a solve that found the NLP locally infeasible.
+INFEASIBLE = "Infeasible_Problem_Detected"
 
 
 @dataclass(frozen=True)
@@ -73,6 +98,22 @@ class SearchOptions:
     #: Refine a verified candidate to the next N_cr only while the last refinement gained more than
     #: this fraction of the flight time.
     refine_gain: float = 0.001
+    #: Refine a verified, uncertified solve only while its objective is within this fraction above the
+    #: certificate (``LB (1 + tolerance)``; for energy ``E_LB (1 + energy_tolerance)``): refinements gained
+    #: at most 0.11 % on the dense routes and Table III (module docstring).
+    refine_reach: float = 0.01
+    #: Stop when no remaining candidate's bound is ``tolerance`` below the incumbent's own candidate bound
+    #: (the ``calibrated`` stop of the module docstring; an assumption measured on dense routes, not a
+    #: proof). ``False`` keeps only the proven ``bounds`` stop.
+    calibrated_stop: bool = True
+    #: The calibrated stop acts only on an incumbent within this ratio of its own candidate bound.
+    calibrated_ratio_max: float = 1.05
+    #: Refine a candidate whose solve IPOPT declared locally infeasible to the next N_cr. Off: on two
+    #: tower-side routes (40 solves, 5-30 s each) no finer N_cr converged after an infeasible one; a solve
+    #: that stopped at the iteration limit is still refined (on the calm-air row 3/136 the third candidate
+    #: converged and certified at N_cr = 100 after three such solves). No committed result has an
+    #: infeasible solve of GCS-OCP, so none changes.
+    refine_infeasible: bool = False
     #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
     #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
     #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
@@ -141,16 +182,19 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
     objective = (options or OcpOptions()).objective
     by_objective = objective != "time"   # energy or cost index: the near-ties rule
 
-    def done(value: float) -> bool:   # the incumbent is certified
+    def done(value: float, reach: float = 0.0) -> bool:   # the incumbent is certified (within 1 + reach of it)
         if objective == "time":
-            return certified(value, lower_bound_s, search.tolerance)
+            return certified(value, lower_bound_s * (1.0 + reach), search.tolerance)
         if objective == "energy" and energy_lower_bound_mj is not None:
-            return certified(value, energy_lower_bound_mj, search.energy_tolerance)
+            return certified(value, energy_lower_bound_mj * (1.0 + reach), search.energy_tolerance)
         return False
+
+    certifiable = objective == "time" or (objective == "energy" and energy_lower_bound_mj is not None)
 
     ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
     incumbent = math.inf
+    incumbent_bound = math.inf   # the candidate bound of the incumbent's candidate
     reason = "exhausted"
     # bounds within a millisecond (candidates through the same overlaps) keep the candidates' order
     for ci in ranked(bounds, TIME_TIE_S):
@@ -161,18 +205,27 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
                                                                                        search.tolerance):
             reason = "bounds"
             break
+        if (not by_objective and search.calibrated_stop and incumbent <= search.calibrated_ratio_max * incumbent_bound
+                and not next_candidate_can_improve(bounds[ci], incumbent_bound, search.tolerance)):
+            reason = "calibrated"
+            break
         cand = candidates[int(ci)]
         regs = [by_id[int(i)] for i in cand.region_ids]
         last = math.inf
         for n_cr in n_set[first:]:
             res = solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{int(ci)}/N{n_cr}")
             results.append(res)
+            if not search.refine_infeasible and res.records and res.records[-1].status == INFEASIBLE:
+                break   # locally infeasible: the finer N_cr were too, wherever measured
             if not (res.ok and approved(res.trajectory)):
                 continue
             v = key(res)
-            incumbent = min(incumbent, v)
+            if v < incumbent:
+                incumbent, incumbent_bound = v, bounds[ci]
             if done(incumbent) or last - v <= search.refine_gain * abs(v):
                 break
+            if certifiable and not done(v, search.refine_reach):
+                break   # too far above the certificate for a refinement to reach it
             last = v
         if math.isfinite(incumbent) and done(incumbent):
             reason = "certified"

@@ -61,7 +61,8 @@ def obstacle_constraints(nlp: _Nlp, cruise: CruisePhase, spec: _CruiseSpec, opti
     E, N, xy0 = cruise.east, cruise.north, spec.guess_xy
     curve = _curve_points(nlp, E, N, cruise.ve, cruise.vn, cruise.dt, m, options.continuous_obstacles, xy0, L)
     if spec.regions is not None:
-        _region_constraints(nlp, E, N, curve, spec.regions, spec.seg_nodes, m, options.obstacle_margin_m, L)
+        _region_constraints(nlp, E, N, curve, spec.regions, spec.seg_nodes, m, options.obstacle_margin_m, L,
+                            ends=(xy0[0], xy0[-1]))
     if spec.circles is not None and len(spec.circles):
         pairs = spec.circle_pairs if spec.circle_pairs is not None else \
             _all_pairs(_guess_pieces(xy0, m, curve is not None).shape[0], len(spec.circles))
@@ -101,19 +102,44 @@ def _curve_points(nlp: _Nlp, E: ca.MX, N: ca.MX, ve: ca.MX, vn: ca.MX, dt: ca.MX
     return _Curve(*out)
 
 
+#: How far inside a region row the fixed start (goal) stays when that row's margin is eased for it, m.
+END_ROW_SLACK_M = 0.05
+
+
+def _end_margins(A: NDArray[np.float64], b: NDArray[np.float64], point: NDArray[np.float64] | None,
+                 margin_m: float) -> NDArray[np.float64] | float:
+    """The margin of every row of the unit-row region ``A x <= b``: ``margin_m``, except for a row that the
+    fixed ``point`` (the start in the first region, the goal in the last) satisfies with less slack, which
+    gets that slack less ``END_ROW_SLACK_M`` (at least 0). The margin is the flown flight's allowance for
+    drift, which is zero where the flight is pinned; a region grown around a tower-side origin can hold it
+    only 1 m from an edge while the origin is 3.5 m from every buffer, and the full margin made the NLP
+    infeasible on every candidate."""
+    if point is None:
+        return margin_m
+    slack = b - A @ np.asarray(point, float)
+    return np.where(slack >= margin_m, margin_m, np.maximum(slack - END_ROW_SLACK_M, 0.0))
+
+
 def _region_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, regions: Sequence[HalfSpaces],
                         seg_nodes: Sequence[int], m: int,
-                        margin_m: float, L: float) -> None:
+                        margin_m: float, L: float, ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+                        ) -> None:
     """GCS-OCP (Eq. 28): segment ``j``'s points (both ends included) and, with ``curve``, its intervals'
-    inner control points lie in region ``j`` shrunk by ``margin_m``. A transition point gets the rows of
-    both regions, without duplicates (IRIS regions share the corridor's sides; a repeated active row would
-    make the constraint Jacobian rank-deficient)."""
+    inner control points lie in region ``j`` shrunk by ``margin_m`` (by less on the rows of the first and
+    the last region that the fixed start and goal, ``ends``, hold with less: :func:`_end_margins`). A
+    transition point gets the rows of both regions, without duplicates (IRIS regions share the corridor's
+    sides; a repeated active row would make the constraint Jacobian rank-deficient)."""
     k0 = 0
     q0 = 0
     prev: HalfSpaces | None = None
-    for (Aj, bj), nj in zip(regions, seg_nodes):
+    n_seg = len(seg_nodes)
+    for j, ((Aj, bj), nj) in enumerate(zip(regions, seg_nodes)):
         Aj, bj = _unit_rows(np.asarray(Aj, float), np.asarray(bj, float))
-        bj = bj - margin_m
+        margin = margin_m
+        for k, point in ((0, None if ends is None else ends[0]), (n_seg - 1, None if ends is None else ends[1])):
+            if j == k and point is not None:
+                margin = np.minimum(margin, _end_margins(Aj, bj, point, margin_m))
+        bj = bj - margin
         first, last = k0, k0 + m * nj
         if prev is not None:
             keep = _rows_not_in(Aj, bj, *prev)

@@ -14,6 +14,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from uamlit.margins import OBSTACLE_MARGIN_M
 from uamlit.io import json_safe  # noqa: F401 - re-exported: the one JSON conversion
 from uamlit.params import Limits, SolverOptions, Transcription, Vehicle, Wind
 from uamlit.trajectory import dynamics as dyn
@@ -166,7 +167,7 @@ class OcpOptions:
     #: Safety margin, m: the regions are shrunk by it (``A x <= b - margin``, unit normals) and the D-OCP
     #: circles grown by it, so that the flown flight -- which differs from the solved curve by the
     #: re-simulation's drift and IPOPT's constraint tolerance -- stays outside the exact 25 m buffer.
-    obstacle_margin_m: float = 2.0
+    obstacle_margin_m: float = OBSTACLE_MARGIN_M
     #: D-OCP: constrain each cruise piece only against the circles near it and grow that set until the
     #: solution clears every circle (the active-set loop of :func:`solve_d_ocp`); ``False`` gives every
     #: (piece, circle) pair its separating direction in one solve.
