@@ -233,6 +233,54 @@ glue("tw_hi", f"{tw['gap_pct'].max():.1f}", display=False)
 # above the 1 % goal: the bound, not the flight, is loose there (a finer $N_{cr}$ does not shorten these
 # flights), and a bound that follows the heading through the turn is left for later.
 #
+# ### Among the towers: which side is loose
+#
+# Table III's origins lie in open neighbourhoods. From tower-side origins (free points within 60 m of a
+# buffered footprint in Lower Manhattan, Midtown and Downtown Brooklyn, `uamlit.studies.dense`) to JFK at
+# 136 m, the gaps grow. Each gap is split at the chosen candidate's own bound (the least time through its
+# regions at $V_{l,max}$ in the wind, stretched by the speed envelope): between the global bound and the
+# candidate bound lies what the candidate's regions give up against the visibility path in the exact free
+# space, between the candidate bound and the flight what that bound leaves out, above all the turns (the
+# bank and roll limits give a turn radius of about 1.4 km at $V_{l,max}$, and every corner among the towers
+# costs speed). And each flight is re-solved on its candidate at twice its $N_{cr}$ and from a slower
+# initial guess (70 % instead of 90 % of $V_{l,max}$): if either beat it by more than the tolerance, the
+# flight would be the loose side.
+
+# %% tags=[]
+dense = results.read("dense", results_dir)   # uamlit.studies.dense.dense_table
+flown = dense[dense["status"] == "ok"]
+flown[["route", "n_obstacles", "flight_time_s", "lower_bound_s", "gap_pct", "candidate_bound_s",
+       "bound_side_pct", "flight_side_pct", "finer_s", "other_guess_s", "flight_slack_pct"]].round(2)
+
+# %% tags=["remove-cell"]
+loose = flown[flown["gap_pct"] > 1.0]
+for key, value in {"tw_routes": len(flown), "tw_loose": len(loose),
+                   "tw_slack": f"{flown['flight_slack_pct'].max():.2f}", "tw_gap_hi": f"{flown['gap_pct'].max():.1f}",
+                   "tw_turn_lo": f"{loose['flight_side_pct'].min():.1f}",
+                   "tw_turn_hi": f"{loose['flight_side_pct'].max():.1f}",
+                   "tw_reg_lo": f"{loose['bound_side_pct'].min():.1f}",
+                   "tw_reg_hi": f"{loose['bound_side_pct'].max():.1f}",
+                   "tw_solves": f"{flown['n_solves'].median():.0f}"}.items():
+    glue(key, value, display=False)
+
+# %% [markdown] tags=[]
+# *Table 4.4: GCS-OCP among the towers (136 m, to JFK); the gap split at the chosen candidate's bound, in %
+# of the global bound, and the flight re-solved (s; `flight_slack_pct`: how much the faster verified
+# re-solve beats it, %).* On {glue:text}`tw_routes` flown routes the re-solves beat no flight by more than
+# {glue:text}`tw_slack` %: the flights are tight, and the gaps (up to {glue:text}`tw_gap_hi` %) are the
+# bounds'. On the {glue:text}`tw_loose` routes above 1 %, {glue:text}`tw_turn_lo`-{glue:text}`tw_turn_hi` %
+# lie between the candidate's bound and its flight, which is the turns: the candidate bound lets the
+# vehicle turn at once at every corner of the path. A further {glue:text}`tw_reg_lo`-{glue:text}`tw_reg_hi` %
+# lie between the global bound and the candidate's: either a route outside the candidate's regions is
+# faster (the flight's side), or the visibility path there, which hugs the corners no vehicle can turn at
+# speed, is (the bound's); the two are told apart only by a bound that charges the turns. Such a bound (a
+# curvature- or corner-speed-aware path bound, proven step by step like the one above) is not built yet.
+# Until it is, these flights cannot be certified, and Algorithm 1 keeps the first verified candidate that is
+# within 5 % of its own bound (stop reason `calibrated`, `uamlit.trajectory.algorithm1`): where every
+# candidate was solved, the flights exceeded their own bounds by the same ratio within 0.05 %, so no other
+# candidate could beat the incumbent by the 1 % tolerance. The search took a median of
+# {glue:text}`tw_solves` solve(s) per flown route, and the gap is reported as it is.
+#
 # ## The example flight (the paper's Fig. 3)
 
 # %% tags=[]

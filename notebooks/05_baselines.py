@@ -158,6 +158,7 @@ glue("dense_solves", int(dense["n_solves"]), display=False)
 glue("dense_gap", f"{dense['gap_pct']:.1f}", display=False)
 glue("dense_iris", f"{dense['iris_s']:.1f}", display=False)
 glue("dense_gcs", f"{dense['gcs_s']:.1f}", display=False)
+glue("dense_ocp", f"{dense['ocp_s']:.0f}", display=False)
 glue("dense_docp", scale[(scale["method"] == "d-ocp")
                          & (scale["n_obstacles"] == dense["n_obstacles"])]["status"].iloc[0],
      display=False)
@@ -166,9 +167,47 @@ glue("dense_docp", scale[(scale["method"] == "d-ocp")
 # *Table 5.3: the stages on the dense corridors (times in s, of one machine).*
 #
 # IRIS and GCS stay within seconds ({glue:text}`dense_iris` s and {glue:text}`dense_gcs` s at
-# {glue:text}`dense_obs` obstacles). The OCP stage does not: at {glue:text}`dense_obs` obstacles no
-# candidate's flight comes within 1 % of the lower bound (the gap is {glue:text}`dense_gap` %), so the
-# bound-driven search tries all {glue:text}`dense_solves` solves, and D-OCP ends
-# {glue:text}`dense_docp`. Whether the bound (which ignores the radius of every turn between the
-# buildings) or the flights are the loose side there is not measured yet; the sweep up to 600 obstacles
-# is left for a later run.
+# {glue:text}`dense_obs` obstacles), and the OCP stage takes {glue:text}`dense_solves` solve(s)
+# ({glue:text}`dense_ocp` s); D-OCP ends {glue:text}`dense_docp`. No flight comes within 1 % of the bound
+# there (the gap is {glue:text}`dense_gap` %: the turns, chapter 4's Table 4.4), so the search cannot
+# certify; it stops on the `calibrated` rule of Algorithm 1 instead of trying every candidate at every
+# $N_{cr}$.
+#
+# ### Tower-side vertiports
+#
+# The routes of chapter 4's Table 4.4, with those the planner cannot fly: free points within 60 m of a
+# buffered footprint in three districts, to JFK at 136 m (`uamlit.studies.dense`, the committed
+# `data/results/dense.csv`; `benchmarks/bench_dense.py` plans them on Dask beside two Table III rows).
+
+# %% tags=[]
+dense = results.read("dense", results_dir)   # uamlit.studies.dense.dense_table
+dense[["route", "status", "stop_reason", "n_solves", "flight_time_s", "gap_pct", "runtime_s"]].round(2)
+
+# %% tags=[]
+for _, row in dense[dense["status"] != "ok"].iterrows():
+    print(f"{row['route']}: {row['status_reason']}")
+
+# %% tags=["remove-cell"]
+ok = dense[dense["status"] == "ok"]
+dnc = dense[dense["status"] == "dnc"]
+for key, value in {"tw_n": len(dense), "tw_ok": len(ok), "tw_cert": int((ok["stop_reason"] == "certified").sum()),
+                   "tw_median": f"{ok['runtime_s'].median():.0f}", "tw_worst": f"{ok['runtime_s'].max():.0f}",
+                   "tw_nf": int((dense["status"] == "not flyable").sum()), "tw_dnc": len(dnc),
+                   "tw_dnc_s": f"{dnc['runtime_s'].max():.0f}" if len(dnc) else "0"}.items():
+    glue(key, value, display=False)
+
+# %% [markdown] tags=[]
+# *Table 5.4: GCS-OCP from tower-side origins to JFK at 136 m (run times in s, of one machine, with the
+# two re-solves of Table 4.4 not counted).* Of {glue:text}`tw_n` routes {glue:text}`tw_ok` fly,
+# {glue:text}`tw_cert` of them certified within 1 %, in a median of {glue:text}`tw_median` s and at most
+# {glue:text}`tw_worst` s per flight (the slowest pass between towers through the bridge regions that
+# `uamlit.decomposition.decompose` lays along narrow passages, and need a finer $N_{cr}$ before a solve
+# verifies). {glue:text}`tw_nf` route(s) cannot be flown
+# and say why in one line, at once: the free space joins them to the route only through a passage narrower
+# than the 5 m the trajectory needs with its 2 m margin (its place, its width, the free space's width and the
+# altitude at which a building beside it stops being an obstacle are printed above). An origin closer than
+# the margin to a buffer is refused the same way when the routes are drawn. {glue:text}`tw_dnc` route(s)
+# end `dnc` after {glue:text}`tw_dnc_s` s: IPOPT stops at its iteration limit on every candidate at every
+# $N_{cr}$ there, a failure that a finer $N_{cr}$ sometimes cures elsewhere (the calm-air row 3/136 of
+# chapter 7 converges at the fourth), so the search still tries them all; why these NLPs do not converge
+# is not understood yet.

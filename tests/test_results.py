@@ -42,7 +42,7 @@ def test_a_missing_table_names_the_command_that_writes_it(tmp_path) -> None:
 
 def test_every_table_the_chapters_read_is_committed() -> None:
     names = {"table3", "protocols", "stages", "search", "short_routes", "bounds_between", "schemes",
-             "allocation", "end_blocks", "pareto", "wind", "altitudes", "scaling"}
+             "allocation", "end_blocks", "pareto", "wind", "altitudes", "scaling", "dense"}
     for name in names:
         assert len(results.read(name)) > 0, name
 

@@ -80,9 +80,12 @@ def search_table(flight: BookFlight) -> pd.DataFrame:
 
 
 def short_routes_table(distances_m=(600.0, 1500.0, 5000.0), wind_ms: float = 5.15,
-                       altitude_m: float = 150.0, n_cruise: int = 20) -> pd.DataFrame:
+                       altitude_m: float = 150.0, n_cruise: int = 40) -> pd.DataFrame:
     """Straight routes from a hover at 10 m to one at 5 m, cruising at ``altitude_m`` in a free box, with a
-    cross and a tail wind of ``wind_ms``: the flight time against the lower bound and the gap (%)."""
+    cross and a tail wind of ``wind_ms``: the flight time against the lower bound and the gap (%).
+    ``n_cruise`` is Algorithm 1's first N_cr (40): at 20 the 1500 m tail-wind route converged in 12
+    iterations to a local solution of 371.5 s (52.6 % above its bound), where N_cr = 30 or 40, or the
+    initial guess at half of V_l,max, give 249.2-249.4 s."""
     from uamlit.decomposition.regions import Region
     from uamlit.params import Wind
     from uamlit.trajectory.bounds import lower_bound
