@@ -78,6 +78,7 @@ def test_calibrated_stop_keeps_the_first_verified_candidate_near_its_own_bound()
     assert go_on.stop_reason == "exhausted" and len(go_on.ocp.records) == 2
 
 
+@pytest.mark.slow
 def test_refinement_only_within_reach_of_the_certificate() -> None:
     """A verified solve far above the bound is not refined; one just above the certificate is."""
     t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40).flight_time_s
