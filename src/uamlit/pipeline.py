@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING, Any, Callable
 
 import geopandas as gpd
 import numpy as np
-import shapely
 
 from uamlit.trajectory.baselines import BL1Result, bl1
 from uamlit.data.buildings import BuildingData
@@ -104,7 +103,7 @@ def _check_margin(what: str, xy, obstacles: ObstacleSet, altitude_m: float) -> N
     1.46 m from a buffer)."""
     if not len(obstacles.gdf):
         return
-    dist = shapely.distance(obstacles.gdf.geometry.values, shapely.Point(*xy))
+    dist = obstacles.distances_m(xy)
     k = int(np.argmin(dist))
     if dist[k] < OBSTACLE_MARGIN_M:
         from uamlit.data.freespace import format_latlon
@@ -278,6 +277,20 @@ class PlanResult:
         if self.gcs is None or self.ocp is None or not self.ocp.best_label.startswith("cand"):
             return None
         return self.gcs.candidates[int(self.ocp.best_label.split("/")[0].removeprefix("cand"))]
+
+    @property
+    def chosen_regions(self) -> list | None:
+        """The regions of :attr:`chosen_candidate`, in its order (None without one)."""
+        cand = self.chosen_candidate
+        if cand is None:
+            return None
+        by_id = {int(r.id): r for r in self.decomposition.regions}
+        return [by_id[int(i)] for i in cand.region_ids]
+
+    @property
+    def chosen_n_cruise(self) -> int | None:
+        """The N_cr of the solve that gave the trajectory (None without a GCS candidate)."""
+        return None if self.chosen_candidate is None else int(self.ocp.best_label.split("/N")[1])
 
     def summary(self) -> dict:
         """The content of ``summary.json``."""
@@ -454,8 +467,10 @@ def decompose_regions(prepared: Prepared):
                 build_graph(dec.regions, c.start, c.goal, prepared.wind_grid, prepared.params.limits)
             except NarrowPassageError as e:
                 raise PlanningError(narrow_passage_message(prepared, e)) from None
-        w = _free_width_m(prepared, 25.0)
-        width = "" if w is None else (f", its widest way at least 50 m wide" if w >= 50.0 else f", its widest way {w:.1f} m wide")
+        upper_m = 25.0   # the search's half-width: it tells widths up to 50 m
+        w = _free_width_m(prepared, upper_m)
+        width = "" if w is None else (f", its widest way at least {2 * upper_m:g} m wide" if w >= 2 * upper_m
+                                      else f", its widest way {w:.1f} m wide")
         raise PlanningError(
             f"the IRIS regions do not join the origin {format_latlon(c.start)} to the destination "
             f"{format_latlon(c.goal)} at {prepared.scenario.altitude_m:g} m although the free space does"
@@ -480,12 +495,12 @@ def plan_candidates(prepared: Prepared, decomposition, config: PlanConfig):
 def _free_width_m(prepared: Prepared, upper_m: float) -> float | None:
     """The width of the free space's widest way from the origin to the destination, m, searched up to
     ``2 * upper_m`` (:func:`uamlit.data.freespace.passage_width_m`); None without the building frame."""
-    from uamlit.data.freespace import _options_of, passage_width_m
+    from uamlit.data.freespace import obstacle_options_of, passage_width_m
 
     if prepared.buildings is None:
         return None
     return passage_width_m(prepared.buildings, prepared.corridor, prepared.scenario.altitude_m,
-                           prepared.params.limits, _options_of(prepared.obstacles), upper_m)
+                           prepared.params.limits, obstacle_options_of(prepared.obstacles), upper_m)
 
 
 def narrow_passage_message(prepared: Prepared, e) -> str:
@@ -497,8 +512,7 @@ def narrow_passage_message(prepared: Prepared, e) -> str:
     obs = prepared.obstacles.gdf
     h = prepared.scenario.altitude_m
     lim = prepared.params.limits
-    point = shapely.Point(*e.xy)
-    dist = shapely.distance(obs.geometry.values, point)
+    dist = prepared.obstacles.distances_m(e.xy)
     near = np.asarray(dist <= float(np.min(dist)) + e.needed_m) if len(obs) else np.zeros(0, bool)
     tops = np.ceil(obs["top_amsl_m"].to_numpy(float)[near] + lim.vertical_buffer_m)
     tops = tops[np.isfinite(tops) & (tops > h) & (tops <= lim.max_altitude_m)]
@@ -506,7 +520,7 @@ def narrow_passage_message(prepared: Prepared, e) -> str:
     higher = (f"; at {float(tops.min()):.0f} m or higher one of the buildings beside it ({ids}) is no longer an "
               f"obstacle" if len(tops) else "")
     free_w = _free_width_m(prepared, e.needed_m / 2)
-    free = ("" if free_w is None else f"; the free space's widest way from the origin to the destination is "
+    free = ("" if free_w is None else "; the free space's widest way from the origin to the destination is "
             + (f"at least {e.needed_m:g} m wide, so the regions miss it" if free_w >= e.needed_m
                else f"{free_w:.1f} m wide"))
     return (f"at {h:g} m the free regions join the origin to the destination only through a passage "

@@ -52,7 +52,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "EXACT_QUAD_SEGS", "FreeSpaceCheck", "Pocket", "check_endpoints", "component", "connects",
-    "format_latlon", "format_xy", "free_space", "lowest_freeing_altitude", "passage_width_m",
+    "format_latlon", "format_xy", "free_space", "lowest_freeing_altitude", "obstacle_options_of", "passage_width_m",
 ]
 
 #: Segments per quarter circle of the buffers of the "exact" free space (within 1.9 mm of round).
@@ -178,7 +178,7 @@ class FreeSpaceCheck:
                 f"{higher.replace('frees it', 'joins them')}")
 
 
-def _options_of(obstacles: "ObstacleSet") -> "ObstacleOptions":
+def obstacle_options_of(obstacles: "ObstacleSet") -> "ObstacleOptions":
     """The obstacle options an :class:`ObstacleSet` was most likely built with (buildings of unknown
     height are obstacles exactly when some obstacle has no finite top)."""
     from uamlit.data.obstacles import ObstacleOptions
@@ -304,7 +304,7 @@ def check_endpoints(obstacles: "ObstacleSet", buildings: "gpd.GeoDataFrame | Non
         return base
     if buildings is None:
         return replace(base, polygonal_connected=False)
-    options = _options_of(obstacles)
+    options = obstacle_options_of(obstacles)
     exact_options = replace(options, buffer_quad_segs=EXACT_QUAD_SEGS)
     pocket = _diagnose_pocket(buildings, corridor, h, limits, exact_options)
     width = None

@@ -81,6 +81,10 @@ class ObstacleSet:
         hits = shapely.intersects(self.gdf.geometry.values, pt)
         return [str(i) for i in self.gdf["id"].values[hits]]
 
+    def distances_m(self, xy: tuple[float, float]) -> np.ndarray:
+        """Distance from the planar point to every obstacle's buffered planform, m (in ``gdf`` order)."""
+        return shapely.distance(self.gdf.geometry.values, shapely.Point(*xy))
+
     def save(self, path: str | Path) -> None:
         """Write the set as JSON (planar WKB, full precision), atomically."""
         data = {

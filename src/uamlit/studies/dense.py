@@ -145,15 +145,13 @@ def dense_scenarios(buildings, altitude_m: float = 136.0, per_district: int = 4,
     return out
 
 
-def _flight_checks(result, n_cruise: int, config) -> dict:
-    """The flight side of a dense route: the chosen candidate re-solved at ``2 n_cruise`` and from the
+def _flight_checks(result, config) -> dict:
+    """The flight side of a dense route: the chosen candidate re-solved at twice its N_cr and from the
     slower guess, each verified as flown; the fastest verified of them and how much it beats the flight."""
     from uamlit.pipeline import ocp_problem
     from uamlit.trajectory.ocp import solve_gcs_ocp
 
-    cand = result.chosen_candidate
-    by_id = {int(r.id): r for r in result.decomposition.regions}
-    regions = [by_id[int(i)] for i in cand.region_ids]
+    cand, regions, n_cruise = result.chosen_candidate, result.chosen_regions, result.chosen_n_cruise
     problem = ocp_problem(result.prepared)
     base = config.ocp_options()
     out, best = {}, result.flight_time_s
@@ -205,7 +203,7 @@ def dense_table(buildings, scenarios: Sequence[Scenario] | None = None, config=N
                        bound_side_pct=100.0 * (b_c - lb) / lb,
                        flight_side_pct=100.0 * (r.flight_time_s - b_c) / lb)
             if check_flights:
-                row.update(_flight_checks(r, int(r.ocp.best_label.split("/N")[1]), config))
+                row.update(_flight_checks(r, config))
         rows.append(row)
         if progress:
             progress(f"{s.origin_id} {s.name}: {row['status']} {row.get('gap_pct')} % in {row['runtime_s']:.0f} s")

@@ -131,10 +131,7 @@ def pareto_front(prepared, decomposition, gcs_result, cost_indices: Sequence[flo
     if base.status != "ok":
         raise ValueError(f"the minimum-time flight is not verified ({base.status_reason}): no front to sweep")
     label = base.ocp.best_label
-    cand = base.chosen_candidate
-    n_cr = int(label.split("/N")[1])
-    by_id = {int(r.id): r for r in decomposition.regions}
-    regions = [by_id[int(i)] for i in cand.region_ids]
+    cand, regions, n_cr = base.chosen_candidate, base.chosen_regions, base.chosen_n_cruise
     n_set = sorted(int(n) for n in (config.n_cruise or prepared.params.transcription.n_cruise) if int(n) >= n_cr)
     points = front_on_route(ocp_problem(prepared), regions, cand.path, n_set, cost_indices, config.ocp_options(),
                             lambda tr: bool(prepared.verify(tr).passed), base.trajectory)

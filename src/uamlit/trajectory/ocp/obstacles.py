@@ -106,16 +106,14 @@ def _curve_points(nlp: _Nlp, E: ca.MX, N: ca.MX, ve: ca.MX, vn: ca.MX, dt: ca.MX
 END_ROW_SLACK_M = 0.05
 
 
-def _end_margins(A: NDArray[np.float64], b: NDArray[np.float64], point: NDArray[np.float64] | None,
-                 margin_m: float) -> NDArray[np.float64] | float:
+def _end_margins(A: NDArray[np.float64], b: NDArray[np.float64], point: NDArray[np.float64],
+                 margin_m: float) -> NDArray[np.float64]:
     """The margin of every row of the unit-row region ``A x <= b``: ``margin_m``, except for a row that the
     fixed ``point`` (the start in the first region, the goal in the last) satisfies with less slack, which
     gets that slack less ``END_ROW_SLACK_M`` (at least 0). The margin is the flown flight's allowance for
     drift, which is zero where the flight is pinned; a region grown around a tower-side origin can hold it
     only 1 m from an edge while the origin is 3.5 m from every buffer, and the full margin made the NLP
     infeasible on every candidate."""
-    if point is None:
-        return margin_m
     slack = b - A @ np.asarray(point, float)
     return np.where(slack >= margin_m, margin_m, np.maximum(slack - END_ROW_SLACK_M, 0.0))
 
@@ -136,9 +134,10 @@ def _region_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, reg
     for j, ((Aj, bj), nj) in enumerate(zip(regions, seg_nodes)):
         Aj, bj = _unit_rows(np.asarray(Aj, float), np.asarray(bj, float))
         margin = margin_m
-        for k, point in ((0, None if ends is None else ends[0]), (n_seg - 1, None if ends is None else ends[1])):
-            if j == k and point is not None:
-                margin = np.minimum(margin, _end_margins(Aj, bj, point, margin_m))
+        if ends is not None and j == 0:
+            margin = _end_margins(Aj, bj, ends[0], margin_m)
+        if ends is not None and j == n_seg - 1:
+            margin = np.minimum(margin, _end_margins(Aj, bj, ends[1], margin_m))
         bj = bj - margin
         first, last = k0, k0 + m * nj
         if prev is not None:
