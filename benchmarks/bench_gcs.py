@@ -35,10 +35,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
-from uamlit import gcs, iris  # noqa: E402
+from uamlit import gcs  # noqa: E402
 from uamlit.data.buildings import load_buildings  # noqa: E402
 from uamlit.data.geo import CorridorGeometry, to_planar  # noqa: E402
 from uamlit.data.obstacles import obstacles_at_altitude  # noqa: E402
+from uamlit.decomposition.decompose import decompose  # noqa: E402
 from uamlit.decomposition.visibility import shortest_path  # noqa: E402
 from uamlit.params import Limits, Wind  # noqa: E402
 
@@ -87,7 +88,7 @@ def corridors(b, args) -> None:
         corridor = CorridorGeometry.from_points(s, g)
         obs = obstacles_at_altitude(b, corridor, args.altitude)
         t0 = time.perf_counter()
-        dec = iris.decompose(obs.polygons, corridor)
+        dec = decompose(obs.polygons, corridor)
         t_iris = time.perf_counter() - t0
         print(f"\n== {name} -> JFK at {args.altitude:g} m: {corridor.length_m / 1000:.2f} km, "
               f"{obs.count} obstacles, {len(dec.regions)} IRIS regions ({t_iris:.1f} s)")

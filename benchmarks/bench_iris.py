@@ -1,4 +1,4 @@
-"""Benchmark of :mod:`uamlit.decomposition.iris` on the hardest corridor of the paper (origin 3 at 136 m cruise).
+"""Benchmark of IRIS (:mod:`uamlit.decomposition`) on the hardest corridor of the paper (origin 3 at 136 m cruise).
 
 Run from the repository root::
 
@@ -9,7 +9,7 @@ prints the obstacle and region counts, coverage, stage timings and the per-regio
 second, denser corridor (Columbus Circle -> JFK, about 550 obstacles at 136 m) is run as a stress test.
 
 If ``pydrake`` is importable (``pip install -e '.[bench]'``), each corridor also compares Drake's
-``Iris`` with ``uamlit.decomposition.iris.grow_region`` on identical inputs: the convex obstacle pieces ``decompose``
+``Iris`` with ``uamlit.decomposition.growth.grow_region`` on identical inputs: the convex obstacle pieces ``decompose``
 used, the corridor rectangle as the domain and the seeds of the first ``DRAKE_MAX_SEEDS`` (30) kept
 regions, with matched options; Drake works in a local frame (km from the corridor's start) and its
 regions are mapped back to metres. It prints both times and their ratio, the median region areas and
@@ -65,7 +65,8 @@ def corridor_and_obstacles(buildings, origin: str | None, altitude_m: float):
 
 
 def run_case(buildings, origin: str | None, altitude_m: float, repeat: int, goal: bool):
-    from uamlit.decomposition.iris import IrisOptions, decompose
+    from uamlit.decomposition.decompose import decompose
+    from uamlit.decomposition.growth import IrisOptions
 
     label, corridor, obstacles = corridor_and_obstacles(buildings, origin, altitude_m)
     polygons = obstacles.polygons
@@ -110,9 +111,9 @@ DRAKE_UNIT_M = 1000.0
 
 
 def shared_pieces(polygons, corridor):
-    """The convex obstacle pieces exactly as :func:`uamlit.decomposition.iris.decompose` builds them: local frame at
+    """The convex obstacle pieces exactly as :func:`uamlit.decomposition.decompose.decompose` builds them: local frame at
     the corridor's start, pieces entirely outside the corridor dropped; and the corridor half-spaces."""
-    from uamlit.decomposition.iris import ConvexPieces
+    from uamlit.decomposition.pieces import ConvexPieces
 
     polys = [p for g in polygons for p in shapely.get_parts(g) if not p.is_empty]
     CA, Cb = corridor.halfspaces
@@ -182,7 +183,7 @@ def _drake_version() -> str:
 
 
 def drake_comparison(dec, polygons) -> None:
-    """Drake's ``Iris`` against :func:`uamlit.decomposition.iris.grow_region` on identical inputs.
+    """Drake's ``Iris`` against :func:`uamlit.decomposition.growth.grow_region` on identical inputs.
 
     Both get the same convex obstacle pieces (:func:`shared_pieces`, i.e. what ``decompose`` used), the
     same domain (the corridor rectangle) and the same seeds (those of the first kept regions). Ours runs
@@ -198,7 +199,7 @@ def drake_comparison(dec, polygons) -> None:
     except ImportError:
         print("Drake comparison: skipped (pydrake is not installed; pip install -e '.[bench]')")
         return
-    from uamlit.decomposition.iris import grow_region
+    from uamlit.decomposition.growth import grow_region
 
     corridor, o = dec.corridor, dec.options
     U = DRAKE_UNIT_M

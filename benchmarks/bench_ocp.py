@@ -21,14 +21,14 @@ Timings on a shared machine are noisy; the medians are what to quote.
 
 With ``--dense ORIGIN:ALT`` (e.g. ``--dense 3:152``) it instead solves D-OCP on that Table III row's real
 corridor (its buffered buildings as circles) with every (piece, circle) pair
-(``circle_active_set=False``) and with the active set (the default), at N_cr = 20 and 40 (``--dense-n``),
+(``CircleOptions(active_set=False)``) and with the active set (the default), at N_cr = 20 and 40 (``--dense-n``),
 with the pipeline's budget (200 iterations, 120 s wall-time safety net), printing status, iterations,
 IPOPT time, flight time, active-set solves and pairs kept of all pairs.
 
 With ``--real ROWS`` (e.g. ``--real 0,7,15``; the embedded buildings or ``UAMLIT_BUILDINGS``) it instead runs the pipeline's
 IRIS and GCS stages on those rows of Table III (:func:`uamlit.data.scenarios.table3_scenarios`, 0-based) and
 then every candidate x N_cr with the default options and with ``--variant`` (keyword arguments of
-:class:`uamlit.trajectory.ocp.OcpOptions`, e.g. ``--variant "end_refinement=0, control_smoothing=0"``), printing
+:class:`uamlit.trajectory.ocp.OcpOptions`, e.g. ``--variant "transcription=TranscriptionOptions(end_refinement=0), control_smoothing=0"``), printing
 each solve's flight time, drifts and verification, and per row the fastest converged and the fastest
 verified solve (Algorithm 1 with ``accept`` = verification).
 """
@@ -46,7 +46,8 @@ import shapely
 
 from uamlit.trajectory.bounds import lower_bound_s
 from uamlit.data.geo import to_planar
-from uamlit.trajectory.ocp import OcpOptions, OcpProblem, OcpResult, circles_from_polygons, solve_d_ocp, solve_gcs_ocp
+from uamlit.trajectory.ocp import (CircleOptions, GuardOptions, OcpOptions, OcpProblem,  # noqa: F401 (--variant)
+                                   OcpResult, TranscriptionOptions, circles_from_polygons, solve_d_ocp, solve_gcs_ocp)
 from uamlit.params import SolverOptions
 from uamlit.pipeline import PLAN_SOLVER
 from uamlit.decomposition.regions import Region
@@ -172,7 +173,7 @@ def dense_d_ocp(origin: str, altitude_m: float, n_set: tuple[int, ...] = (20, 40
           f"{prob.distance_m / 1000:.1f} km ==", flush=True)
     budget = dict(solver=PLAN_SOLVER)
     for n in n_set:
-        for name, opt in (("all circles", OcpOptions(**budget, circle_active_set=False)),
+        for name, opt in (("all circles", OcpOptions(**budget, circles=CircleOptions(active_set=False))),
                           ("active set", OcpOptions(**budget))):
             t0 = time.perf_counter()
             r = solve_d_ocp(prob, circles, n, opt)
@@ -209,16 +210,15 @@ def main(argv: list[str] | None = None) -> int:
     for sc in (straight, dogleg):
         for scheme in ("euler", "trapezoid", "hermite-simpson"):
             for n in n_set:
-                _, line = run(sc, n, OcpOptions(scheme=scheme))
+                _, line = run(sc, n, OcpOptions(transcription=TranscriptionOptions(scheme=scheme)))
                 print(f"{sc.name:14s} {scheme:15s} N={n:3d} {line}", flush=True)
 
     print("\n== 2. cruise node allocation and segment durations (Hermite-Simpson) ==")
     variants = {
-        "paper: equal nodes, one step": OcpOptions(node_allocation="equal", segment_durations="shared", end_refinement=0),
-        "equal nodes, free durations": OcpOptions(node_allocation="equal", segment_durations="free", end_refinement=0),
-        "time-proportional, free": OcpOptions(node_allocation="time", segment_durations="free", end_refinement=0),
-        "time-prop., free, 2 uncapped end intervals, no guards": OcpOptions(
-            end_refinement=2, end_step_max_s=float("inf"), control_smoothing=0.0, max_airspeed_ratio=float("inf")),
+        "paper: equal nodes, one step": OcpOptions(transcription=TranscriptionOptions(node_allocation="equal", segment_durations="shared", end_refinement=0)),
+        "equal nodes, free durations": OcpOptions(transcription=TranscriptionOptions(node_allocation="equal", segment_durations="free", end_refinement=0)),
+        "time-proportional, free": OcpOptions(transcription=TranscriptionOptions(node_allocation="time", segment_durations="free", end_refinement=0)),
+        "time-prop., free, 2 uncapped end intervals, no guards": OcpOptions(control_smoothing=0.0, transcription=TranscriptionOptions(end_refinement=2, end_step_max_s=float("inf")), guards=GuardOptions(max_airspeed_ratio=float("inf"))),
         "time-prop., free, end blocks (default)": OcpOptions(),
     }
     for sc in (straight, dogleg, three):
@@ -232,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\n== 3. solver and rate-limit options (Hermite-Simpson, default allocation) ==")
     extra = {
         "IPOPT mu_strategy=monotone (IPOPT default)": OcpOptions(solver=SolverOptions(mu_strategy="monotone")),
-        "rate limits on quadratic interpolant": OcpOptions(quadratic_rate_limits=True),
+        "rate limits on quadratic interpolant": OcpOptions(transcription=TranscriptionOptions(quadratic_rate_limits=True)),
     }
     for sc in (straight, dogleg, three):
         for name, opt in extra.items():

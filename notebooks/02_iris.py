@@ -55,8 +55,10 @@ import pandas as pd
 import shapely
 from myst_nb import glue
 
-from uamlit import book, iris, maps, plots, tables
+from uamlit import book, maps, plots, tables
+from uamlit.decomposition.decompose import decompose
 from uamlit.decomposition.growth import growth_steps
+from uamlit.decomposition.pieces import ConvexPieces
 from uamlit.studies import results
 
 # chapter 1's stage: the flight's corridor and obstacles
@@ -69,8 +71,8 @@ print(f"{obstacles.count} obstacles at {obstacles.altitude_m:g} m")
 
 # %% tags=[]
 # the pipeline's stage: the grid seeds, after seeds at the start and the goal of cruise
-dec = iris.decompose(obstacles.polygons, obstacles.corridor,
-                     priority_seeds=[obstacles.corridor.start, obstacles.corridor.goal])
+dec = decompose(obstacles.polygons, obstacles.corridor,
+                priority_seeds=[obstacles.corridor.start, obstacles.corridor.goal])
 print(f"{len(dec.regions)} regions from {dec.seeds_used} of {dec.seeds_tried} seeds "
       f"({dec.seeds_in_obstacle} in obstacles, {dec.seeds_covered} already covered, "
       f"{dec.regions_discarded} regions discarded as contained or near-duplicate)")
@@ -106,7 +108,7 @@ maps.regions_map(dec.regions, obstacles)
 # less than 2 %.
 
 # %% tags=[]
-pieces = iris.ConvexPieces.from_polygons(obstacles.polygons)
+pieces = ConvexPieces.from_polygons(obstacles.polygons)
 A, b = obstacles.corridor.halfspaces
 grid = obstacles.corridor.seed_grid(141.0)
 clearance = shapely.distance(shapely.points(grid), obstacles.union)

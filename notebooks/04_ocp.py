@@ -354,7 +354,7 @@ pd.DataFrame([{"bound": b.name, "tolerance": b.tolerance, "unit": b.unit,
 # states are cubics and the controls quadratics, and an optimiser that wants time will use the room: with
 # the bounds at the points only, the re-simulated flight climbs at {glue:text}`bb_climb` m/s where 1.5 m/s is
 # the limit and cruises {glue:text}`bb_vl` m/s above $V_{l,max}$ between points, while every point is
-# within bounds. uamlit's default (`OcpOptions.continuous_bounds`) also bounds the cubics (by their
+# within bounds. uamlit's default (`TranscriptionOptions.continuous_bounds`) also bounds the cubics (by their
 # Bernstein coefficients) and the quadratics; it imposes the thrust, acceleration and power limits at the
 # controls' hull point of every interval (the thrust has no rate limit, so the climb's and the flare's
 # ramps are bang-bang, and a quadratic through three points on a limit bulges past it between them: by
@@ -415,7 +415,7 @@ results.read("allocation", results_dir).round(2)   # uamlit.studies.ablations.al
 # The cruise starts hovering into the wind at $V_l = |W| \approx 5$ m/s and turns towards the route while
 # it accelerates; the turn rate $T\sin\phi/(m V_l)$ varies like $1/V_l$ there, and a heading error of
 # 0.1 degrees made in that turn is 35 m at the end of a 20 km route. uamlit opens and closes the cruise
-# with *end blocks* of short intervals (`OcpOptions.end_refinement` intervals of at most
+# with *end blocks* of short intervals (`TranscriptionOptions.end_refinement` intervals of at most
 # `end_step_max_s`, on top of $N_{cr}$). The vertical phases get two short intervals at each end
 # (`vertical_end_refinement`): the ramps from rest to 1.5 m/s take a fraction of a second, and ten
 # equal steps of {glue:text}`vstep_lo`-{glue:text}`vstep_hi` s spread each ramp over a whole step. The table compares the settings on the

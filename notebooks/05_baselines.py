@@ -44,7 +44,7 @@
 # as its own status, **timeout**. It is far above the slowest solve of Table III (the slowest converged
 # one took {glue:text}`slowest_solve` s; a non-converging one stops at 200 iterations, at most about
 # 1 s each), so no status of this book depends on the machine's speed or load. D-OCP constrains each cruise interval only against the circles near it (an active set of
-# interval-circle pairs, `OcpOptions.circle_active_set`): the pairs within 400 m of the straight initial
+# interval-circle pairs, `CircleOptions.active_set`): the pairs within 400 m of the straight initial
 # guess first, then, re-solving from the solution, every pair the solution comes within 50 m of, until
 # the solution clears every circle. A relaxation whose solution is feasible for the full problem is a
 # local optimum of it; on a dense corridor it keeps a few hundred of the 5,000-10,000 pairs, and one

@@ -85,6 +85,7 @@ from myst_nb import glue
 
 from uamlit.report import plots, tables
 from uamlit.studies import beyond
+from uamlit.studies.altitude import altitude_slopes, best_altitude_table
 from uamlit.studies.results import read
 
 pareto, wind, altitudes, table3 = (read(name, results_dir)
@@ -105,7 +106,7 @@ glue("frame_max", f"{max(wind['frame_error_m'].max(), altitudes['frame_error_m']
 # linear in the pitch), so without guards Hermite-Simpson's pitch chattered between nodes and midpoints:
 # the flight drifted 11-22 m from its re-simulation and under-counted its energy by up to 1.4 %. With
 # an energy quadrature guard, a bound on the Hermite midpoint's error and a small control smoothing
-# (`OcpOptions.energy_error_tol_j`, `midpoint_error_tol_m`, `energy_control_smoothing`)
+# (`GuardOptions.energy_error_tol_j`, `midpoint_error_tol_m`, `energy_control_smoothing`)
 # {glue:text}`p_first_n` of the {glue:text}`p_points` points verify at the route's own $N_{cr}$.
 
 # %% tags=[]
@@ -248,7 +249,7 @@ plt.show()
 # synthetic.*
 
 # %% tags=[]
-best = tables.best_altitude_table(altitudes)
+best = best_altitude_table(altitudes)
 best.drop(columns=["grid"]).style.set_uuid("best_altitude").format(precision=1).hide(axis="index")
 
 # %% [markdown] tags=[]
@@ -261,7 +262,7 @@ glue("n_rows", n_cases, display=False)
 glue("n_lowest_time", int((best["best for time, m"] == 136.0).sum()), display=False)
 glue("n_lowest_energy", int((best["best for energy, m"] == 136.0).sum()), display=False)
 glue("alt_verified", f"{int((altitudes['status'] == 'ok').sum())} of {len(altitudes)}", display=False)
-slopes = tables.altitude_slopes(altitudes)
+slopes = altitude_slopes(altitudes)
 for w, key in (("paper", "paper"), ("windy (synthetic)", "windy")):
     sub = slopes[slopes["wind"] == w]
     glue(f"{key}_s100", f"{sub['s per 100 m'].min():.1f}-{sub['s per 100 m'].max():.1f}", display=False)

@@ -18,7 +18,8 @@ from uamlit.data.geo import to_planar
 from uamlit.data.wind import WindDataError
 from uamlit.decomposition.regions import Region
 from uamlit.params import Wind
-from uamlit.studies.altitude import best_altitude, objective_column
+from uamlit.studies import beyond
+from uamlit.studies.altitude import altitude_slopes, best_altitude, best_altitude_table, objective_column
 from uamlit.studies.pareto import ParetoFront, front_on_route
 from uamlit.trajectory.bounds import energy_lower_bound, lower_bound
 from uamlit.trajectory.ocp import OcpOptions, OcpProblem, solve_gcs_ocp
@@ -244,6 +245,28 @@ def test_best_altitude_picks_the_least_objective_among_verified() -> None:
         best_altitude(curve.assign(status="dnc"))
 
 
+def test_best_altitude_table_and_slopes_per_origin_and_wind() -> None:
+    curve = pd.DataFrame({"origin": "5", "wind": "paper", "altitude_m": [136.0, 200.0, 300.0],
+                          "status": ["ok", "ok", "failed_verification"], "paper_altitude": [False, True, True],
+                          "flight_time_s": [680.0, 690.0, 600.0], "energy_MJ": [120.0, 125.0, 90.0]})
+    both = pd.concat([curve, curve.assign(wind="windy", flight_time_s=[700.0, 695.0, 650.0])], ignore_index=True)
+    best = best_altitude_table(both).set_index("wind")
+    assert list(best.index) == ["paper", "windy"] and list(best["verified"]) == ["2/3", "2/3"]
+    paper = best.loc["paper"]
+    assert (paper["best for time, m"], paper["best for energy, m"], paper["paper's best, m"]) == (136.0, 136.0, 200.0)
+    assert paper["grid"] == "136, 200, 300" and paper["time vs paper's best %"] == round(-1000 / 690, 2)
+    assert best.loc["windy", "best for time, m"] == 200.0 and best.loc["windy", "time vs paper's best %"] == 0.0
+    slopes = altitude_slopes(both).set_index("wind")           # the verified flights only: 136 m and 200 m
+    assert slopes.loc["paper", "s per 100 m"] == pytest.approx(10 / 0.64)
+    assert slopes.loc["windy", "s per 100 m"] == pytest.approx(-5 / 0.64)
+    assert slopes.loc["paper", "MJ per 100 m"] == pytest.approx(5 / 0.64)
+
+
+def test_origin_scenarios_are_one_table3_row_per_origin() -> None:
+    assert [(s.origin_id, s.altitude_m) for s in beyond.origin_scenarios()] == [(o, 136.0) for o in "12345"]
+    assert [s.origin_id for s in beyond.origin_scenarios(163.0)] == ["1"]
+
+
 # --- the planar frame: scale at altitude and the wind's turn in grid axes ----------------------------
 def test_planar_scale_by_hand() -> None:
     from uamlit.data.geo import scale_factor
@@ -339,7 +362,8 @@ def test_an_energy_leaning_flight_is_verified_and_counts_its_energy(buildings) -
     by_id = {int(r.id): r for r in dec.regions}
     regions = [by_id[int(i)] for i in cand.region_ids]
     guarded = OcpOptions(objective="cost-index", cost_index_s_per_mj=100.0)
-    bare = replace(guarded, energy_error_tol_j=math.inf, midpoint_error_tol_m=math.inf, energy_control_smoothing=0.0)
+    bare = replace(guarded, guards=replace(guarded.guards, energy_error_tol_j=math.inf, midpoint_error_tol_m=math.inf),
+                   energy_control_smoothing=0.0)
     v, under = {}, {}
     for name, opts in (("guarded", guarded), ("bare", bare)):
         r = solve_gcs_ocp(ocp_problem(prepared), regions, cand.path, 40, opts)

@@ -31,7 +31,8 @@ import pytest
 import shapely
 
 from uamlit.data.scenarios import table3_scenarios
-from uamlit.decomposition.iris import IrisOptions, decompose
+from uamlit.decomposition.decompose import decompose
+from uamlit.decomposition.growth import IrisOptions
 from uamlit.margins import TIME_TIE_S
 from uamlit.params import Wind
 from uamlit.pipeline import prepare

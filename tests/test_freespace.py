@@ -13,7 +13,8 @@ import shapely
 from uamlit.planning import gcs
 from uamlit.data.freespace import channel_path, check_endpoints, format_latlon, format_xy, free_space
 from uamlit.data.geo import CorridorGeometry, to_latlon, to_planar
-from uamlit.decomposition.iris import IrisOptions, decompose, endpoints_joined
+from uamlit.decomposition.decompose import decompose, endpoints_joined
+from uamlit.decomposition.growth import IrisOptions
 from uamlit.data.obstacles import ObstacleSet
 from uamlit.params import CorridorOptions, Params
 from uamlit.pipeline import PlanningError, Prepared, decompose_regions, prepare

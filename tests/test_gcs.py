@@ -33,7 +33,7 @@ def region_of(poly: shapely.Polygon, rid: int) -> Region:
 
 
 def greedy_regions(obstacles: list[shapely.Polygon], bounds: shapely.Polygon, seeds: np.ndarray) -> list[Region]:
-    """A small IRIS-like decomposition independent of ``uamlit.decomposition.iris``: from every seed not in an
+    """A small IRIS-like decomposition independent of IRIS (``uamlit.decomposition``): from every seed not in an
     obstacle and not in a region grown already, cut off the (convex) obstacles in order of distance by
     the line through their point nearest the seed, normal to the seed direction (IRIS's separating step
     with a point ellipse)."""
@@ -449,14 +449,14 @@ def test_best_candidate_near_exact_shortest_path_synthetic():
 
 
 def test_best_candidate_near_exact_shortest_path_synthetic_iris():
-    """The same with ``uamlit.decomposition.iris`` regions over the random rectangles."""
-    iris = pytest.importorskip("uamlit.decomposition.iris", reason="uamlit.decomposition.iris (IRIS decomposition) not available")
+    """The same with IRIS regions (:func:`uamlit.decomposition.decompose.decompose`) over the random rectangles."""
     from uamlit.data.geo import CorridorGeometry
+    from uamlit.decomposition.decompose import decompose
     from uamlit.params import CorridorOptions
 
     obs = box_obstacles(np.random.default_rng(7))
     corridor = CorridorGeometry.from_points((0.0, 0.0), (4000.0, 0.0), CorridorOptions(half_width_m=600.0))
-    dec = iris.decompose(obs, corridor)
+    dec = decompose(obs, corridor)
     _check_near_shortest(dec.regions, obs, corridor.polygon, np.zeros(2), np.array([4000.0, 0.0]))
 
 
@@ -464,14 +464,14 @@ def test_best_candidate_near_exact_shortest_path_synthetic_iris():
 def test_best_candidate_near_exact_shortest_path_real_corridor(buildings):
     """The same on a real corridor: scenario origin 3 (Upper West Side) to JFK at 136 m, IRIS regions
     over the buffered buildings, half-width 1000 m."""
-    iris = pytest.importorskip("uamlit.decomposition.iris", reason="uamlit.decomposition.iris (IRIS decomposition) not available")
     from uamlit.data.geo import CorridorGeometry, to_planar
     from uamlit.data.obstacles import obstacles_at_altitude
+    from uamlit.decomposition.decompose import decompose
 
     s = np.array(to_planar(40.79436, -73.96227)).ravel()
     g = np.array(to_planar(40.63972, -73.77889)).ravel()
     corridor = CorridorGeometry.from_points(s, g)
     obs = obstacles_at_altitude(buildings, corridor, 136.0)
     assert obs.count > 50
-    dec = iris.decompose(obs.polygons, corridor)
+    dec = decompose(obs.polygons, corridor)
     _check_near_shortest(dec.regions, obs.polygons, corridor.polygon, s, g)

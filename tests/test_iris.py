@@ -1,4 +1,4 @@
-"""Tests of uamlit.decomposition.iris: exact obstacles, the inscribed-ellipse solver, IRIS regions and decompositions."""
+"""Tests of IRIS (uamlit.decomposition): exact obstacles, the inscribed-ellipse solver, regions and decompositions."""
 
 from __future__ import annotations
 
@@ -12,18 +12,12 @@ from hypothesis import strategies as st
 
 from uamlit.margins import CONTAIN_TOL_M
 from uamlit.data.geo import CorridorGeometry
-from uamlit.decomposition.iris import (
-    ConvexPieces,
-    Decomposition,
-    IrisOptions,
-    convex_pieces,
-    decompose,
-    grow_region,
-    halfspace_polygon,
-    mvie,
-    mvie_cvxpy,
-    mvie_refine,
-)
+from uamlit.decomposition.decompose import decompose
+from uamlit.decomposition.ellipse import mvie, mvie_cvxpy, mvie_refine
+from uamlit.decomposition.growth import IrisOptions, grow_region
+from uamlit.decomposition.halfspaces import halfspace_polygon
+from uamlit.decomposition.pieces import ConvexPieces, convex_pieces
+from uamlit.decomposition.sets import Decomposition
 from uamlit.params import CorridorOptions
 from uamlit.decomposition.regions import Region
 

@@ -10,8 +10,9 @@ import shapely
 
 from uamlit.trajectory.bounds import lower_bound_s
 from uamlit.data.geo import to_planar
-from uamlit.trajectory.ocp import (OcpOptions, OcpProblem, Trajectory, circles_from_polygons, run_d_ocp, run_gcs_ocp,
-                        solve_d_ocp, solve_gcs_ocp, time_parametrise)
+from uamlit.trajectory.ocp import (CircleOptions, GuardOptions, OcpOptions, OcpProblem, Trajectory, TranscriptionOptions,
+                                   circles_from_polygons, run_d_ocp, run_gcs_ocp,
+                                   solve_d_ocp, solve_gcs_ocp, time_parametrise)
 from uamlit.params import SolverOptions, Wind
 from uamlit.decomposition.regions import Region
 from uamlit.data.geo import true_wind
@@ -63,7 +64,7 @@ def test_gcs_ocp_dogleg_converges_inside_regions(dogleg) -> None:
     rec = dogleg.records[0]
     assert rec.converged and rec.iterations > 0 and rec.ipopt_time_s > 0
     assert rec.n_variables > 0 and rec.n_constraints > 0
-    assert rec.n_cruise == 20 and rec.n_cruise_intervals == 20 + 2 * OcpOptions().end_refinement
+    assert rec.n_cruise == 20 and rec.n_cruise_intervals == 20 + 2 * OcpOptions().transcription.end_refinement
     traj = dogleg.trajectory
     assert _pieces_inside(traj, REGIONS)
     assert traj.flight_time_s == pytest.approx(dogleg.flight_time_s)
@@ -73,11 +74,11 @@ def test_gcs_ocp_dogleg_converges_inside_regions(dogleg) -> None:
     assert np.all(np.diff(traj.energy_MJ) >= 0)
     # mesh guard: over every cruise interval (node to node) V_l + 1 m/s changes by at most a factor 2
     s = traj.cruise_slice()
-    v = traj.airspeed_h_ms[s][::2] + OcpOptions().airspeed_ratio_offset_ms
+    v = traj.airspeed_h_ms[s][::2] + OcpOptions().guards.airspeed_ratio_offset_ms
     ratio = np.maximum(v[1:] / v[:-1], v[:-1] / v[1:])
-    assert ratio.max() <= OcpOptions().max_airspeed_ratio * (1 + 1e-6)
+    assert ratio.max() <= OcpOptions().guards.max_airspeed_ratio * (1 + 1e-6)
     # end blocks: the first and last end_refinement intervals no longer than end_step_max_s
-    e, cap = OcpOptions().end_refinement, OcpOptions().end_step_max_s
+    e, cap = OcpOptions().transcription.end_refinement, OcpOptions().transcription.end_step_max_s
     t = traj.t_s[s][::2]
     assert np.all(np.diff(t)[:e] <= cap * (1 + 1e-6)) and np.all(np.diff(t)[-e:] <= cap * (1 + 1e-6))
 
@@ -97,15 +98,15 @@ def test_lower_bound_below_solutions(dogleg) -> None:
 
 @pytest.mark.parametrize("scheme", ["euler", "trapezoid"])
 def test_other_schemes_converge(scheme: str) -> None:
-    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(scheme=scheme))
+    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(transcription=TranscriptionOptions(scheme=scheme)))
     assert r.ok
     assert _pieces_inside(r.trajectory, REGIONS)
     assert lower_bound_s(PROBLEM, PROBLEM.distance_m) < r.flight_time_s
 
 
 def test_free_durations_not_slower_than_paper_allocation() -> None:
-    paper = OcpOptions(node_allocation="equal", segment_durations="shared", end_refinement=0)
-    free = OcpOptions(node_allocation="equal", segment_durations="free", end_refinement=0)
+    paper = OcpOptions(transcription=TranscriptionOptions(node_allocation="equal", segment_durations="shared", end_refinement=0))
+    free = OcpOptions(transcription=TranscriptionOptions(node_allocation="equal", segment_durations="free", end_refinement=0))
     rp = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, paper)
     rf = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, free)
     assert rp.ok and rf.ok
@@ -119,7 +120,7 @@ def test_real_scale_straight_run() -> None:
     reg = box(0, _E - 500, goal[0] + 500, _N - 500, goal[1] + 500)
     path = np.array([prob.origin_xy, goal])
     # The paper's Euler scheme: converges, but its controls do not reproduce its states (km of drift).
-    euler = solve_gcs_ocp(prob, [reg], path, 20, OcpOptions(scheme="euler"))
+    euler = solve_gcs_ocp(prob, [reg], path, 20, OcpOptions(transcription=TranscriptionOptions(scheme="euler")))
     assert euler.ok
     ve = verify(euler.trajectory, [], prob.vehicle, prob.limits, prob.wind)
     assert not ve.passed and ve.integration_drift_m > 1000
@@ -264,7 +265,7 @@ def test_input_errors() -> None:
     with pytest.raises(ValueError, match="not below"):
         OcpProblem((0, 0), (1000, 0), 200.0, 5.0, 150.0)
     with pytest.raises(ValueError, match="scheme"):
-        solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(scheme="rk4"))  # type: ignore[arg-type]
+        solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(transcription=TranscriptionOptions(scheme="rk4")))  # type: ignore[arg-type]
 
 
 def test_time_parametrisation_respects_wind() -> None:
@@ -340,7 +341,7 @@ def test_vertical_phases_within_one_percent_of_their_bounds(dogleg) -> None:
     b_as, b_de = vertical_phase_bounds_s(10.0, 5.0, 150.0, PROBLEM.limits)
     assert b_as <= t_as <= 1.01 * b_as and b_de <= t_de <= 1.01 * b_de
     # the paper's ten equal steps spend seconds on each ramp
-    equal = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(vertical_end_refinement=0))
+    equal = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(transcription=TranscriptionOptions(vertical_end_refinement=0)))
     tr = equal.trajectory
     assert tr.t_s[tr.phase == "cruise"][0] - tr.t_s[0] > 1.03 * b_as
 
@@ -387,7 +388,7 @@ _ACTIVE_CIRCLES = np.vstack([
 def test_d_ocp_reduced_circles_match_all_circles() -> None:
     prob, circles = _ACTIVE_PROBLEM, _ACTIVE_CIRCLES
     margin = OcpOptions().obstacle_margin_m
-    full = solve_d_ocp(prob, circles, 20, OcpOptions(circle_active_set=False))
+    full = solve_d_ocp(prob, circles, 20, OcpOptions(circles=CircleOptions(active_set=False)))
     red = solve_d_ocp(prob, circles, 20)
     rf, rr = full.records[0], red.records[0]
     assert full.status == red.status == "ok"
@@ -405,20 +406,22 @@ def test_d_ocp_reduced_circles_match_all_circles() -> None:
     # neighbouring optimum: the minimum time is nearly flat in the free durations.)
     from dataclasses import replace
 
-    from uamlit.trajectory import ocp
+    from uamlit.trajectory.ocp.guess import _cruise_spec
+    from uamlit.trajectory.ocp.obstacles import _hull_proximity, _initial_circle_mask, _pairs_of, _solution_pieces
+    from uamlit.trajectory.ocp.solve import _solve
     tight = OcpOptions(energy_weight=0.0, solver=SolverOptions(tol=1e-8))
     red_t = solve_d_ocp(prob, circles, 20, tight)
-    spec = ocp._cruise_spec(prob, np.array([prob.origin_xy, prob.destination_xy]), 20, tight, None, circles)
-    rec, _, values = ocp._solve(prob, replace(spec, circle_pairs=ocp._pairs_of(
-        ocp._initial_circle_mask(spec, circles, tight))), tight, "reduced")
+    spec = _cruise_spec(prob, np.array([prob.origin_xy, prob.destination_xy]), 20, tight, None, circles)
+    rec, _, values = _solve(prob, replace(spec, circle_pairs=_pairs_of(
+        _initial_circle_mask(spec, circles, tight))), tight, "reduced")
     assert rec.flight_time_s == pytest.approx(red_t.flight_time_s, rel=1e-12)   # the same solve
-    pairs = ocp._pairs_of(np.ones((80, len(circles)), bool))
-    pieces = ocp._solution_pieces(values, 2, True)
-    warm = {**values, "cr_beta": ocp._hull_proximity(pieces[pairs[:, 0]], circles[pairs[:, 1], :2])[1]}
+    pairs = _pairs_of(np.ones((80, len(circles)), bool))
+    pieces = _solution_pieces(values, 2, True)
+    warm = {**values, "cr_beta": _hull_proximity(pieces[pairs[:, 0]], circles[pairs[:, 1], :2])[1]}
     still = OcpOptions(energy_weight=0.0, solver=SolverOptions(tol=1e-8, mu_strategy="monotone", extra=(
         ("mu_init", 1e-9), ("bound_push", 1e-12), ("bound_frac", 1e-12),
         ("slack_bound_push", 1e-12), ("slack_bound_frac", 1e-12))))
-    rec_full, _, _ = ocp._solve(prob, replace(spec, circle_pairs=pairs), still, "full", warm)
+    rec_full, _, _ = _solve(prob, replace(spec, circle_pairs=pairs), still, "full", warm)
     assert rec_full.converged and rec_full.n_constraints == rf.n_constraints
     assert rec_full.iterations < 30
     assert rec_full.flight_time_s == pytest.approx(red_t.flight_time_s, rel=1e-6)
@@ -430,7 +433,7 @@ def test_d_ocp_active_set_adds_a_circle_the_guess_missed() -> None:
     prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
     circles = np.array([[_E + 1500, _N - 60, 300.0], [_E + 1000, _N + 200, 60.0]])
     margin = OcpOptions().obstacle_margin_m
-    r = solve_d_ocp(prob, circles, 20, OcpOptions(circle_reach_m=100.0))
+    r = solve_d_ocp(prob, circles, 20, OcpOptions(circles=CircleOptions(reach_m=100.0)))
     assert r.ok
     rec = r.records[0]
     assert rec.circle_rounds >= 2 and rec.circle_pairs < rec.circle_pairs_all
@@ -443,7 +446,7 @@ def test_d_ocp_active_set_adds_a_circle_the_guess_missed() -> None:
 
 
 def test_d_ocp_active_set_shares_the_wall_time_budget() -> None:
-    from uamlit.trajectory.ocp import _spend_wall_time
+    from uamlit.trajectory.ocp.solve import _spend_wall_time
 
     o = OcpOptions(solver=SolverOptions(max_wall_time_s=120.0, tol=1e-6))
     assert _spend_wall_time(o, 20.0).solver == SolverOptions(max_wall_time_s=100.0, tol=1e-6)
@@ -457,9 +460,9 @@ def test_paper_transcription_misses_by_far_more_than_ours(dogleg) -> None:
     """The paper's transcription (forward Euler, one shared step, equal node split) on the dog-leg: its
     re-simulated flight misses its own solution by at least 100 times more than ours (measured at
     N_cr = 20: 2.5 m for ours, 5.0 km for the paper's, whose flight is also 33 % longer)."""
-    from uamlit.pipeline import PAPER_TRANSCRIPTION
+    from uamlit.pipeline import paper_transcription
 
-    paper = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(**PAPER_TRANSCRIPTION))
+    paper = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(**paper_transcription()))
     assert paper.ok and dogleg.ok
     miss_paper = verify(paper.trajectory, OBSTACLES, PROBLEM.vehicle, PROBLEM.limits, PROBLEM.wind).integration_drift_m
     miss_ours = verify(dogleg.trajectory, OBSTACLES, PROBLEM.vehicle, PROBLEM.limits, PROBLEM.wind).integration_drift_m
@@ -481,7 +484,7 @@ def test_turn_in_long_intervals_resimulates_within_5_m(n_cruise: int) -> None:
     with it under 1 m, for the same flight time within 0.1 % (measured at N_cr 40: 451.56 s with it,
     451.21 s without; IPOPT stops within about 1e-4 of each local optimum)."""
     on = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise)
-    off = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise, OcpOptions(heading_error_tol_rad=np.inf))
+    off = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise, OcpOptions(guards=GuardOptions(heading_error_tol_rad=np.inf)))
     assert on.ok and off.ok
     v = verify(on.trajectory, [], TURN_PROBLEM.vehicle, TURN_PROBLEM.limits, TURN_PROBLEM.wind)
     assert v.integration_drift_m < 5.0, v.failures
@@ -498,3 +501,111 @@ def test_trajectory_save_load_is_exact(dogleg, tmp_path) -> None:
     (tmp_path / "x.json").write_text('{"kind": "something"}')
     with pytest.raises(ValueError, match="not a saved trajectory"):
         Trajectory.load(tmp_path / "x.json")
+
+
+# --------------------------------------------------------------------------------------------------
+# The phase protocol: a new phase and a new constraint are one class each, with no edits elsewhere
+# --------------------------------------------------------------------------------------------------
+from types import SimpleNamespace  # noqa: E402
+
+import casadi as ca  # noqa: E402
+
+from uamlit.trajectory import dynamics as dyn  # noqa: E402
+from uamlit.trajectory.ocp import BuildContext, Phase, PhaseColumns, VerticalPhase, CruisePhase  # noqa: E402
+from uamlit.trajectory.ocp.transcription import _block_steps_mx, block_steps, points_per_interval  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _HoldSymbols:
+    prefix: str
+    blocks: tuple[int, ...]
+    T: object
+    th: object
+    dur: object
+    duration: object
+
+    @property
+    def controls(self) -> dict:
+        return {"T": self.T, "theta": self.th}
+
+
+@dataclass(frozen=True)
+class Hold(Phase):
+    """A hover hold at the cruise altitude over the origin for ``duration_s`` (thrust and pitch of the
+    hover, the induced velocity and power as in the other phases, its energy chained)."""
+
+    duration_s: float
+    n_intervals: int = 4
+    name: str = "hold"
+    prefix: str = "ho"
+
+    def guess(self, problem, options):
+        return SimpleNamespace(duration=self.duration_s)
+
+    def build(self, ctx: BuildContext, g) -> _HoldSymbols:
+        nlp, problem, options, s = ctx.nlp, ctx.problem, ctx.options, ctx.scales
+        veh, m = problem.vehicle, points_per_interval(options.transcription.scheme)
+        npt = m * self.n_intervals + 1
+        thrust, theta = dyn.hover_thrust_n(veh, problem.wind)
+        vi0 = float(dyn.induced_velocity(thrust, theta, s.vw, 0.0, veh))
+        T = nlp.var("ho_T", npt, s.mg, thrust, 0.0)
+        th = nlp.var("ho_theta", npt, s.th_max, theta, -s.th_max, s.th_max)
+        vi = nlp.var("ho_vi", npt, s.vh_ref, vi0, 0.0)
+        c = nlp.var("ho_c", npt, s.p_max, 0.0, 0.0)
+        dur = nlp.var("ho_dur", 1, s.t_ref, self.duration_s, self.duration_s, self.duration_s)
+        dt, _ = _block_steps_mx(dur, (self.n_intervals,), m)
+        nlp.eq(dyn.hover_balance_residual(T, th, s.vw, 0.0, veh), 100.0)
+        nlp.eq(dyn.vertical_acceleration(T, th, s.vw, 0.0, veh), 1.0)
+        nlp.eq(dyn.induced_velocity_residual(vi, T, th, s.vw, 0.0, veh), s.vh_ref**4)
+        nlp.constrain(c - dyn.climb_power_w(T, th, s.vw, 0.0), 0.0, np.inf, s.p_max)
+        P = dyn.power_from_parts_w(T, vi, th, s.vw, 0.0, c, veh)
+        ctx.energy.add(nlp, options.transcription.scheme, self.prefix, P, dt, npt, self.duration_s)
+        return _HoldSymbols(self.prefix, (self.n_intervals,), T, th, dur, ca.sum1(dur))
+
+    def columns(self, sym, value, problem, options) -> PhaseColumns:
+        n = value(sym.T).size
+        full = lambda v: np.full(n, float(v))  # noqa: E731
+        return PhaseColumns(block_steps(value(sym.dur), sym.blocks, points_per_interval(options.transcription.scheme)),
+                            full(problem.cruise_altitude_m), full(0.0), full(problem.origin_xy[0]),
+                            full(problem.origin_xy[1]), full(np.nan), full(dyn.hover_airspeed(problem.wind)),
+                            full(problem.wind.east_ms), full(problem.wind.north_ms), value(sym.T), value(sym.th),
+                            full(0.0))
+
+
+@dataclass(frozen=True)
+class ArriveNotBefore:
+    """A required time of arrival: ``t_F >= t_s`` (a constraint on the phases' durations)."""
+
+    t_s: float
+
+    def apply(self, ctx: BuildContext, phases) -> None:
+        t_f = sum((p.duration for p in phases[1:]), phases[0].duration)
+        ctx.nlp.constrain(t_f, self.t_s, np.inf, ctx.scales.t_ref)
+
+
+def test_a_hold_is_one_new_phase() -> None:
+    base = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+
+    def with_hold(problem, spec):
+        return VerticalPhase.ascent(problem), Hold(60.0), CruisePhase(spec), VerticalPhase.descent(problem)
+
+    held = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, phases=with_hold)
+    assert base.status == held.status == "ok"
+    tr = held.trajectory
+    hold = tr.phase == "hold"
+    # the hold lasts 60 s over the origin at the cruise altitude, between the ascent and the cruise
+    t_hold = tr.t_s[np.flatnonzero(hold)]
+    assert list(dict.fromkeys(tr.phase)) == ["ascent", "hold", "cruise", "descent"]
+    assert tr.t_s[np.flatnonzero(tr.phase == "cruise")[0]] - t_hold[0] == pytest.approx(60.0, abs=1e-6)
+    assert np.allclose(tr.alt_m[hold], PROBLEM.cruise_altitude_m) and np.allclose(tr.east_m[hold], PATH[0, 0])
+    # it costs its 60 s (the phases around it start and end in the same hover) and the hover's energy
+    assert held.flight_time_s - base.flight_time_s == pytest.approx(60.0, abs=0.5)
+    hover_kw = float(np.median(tr.power_kW[hold]))
+    assert tr.energy_MJ[-1] - base.trajectory.energy_MJ[-1] == pytest.approx(hover_kw * 60.0 / 1e3, rel=0.05)
+
+
+def test_a_time_of_arrival_is_one_new_constraint() -> None:
+    base = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+    late = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, constraints=(ArriveNotBefore(base.flight_time_s + 30.0),))
+    assert late.status == "ok"
+    assert late.flight_time_s == pytest.approx(base.flight_time_s + 30.0, abs=1e-3)

@@ -12,8 +12,8 @@ import shapely
 
 from uamlit.data.geo import CorridorGeometry
 from uamlit.data.scenarios import load_paper_table3
-from uamlit.decomposition.growth import growth_steps
-from uamlit.decomposition.iris import ConvexPieces, grow_region
+from uamlit.decomposition.growth import grow_region, growth_steps
+from uamlit.decomposition.pieces import ConvexPieces
 from uamlit.decomposition.regions import Region
 from uamlit.margins import TIME_TIE_S
 from uamlit.params import CorridorOptions, Limits, Wind

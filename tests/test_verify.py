@@ -15,7 +15,7 @@ from pyproj import Geod, Proj
 from uamlit.trajectory import dynamics as dyn
 from uamlit.data.geo import PLANAR_CRS, grid_wind, to_latlon, to_planar, true_wind
 from uamlit.data.obstacles import FootprintSet
-from uamlit.trajectory.ocp import OcpOptions, OcpProblem, Trajectory, cumulative_integral, solve_gcs_ocp
+from uamlit.trajectory.ocp import OcpOptions, OcpProblem, Trajectory, TranscriptionOptions, cumulative_integral, solve_gcs_ocp
 from uamlit.params import Limits, Vehicle, Wind
 from uamlit.decomposition.regions import Region
 from uamlit.trajectory.verify import (VerifyOptions, curve_clearance, exact_clearance_m, latlon_rates_true, planned_curve,
@@ -327,7 +327,7 @@ def test_bounds_are_ratios_and_constants_are_not_checked(solved) -> None:
 def test_planar_and_latlon_resimulations_differ_by_under_a_metre(solved) -> None:
     sim = resimulate(solved, PROBLEM.vehicle, TRUE_WIND)
     s = solved.cruise_slice()
-    d = np.hypot(sim["east_ll"][s] - sim["east_pl"][s], sim["north_ll"][s] - sim["north_pl"][s])
+    d = np.hypot(sim.latlon_east_m[s] - sim.planar_east_m[s], sim.latlon_north_m[s] - sim.planar_north_m[s])
     assert np.all(np.isfinite(d)) and d.max() < 1.0
 
 
@@ -351,13 +351,13 @@ def test_bounds_between_points_hold_and_are_checked(solved) -> None:
     for name in ("vertical_speed", "horizontal_airspeed", "pitch", "roll", "pitch_rate", "roll_rate"):
         b = v.bound(f"{name}_between_points")
         assert b.max_violation <= b.tolerance, (name, b)
-    loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(continuous_bounds=False))
+    loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(transcription=TranscriptionOptions(continuous_bounds=False)))
     assert loose.ok
     vl = _verify(loose.trajectory)
     assert not vl.passed
     assert any("between_points" in f for f in vl.failures)
     sim = resimulate(loose.trajectory, PROBLEM.vehicle, TRUE_WIND)
-    assert np.nanmax(sim["dense_vv"]) > PROBLEM.limits.max_vertical_speed_ms * 1.05
+    assert np.nanmax(sim.samples.airspeed_v_ms) > PROBLEM.limits.max_vertical_speed_ms * 1.05
 
 
 def test_every_path_constraint_is_checked_between_the_points(solved) -> None:

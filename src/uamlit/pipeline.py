@@ -182,7 +182,7 @@ class PlanConfig:
     #: Certificate tolerance of the bound-driven search (a fraction of the lower bound).
     certificate_tolerance: float = 0.01
     #: The transcription: ``ours`` (Hermite-Simpson, free durations, refined ends; OcpOptions' defaults)
-    #: or ``paper`` (:data:`PAPER_TRANSCRIPTION`, the ablation of chapter 6).
+    #: or ``paper`` (:func:`paper_transcription`, the ablation of chapter 6).
     transcription: str = "ours"
     #: What the OCP minimises: ``time`` (the paper's), ``energy`` or ``cost-index`` (``t_F + c E``).
     objective: str = "time"
@@ -203,7 +203,7 @@ class PlanConfig:
     def ocp_options(self):
         from uamlit.trajectory.ocp import OcpOptions
 
-        extra = PAPER_TRANSCRIPTION if self.transcription == "paper" else {}
+        extra = paper_transcription() if self.transcription == "paper" else {}
         return OcpOptions(solver=self.solver, objective=self.objective,
                           cost_index_s_per_mj=float(self.cost_index_s_per_mj), **extra)
 
@@ -223,11 +223,16 @@ class PlanConfig:
 PLAN_SOLVER = SolverOptions(max_iterations=200, max_wall_time_s=1800.0)
 SEARCHES = ("bound-driven", "exhaustive")
 TRANSCRIPTIONS = ("ours", "paper")
-#: The paper's transcription (Section IV-B) as OcpOptions: forward Euler, one shared cruise step, the
-#: cruise nodes split equally among the regions, no refined ends, no mesh guard, no obstacle margin.
-PAPER_TRANSCRIPTION: dict[str, Any] = dict(scheme="euler", node_allocation="equal", segment_durations="shared",
-                                           end_refinement=0, vertical_end_refinement=0,
-                                           max_airspeed_ratio=float("inf"), obstacle_margin_m=0.0)
+
+
+def paper_transcription() -> dict[str, Any]:
+    """The paper's transcription (Section IV-B) as keyword arguments of OcpOptions: forward Euler, one
+    shared cruise step, the cruise nodes split equally among the regions, no refined ends
+    (:meth:`TranscriptionOptions.paper`), no airspeed-ratio guard, no obstacle margin."""
+    from uamlit.trajectory.ocp import GuardOptions, TranscriptionOptions
+
+    return dict(transcription=TranscriptionOptions.paper(), guards=GuardOptions(max_airspeed_ratio=float("inf")),
+                obstacle_margin_m=0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -451,7 +456,8 @@ def decompose_regions(prepared: Prepared):
     and joining them along the free space when the grid regions do not. Raises :class:`PlanningError`
     (one line) when the regions cannot join them: why the free space does not, or that it does."""
     from uamlit.data.freespace import format_latlon
-    from uamlit.decomposition.iris import IrisOptions, decompose
+    from uamlit.decomposition.decompose import decompose
+    from uamlit.decomposition.growth import IrisOptions
 
     c = prepared.corridor
     dec = decompose(prepared.obstacles.polygons, c,
@@ -459,7 +465,7 @@ def decompose_regions(prepared: Prepared):
                     priority_seeds=[c.start, c.goal])
     if not dec.endpoints_connected:
         check_free_space(prepared)  # raises when the free space itself does not join them
-        from uamlit.decomposition.iris import endpoints_joined
+        from uamlit.decomposition.decompose import endpoints_joined
         from uamlit.planning.graph import NarrowPassageError, build_graph
 
         if endpoints_joined(dec.regions, c.start, c.goal):   # joined, but only through thin overlaps
@@ -543,11 +549,6 @@ def scenario_bound(prepared: Prepared) -> "LowerBound":
     sp = shortest_path(obstacles, prepared.start_xy, prepared.goal_xy,
                        edge_cost=lambda d: segment_time(d, wind, v_max))
     return bound(problem, sp.length_m, sp.cost)
-
-
-def scenario_bound_s(prepared: Prepared) -> float:
-    """The scenario's lower bound on the flight time, s (:func:`scenario_bound`)."""
-    return scenario_bound(prepared).total_s
 
 
 def plan(scenario: Scenario, buildings: BuildingData | gpd.GeoDataFrame, method: str = "gcs-ocp",

@@ -302,8 +302,3 @@ def _check_coverage(gdf: gpd.GeoDataFrame, p: Path) -> None:
         f"{p}: the footprints (lon {xmin:.3f}..{xmax:.3f}, lat {ymin:.3f}..{ymax:.3f}) are not in "
         f"New York City (lon {lon0}..{lon1}, lat {lat0}..{lat1})"
     )
-
-
-def coverage_polygon(buildings: gpd.GeoDataFrame) -> shapely.Geometry:
-    """The area the building data covers: the convex hull of all footprints, in EPSG:4326."""
-    return shapely.convex_hull(shapely.union_all(shapely.envelope(buildings.geometry.values)))

@@ -1,9 +1,9 @@
 """Wind that varies with altitude: ``W(h)``, tabulated or as a power law, and Open-Meteo's hourly profile.
 
 The paper assumes one constant wind (:class:`uamlit.params.Wind`, the default everywhere). Real wind
-strengthens with height above the city's roughness and turns with it. A *wind profile* gives the
-horizontal wind vector ``W(h) = (W_E, W_N)`` at altitude ``h`` (metres above mean sea level, the
-altitude of :class:`uamlit.trajectory.ocp.OcpProblem`):
+strengthens with height above the city's roughness and turns with it. A *wind profile*
+(:class:`WindProfile`) gives the horizontal wind vector ``W(h) = (W_E, W_N)`` at altitude ``h`` (metres
+above mean sea level, the altitude of :class:`uamlit.trajectory.ocp.OcpProblem`):
 
 * :class:`TabulatedWind`: values at a few heights, each component interpolated linearly in height and
   held constant beyond the lowest and the highest height;
@@ -29,7 +29,7 @@ import math
 import urllib.parse
 from dataclasses import dataclass
 from datetime import date
-from typing import Any, Protocol, Sequence
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
@@ -313,12 +313,3 @@ def synthetic_windy(reference_ms: float = 8.0, alpha: float = 0.3) -> PowerLawWi
     f = reference_ms / w.speed_ms
     return PowerLawWind(Wind(east_ms=w.east_ms * f, north_ms=w.north_ms * f), alpha,
                         source=f"synthetic power law ({reference_ms:g} m/s at 10 m, alpha {alpha:g})")
-
-
-def profile_table(profile: WindProfile, altitudes_m: Sequence[float]) -> list[tuple[float, float, float, float]]:
-    """Rows (altitude m, east m/s, north m/s, speed m/s) of a profile at the given altitudes."""
-    rows = []
-    for h in altitudes_m:
-        w = profile.at(float(h))
-        rows.append((float(h), w.east_ms, w.north_ms, w.speed_ms))
-    return rows

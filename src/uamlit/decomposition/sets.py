@@ -16,8 +16,9 @@ from uamlit.decomposition.regions import Region, load_regions, save_regions
 
 __all__ = ["Decomposition"]
 
-#: ``meta["kind"]`` of a saved decomposition, and the kinds of earlier versions it still reads (the
-#: module path before the stage subpackages).
+#: ``meta["kind"]`` of a saved decomposition: a format tag, the path of the module that gathered IRIS's
+#: names when the format was fixed (no longer a module; kept so saved files stay the same), and the kinds
+#: of earlier versions it still reads (the module path before the stage subpackages).
 _KIND = "uamlit.decomposition.iris.Decomposition"
 _KINDS_READ = (_KIND, "uamlit.iris.Decomposition")
 #: Fields not saved as plain ``meta`` entries.

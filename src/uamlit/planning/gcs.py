@@ -2,8 +2,8 @@ r"""Graph of convex sets: candidate region sequences (Section III-B, Eqs. 18-26,
 ``GetCandidatePaths`` of Algorithm 1).
 
 Everything is planar (EPSG:32118 metres, x = east, y = north), the wind ``W`` is constant and the
-vehicle flies at most at the horizontal airspeed ``V = V_l,max`` (50.4 m/s). :func:`plan` chains the
-stages, each in its own module (this one gathers their public names):
+vehicle flies at most at the horizontal airspeed ``V = V_l,max`` (50.4 m/s). :func:`find_candidates`
+chains the stages, each in its own module (this one gathers their public names):
 
 * :mod:`uamlit.planning.options` -- the settings, :class:`GcsOptions`;
 * :mod:`uamlit.planning.graph` -- the travel time of one straight piece in wind (:func:`segment_time`,

@@ -69,16 +69,6 @@ def polygons_axes(geoms, ax: Axes, **kw) -> PatchCollection:
     return pc
 
 
-def regions_axes(regions, obstacles: ObstacleSet, ax: Axes | None = None, *, highlight: Sequence[int] = ()) -> Axes:
-    """IRIS regions (translucent green; ``highlight`` ids in blue) over the obstacles (red)."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
-    corridor_axes(obstacles, ax, colour_by_height=False)
-    for geoms, style in _region_groups(regions, highlight):
-        polygons_axes(geoms, ax, **style)
-    return ax
-
-
 def ellipse_xy(C: np.ndarray, d: np.ndarray, n: int = 100) -> np.ndarray:
     """Points of the ellipse {C u + d : |u| = 1}, (n, 2)."""
     t = np.linspace(0, 2 * np.pi, n)
@@ -132,18 +122,6 @@ def flow_graph_axes(graph, relaxation, obstacles: ObstacleSet, ax: Axes | None =
     return ax
 
 
-def candidates_axes(gcs_result, regions, obstacles: ObstacleSet, ax: Axes | None = None) -> Axes:
-    """The candidate paths (best first) over the regions of the best candidate."""
-    best = gcs_result.candidates[0]
-    ax = regions_axes(regions, obstacles, ax, highlight=best.region_ids)
-    for c in gcs_result.candidates[::-1]:
-        p = np.asarray(c.path) / KM
-        ax.plot(p[:, 0], p[:, 1], lw=1.8 if c.rank == 0 else 0.9, label=f"#{c.rank}: {c.time_s:.1f} s",
-                zorder=5 if c.rank == 0 else 4)
-    ax.legend(fontsize=7, loc="best")
-    return ax
-
-
 def trajectory_profiles(traj, lower_bound_s: float | None = None):
     """The paper's Fig. 3 (a, c, d, e): altitude/lat/lon, airspeeds, angles, energy/thrust/power vs time."""
     t = traj.t_s
@@ -194,16 +172,6 @@ def trajectory_profiles(traj, lower_bound_s: float | None = None):
 def _phase_changes(traj) -> list[float]:
     ph = np.asarray(traj.phase)
     return [float(traj.t_s[i]) for i in range(1, len(ph)) if ph[i] != ph[i - 1]]
-
-
-def cruise_axes(traj, regions, obstacles: ObstacleSet, highlight: Sequence[int] = (), ax: Axes | None = None) -> Axes:
-    """The paper's Fig. 3(b): the cruise over the obstacles and the regions (as seen from above)."""
-    ax = regions_axes(regions, obstacles, ax, highlight=highlight) if regions is not None else corridor_axes(
-        obstacles, ax, colour_by_height=False)
-    xy = traj.cruise_xy() / KM
-    ax.plot(xy[:, 0], xy[:, 1], color="tab:orange", lw=1.5, marker=".", ms=3, label="cruise", zorder=6)
-    ax.legend(fontsize=7, loc="best")
-    return ax
 
 
 # --------------------------------------------------------------------------------------------------

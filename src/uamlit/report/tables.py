@@ -1,7 +1,8 @@
 """Tables that put uamlit's numbers next to the paper's (Table III), and the tables of the chapters built
-from stage results: IRIS growth (chapter 2), GCS candidates (chapter 3), the wind, altitude and
-hover-power tables beyond the paper (chapter 7). Nothing here runs a pipeline stage: the studies that do
-are :mod:`uamlit.studies`."""
+from stage results: IRIS growth (chapter 2), GCS candidates (chapter 3), the wind and hover-power tables
+beyond the paper (chapter 7). Nothing here runs a pipeline stage or chooses among results: the studies
+that do are :mod:`uamlit.studies`, with their own tables (the best altitudes,
+:func:`uamlit.studies.altitude.best_altitude_table`)."""
 
 from __future__ import annotations
 
@@ -39,10 +40,10 @@ def table3_side_by_side(results: pd.DataFrame, paper: pd.DataFrame | None = None
             "paper D-OCP": "DNC" if p["docp_dnc"] else p["docp_flight_s"],
             "GCS-OCP": ours_gcs if st("gcs-ocp") == "ok" else st("gcs-ocp"),
             "paper GCS-OCP": p["gcsocp_flight_s"],
-            "GCS-OCP vs paper %": _pct(ours_gcs, p["gcsocp_flight_s"]) if st("gcs-ocp") == "ok" else None,
-            "BL1 vs GCS-OCP %": _pct(g("flight_time_s", "bl1"), ours_gcs) if st("gcs-ocp") == "ok" else None,
+            "GCS-OCP vs paper %": pct_change(ours_gcs, p["gcsocp_flight_s"]) if st("gcs-ocp") == "ok" else None,
+            "BL1 vs GCS-OCP %": pct_change(g("flight_time_s", "bl1"), ours_gcs) if st("gcs-ocp") == "ok" else None,
             "paper BL1 vs GCS-OCP %": p["diff_bl1_pct"],
-            "D-OCP vs GCS-OCP %": (_pct(ours_d, ours_gcs) if st("d-ocp") == "ok" and st("gcs-ocp") == "ok" else None),
+            "D-OCP vs GCS-OCP %": (pct_change(ours_d, ours_gcs) if st("d-ocp") == "ok" and st("gcs-ocp") == "ok" else None),
             "paper D-OCP vs GCS-OCP %": None if p["docp_dnc"] else p["diff_docp_pct"],
             "GCS-OCP run s": g("runtime_s", "gcs-ocp"), "paper GCS-OCP run s": p["gcsocp_runtime_s"],
             "GCS-OCP IPOPT s": g("ipopt_time_s", "gcs-ocp"), "paper GCS-OCP IPOPT s": p["gcsocp_ipopt_s"],
@@ -59,8 +60,9 @@ def _get(df: pd.DataFrame, key, col, method):
         return None
 
 
-def _pct(a, b, nd: int = 1):
-    """``100 (a - b) / b`` rounded to ``nd`` decimals; None if either is missing."""
+def pct_change(a, b, nd: int = 1):
+    """``100 (a - b) / b`` rounded to ``nd`` decimals; None if either is missing (the "vs ... %" columns
+    of every table, also the studies' own: :func:`uamlit.studies.altitude.best_altitude_table`)."""
     if a is None or b is None or pd.isna(a) or pd.isna(b):
         return None
     return round(100.0 * (float(a) - float(b)) / float(b), nd)
@@ -86,9 +88,9 @@ def flight_side_by_side(summaries: dict[str, dict], label: str = "your flight") 
         "D-OCP": ours_d if d_ok else st("d-ocp"), "paper D-OCP": None,
         "GCS-OCP": ours_gcs if gcs_ok else st("gcs-ocp"), "paper GCS-OCP": None,
         "GCS-OCP vs paper %": None,
-        "BL1 vs GCS-OCP %": _pct(ft("bl1"), ours_gcs) if gcs_ok else None,
+        "BL1 vs GCS-OCP %": pct_change(ft("bl1"), ours_gcs) if gcs_ok else None,
         "paper BL1 vs GCS-OCP %": None,
-        "D-OCP vs GCS-OCP %": _pct(ours_d, ours_gcs) if d_ok and gcs_ok else None,
+        "D-OCP vs GCS-OCP %": pct_change(ours_d, ours_gcs) if d_ok and gcs_ok else None,
         "paper D-OCP vs GCS-OCP %": None,
         "GCS-OCP run s": summaries.get("gcs-ocp", {}).get("runtime_s"),
         "GCS-OCP IPOPT s": summaries.get("gcs-ocp", {}).get("ipopt_time_s"),
@@ -137,11 +139,11 @@ def protocol_table(results: pd.DataFrame) -> pd.DataFrame:
             "GCS-OCP (bound-driven)": ft(b), "solves": b["n_solves"], "run s": b["runtime_s"],
             "GCS-OCP (exhaustive)": ft(e), "exhaustive solves": None if e is None else e["n_solves"],
             "exhaustive run s": None if e is None else e["runtime_s"],
-            "bound-driven vs exhaustive %": _pct(ft(b), ft(e), 3),
+            "bound-driven vs exhaustive %": pct_change(ft(b), ft(e), 3),
             "D-OCP (first verified)": ft(dd) if ok(dd) else (None if dd is None else dd["status_reason"]),
             "D-OCP solves": None if dd is None else dd["n_solves"],
-            "D-OCP vs GCS-OCP, first verified %": _pct(ft(dd), ft(b)) if ok(dd) and ok(b) else None,
-            "D-OCP vs GCS-OCP exhaustive %": _pct(ft(dd), ft(e)) if ok(dd) and ok(e) else None,
+            "D-OCP vs GCS-OCP, first verified %": pct_change(ft(dd), ft(b)) if ok(dd) and ok(b) else None,
+            "D-OCP vs GCS-OCP exhaustive %": pct_change(ft(dd), ft(e)) if ok(dd) and ok(e) else None,
         })
     return pd.DataFrame(rows)
 
@@ -166,9 +168,9 @@ def ablation_table(results: pd.DataFrame, paper: pd.DataFrame | None = None) -> 
             round(float(a["integration_drift_m"]) / 1000.0, 2),
             "paper's transcription IPOPT s": None if a is None else a["ipopt_time_s"],
             "ours IPOPT s": None if o is None else o["ipopt_time_s"],
-            "paper's transcription vs ours %": _pct(t_a, t_o),
-            "the paper vs ours %": _pct(float(p["gcsocp_flight_s"]), t_o),
-            "the paper vs paper's transcription %": _pct(float(p["gcsocp_flight_s"]), t_a),
+            "paper's transcription vs ours %": pct_change(t_a, t_o),
+            "the paper vs ours %": pct_change(float(p["gcsocp_flight_s"]), t_o),
+            "the paper vs paper's transcription %": pct_change(float(p["gcsocp_flight_s"]), t_a),
         })
     return pd.DataFrame(rows)
 
@@ -232,45 +234,13 @@ def wind_effect_table(wind: pd.DataFrame) -> pd.DataFrame:
     their change from the paper's wind, %."""
     df = wind[["origin", "name", "wind", "status", "flight_time_s", "energy_MJ"]].copy()
     ref = df[df["wind"] == "paper"].set_index("origin")
-    df["time vs paper's wind %"] = [_pct(t, ref.loc[o, "flight_time_s"], 2) for o, t in zip(df["origin"], df["flight_time_s"])]
-    df["energy vs paper's wind %"] = [_pct(e, ref.loc[o, "energy_MJ"], 2) for o, e in zip(df["origin"], df["energy_MJ"])]
+    df["time vs paper's wind %"] = [pct_change(t, ref.loc[o, "flight_time_s"], 2)
+                                    for o, t in zip(df["origin"], df["flight_time_s"])]
+    df["energy vs paper's wind %"] = [pct_change(e, ref.loc[o, "energy_MJ"], 2)
+                                      for o, e in zip(df["origin"], df["energy_MJ"])]
     order = {w: i for i, w in enumerate(dict.fromkeys(wind["wind"]))}
     df["_o"], df["_w"] = df["origin"].astype(int), df["wind"].map(order)
     return df.sort_values(["_o", "_w"]).drop(columns=["_o", "_w"]).reset_index(drop=True)
-
-
-def best_altitude_table(altitudes: pd.DataFrame) -> pd.DataFrame:
-    """Per origin and wind (:func:`uamlit.studies.beyond.altitude_table`): the verified altitude of least
-    time and that of least energy, against the best of the paper's altitudes (by time)."""
-    from uamlit.studies.altitude import best_altitude
-
-    rows = []
-    for (origin, wind), curve in altitudes.groupby(["origin", "wind"], sort=False):
-        by_time, by_energy = best_altitude(curve, "time"), best_altitude(curve, "energy")
-        paper_rows = curve[curve["paper_altitude"] & (curve["status"] == "ok")]
-        paper = best_altitude(paper_rows, "time") if len(paper_rows) else None
-        rows.append({"origin": origin, "wind": wind, "grid": ", ".join(f"{h:g}" for h in curve["altitude_m"]),
-                     "verified": f"{int((curve['status'] == 'ok').sum())}/{len(curve)}",
-                     "best for time, m": by_time.altitude_m, "its time s": by_time.flight_time_s,
-                     "its energy MJ": by_time.energy_mj,
-                     "best for energy, m": by_energy.altitude_m, "its energy, MJ": by_energy.energy_mj,
-                     "its time, s": by_energy.flight_time_s,
-                     "paper's best, m": paper and paper.altitude_m, "paper's time s": paper and paper.flight_time_s,
-                     "paper's energy MJ": paper and paper.energy_mj,
-                     "time vs paper's best %": paper and _pct(by_time.flight_time_s, paper.flight_time_s, 2)})
-    return pd.DataFrame(rows)
-
-
-def altitude_slopes(altitudes: pd.DataFrame) -> pd.DataFrame:
-    """Per origin and wind, the least-squares slope of the verified flights' time and energy against the
-    cruise altitude, per 100 m."""
-    rows = []
-    for (origin, wind), curve in altitudes[altitudes["status"] == "ok"].groupby(["origin", "wind"], sort=False):
-        h = curve["altitude_m"].to_numpy(float) / 100.0
-        rows.append({"origin": origin, "wind": wind,
-                     "s per 100 m": float(np.polyfit(h, curve["flight_time_s"].to_numpy(float), 1)[0]),
-                     "MJ per 100 m": float(np.polyfit(h, curve["energy_MJ"].to_numpy(float), 1)[0])})
-    return pd.DataFrame(rows)
 
 
 def hover_power_table(profiles: dict, altitudes_m: Sequence[float], vehicle: Vehicle | None = None) -> pd.DataFrame:

@@ -17,7 +17,7 @@ the bound-driven search chose, at N_cr = 40 (the end blocks at the chosen solve'
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -110,7 +110,7 @@ def bounds_between_table(flight: BookFlight, n_cruise: int = 40) -> pd.DataFrame
     """The chosen candidate with the bounds at the solver's points only and at every instant (the
     default): flight time, verified, and the largest violation of each bound between the points."""
     rows = []
-    for name, o in {"bounds at the points only": replace(ocp.OcpOptions(), continuous_bounds=False),
+    for name, o in {"bounds at the points only": ocp.OcpOptions(transcription=ocp.TranscriptionOptions(continuous_bounds=False)),
                     "uamlit default": ocp.OcpOptions()}.items():
         r = _solve(flight, n_cruise, o)
         vr = flight.prepared.verify(r.trajectory)
@@ -126,7 +126,7 @@ def schemes_table(flight: BookFlight, n_cruise: int = 40) -> pd.DataFrame:
     drift and frame error, and the IPOPT time."""
     rows = []
     for scheme in ("euler", "trapezoid", "hermite-simpson"):
-        r = _solve(flight, n_cruise, replace(ocp.OcpOptions(), scheme=scheme))
+        r = _solve(flight, n_cruise, ocp.OcpOptions(transcription=ocp.TranscriptionOptions(scheme=scheme)))
         vv = flight.prepared.verify(r.trajectory) if r.trajectory is not None else None
         rec = r.records[-1]
         rows.append({"scheme": scheme, "status": r.status, "flight_time_s": r.flight_time_s,
@@ -142,8 +142,8 @@ def allocation_table(flight: BookFlight, n_cruise: int = 40) -> pd.DataFrame:
     segment durations, nodes in proportion to the guess's time per segment): status, flight time and
     IPOPT iterations."""
     rows = []
-    for name, o in {"paper: equal nodes, one step": replace(ocp.OcpOptions(), node_allocation="equal",
-                                                            segment_durations="shared"),
+    for name, o in {"paper: equal nodes, one step": ocp.OcpOptions(transcription=ocp.TranscriptionOptions(
+                        node_allocation="equal", segment_durations="shared")),
                     "uamlit default": ocp.OcpOptions()}.items():
         r = _solve(flight, n_cruise, o)
         rows.append({"allocation": name, "status": r.status, "flight_time_s": r.flight_time_s,
@@ -158,8 +158,9 @@ def end_blocks_table(flight: BookFlight) -> pd.DataFrame:
     b_as, b_de = vertical_phase_bounds_s(s.origin_elev_m, s.dest_elev_m, s.altitude_m, p.limits)
     rows = []
     for name, o in {"10 x 3 s end blocks, 10 equal vertical steps (before)":
-                    replace(ocp.OcpOptions(), end_refinement=10, end_step_max_s=3.0, vertical_end_refinement=0),
-                    "20 x 1 s end blocks": replace(ocp.OcpOptions(), end_refinement=20),
+                    ocp.OcpOptions(transcription=ocp.TranscriptionOptions(
+                        end_refinement=10, end_step_max_s=3.0, vertical_end_refinement=0)),
+                    "20 x 1 s end blocks": ocp.OcpOptions(transcription=ocp.TranscriptionOptions(end_refinement=20)),
                     "uamlit default (30 x 1 s, 2 short vertical steps at each end)": ocp.OcpOptions()}.items():
         r = _solve(flight, flight.n_cruise, o)
         tr = r.trajectory

@@ -5,7 +5,8 @@ usually a stronger wind, but a longer climb and descent at ``V_v,max`` = 1.5 m/s
 about 67 s each way). :func:`altitude_grid` spans the permitted range from its lowest altitude (136 m)
 to where the corridor's obstacles vanish (the tallest top plus the 50 m vertical buffer), plus a few
 altitudes above; :func:`best_altitudes` plans every altitude of every flight in one :func:`uamlit.batch.run_batch` (in
-parallel, cached); :func:`best_altitude` picks the verified altitude of least objective of one curve.
+parallel, cached); :func:`best_altitude` picks the verified altitude of least objective of one curve;
+:func:`best_altitude_table` and :func:`altitude_slopes` are chapter 7's tables of the curves.
 """
 
 from __future__ import annotations
@@ -88,6 +89,40 @@ def best_altitude(curve: pd.DataFrame, objective: str = "time", cost_index_s_per
     row = ok.loc[i]
     return BestAltitude(float(row["altitude_m"]), float(row["flight_time_s"]), float(row["energy_MJ"]),
                         float(value.loc[i]), objective, curve)
+
+
+def best_altitude_table(altitudes: pd.DataFrame) -> pd.DataFrame:
+    """Per origin and wind (:func:`uamlit.studies.beyond.altitude_table`): the verified altitude of least
+    time and that of least energy, against the best of the paper's altitudes (by time)."""
+    from uamlit.report.tables import pct_change
+
+    rows = []
+    for (origin, wind), curve in altitudes.groupby(["origin", "wind"], sort=False):
+        by_time, by_energy = best_altitude(curve, "time"), best_altitude(curve, "energy")
+        paper_rows = curve[curve["paper_altitude"] & (curve["status"] == "ok")]
+        paper = best_altitude(paper_rows, "time") if len(paper_rows) else None
+        rows.append({"origin": origin, "wind": wind, "grid": ", ".join(f"{h:g}" for h in curve["altitude_m"]),
+                     "verified": f"{int((curve['status'] == 'ok').sum())}/{len(curve)}",
+                     "best for time, m": by_time.altitude_m, "its time s": by_time.flight_time_s,
+                     "its energy MJ": by_time.energy_mj,
+                     "best for energy, m": by_energy.altitude_m, "its energy, MJ": by_energy.energy_mj,
+                     "its time, s": by_energy.flight_time_s,
+                     "paper's best, m": paper and paper.altitude_m, "paper's time s": paper and paper.flight_time_s,
+                     "paper's energy MJ": paper and paper.energy_mj,
+                     "time vs paper's best %": paper and pct_change(by_time.flight_time_s, paper.flight_time_s, 2)})
+    return pd.DataFrame(rows)
+
+
+def altitude_slopes(altitudes: pd.DataFrame) -> pd.DataFrame:
+    """Per origin and wind, the least-squares slope of the verified flights' time and energy against the
+    cruise altitude, per 100 m."""
+    rows = []
+    for (origin, wind), curve in altitudes[altitudes["status"] == "ok"].groupby(["origin", "wind"], sort=False):
+        h = curve["altitude_m"].to_numpy(float) / 100.0
+        rows.append({"origin": origin, "wind": wind,
+                     "s per 100 m": float(np.polyfit(h, curve["flight_time_s"].to_numpy(float), 1)[0]),
+                     "MJ per 100 m": float(np.polyfit(h, curve["energy_MJ"].to_numpy(float), 1)[0])})
+    return pd.DataFrame(rows)
 
 
 def flights_of(scenarios: Sequence) -> list:

@@ -156,7 +156,7 @@ def _flight_checks(result, config) -> dict:
     base = config.ocp_options()
     out, best = {}, result.flight_time_s
     for name, n, opts in (("finer", 2 * n_cruise, base),
-                          ("other_guess", n_cruise, replace(base, guess_speed_fraction=0.7))):
+                          ("other_guess", n_cruise, replace(base, guess=replace(base.guess, speed_fraction=0.7)))):
         r = solve_gcs_ocp(problem, regions, cand.path, n, opts)
         ok = r.trajectory is not None and result.prepared.verify(r.trajectory).passed
         out[f"{name}_s"] = float(r.flight_time_s) if ok else None

@@ -77,7 +77,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s, wind_slack_ms
-from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, _best, objective_key,
+from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, best_result, objective_key,
                                    solve_gcs_ocp)
 from uamlit.decomposition.regions import Region
 from uamlit.margins import TIME_TIE_S, ranked
@@ -232,6 +232,6 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
             break
     if by_objective and reason == "exhausted" and math.isfinite(incumbent):
         reason = "near-ties"
-    best = _best(results, approved if accept is not None else None, verdicts, key=key)
+    best = best_result(results, approved if accept is not None else None, verdicts, key=key)
     e_lb = None if energy_lower_bound_mj is None else float(energy_lower_bound_mj)
     return SearchResult(best, reason, bounds, float(lower_bound_s), e_lb)

@@ -493,8 +493,8 @@ PROFILE_SPEED_SAMPLES = 9
 class PowerFloor:
     """A convex, piecewise-linear function ``f`` below a phase's instantaneous power at every admissible
     state, as a function of one speed (``V_l`` in cruise, the signed ``V_v`` in the vertical phases):
-    the lower convex hull of the grid values of the pointwise floor (:func:`_cruise_power_floor_w`,
-    :func:`_vertical_power_floor_w`), lowered by the interpolation margin ``margin_w``, and extended
+    the lower convex hull of the grid values of the pointwise floor (:func:`_cruise_check`,
+    :func:`_vertical_check`), lowered by the interpolation margin ``margin_w``, and extended
     beyond its ends by its end slopes (a convex minorant of the ``+inf`` outside the speed range).
     ``nondecreasing`` makes it constant left of its minimum (``min_{y >= x} f(y)``)."""
 
@@ -619,11 +619,6 @@ def cruise_floor(vehicle: Vehicle | None = None, limits: Limits | None = None) -
     q = np.array([r[0] for r in rows])
     return CruiseFloor(_floor_from_samples(v, q), v, rows[0][1], np.array([r[2] for r in rows]),
                        np.array([r[3] for r in rows]))
-
-
-def cruise_power_floor(vehicle: Vehicle | None = None, limits: Limits | None = None) -> PowerFloor:
-    """The cruise's convex :class:`PowerFloor` over ``V_l`` in ``[0, V_l,max]``."""
-    return cruise_floor(vehicle, limits).floor
 
 
 def _vertical_power_w(fz: NDArray[np.float64], vv: float, vl: float, vehicle: Vehicle) -> NDArray[np.float64]:

@@ -47,7 +47,7 @@ A trajectory that fails any check has ``passed = False`` and its reasons in ``fa
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any, Sequence
 
 import numpy as np
@@ -58,7 +58,8 @@ from scipy.integrate import simpson, solve_ivp
 from uamlit.trajectory import dynamics as dyn
 from uamlit.data.geo import grid_wind, meridian_convergence_deg, to_planar
 from uamlit.data.obstacles import FootprintSet
-from uamlit.trajectory.ocp import Trajectory, cumulative_integral, json_safe
+from uamlit.io import json_safe
+from uamlit.trajectory.ocp import Trajectory, cumulative_integral
 from uamlit.params import Limits, Vehicle, Wind
 
 
@@ -79,7 +80,7 @@ class VerifyOptions:
     max_alt_drift_m: float = 5.0
     #: Largest excess of the energy as flown over the trajectory's, as a fraction of it. Flights that
     #: weigh energy are transcribed so that their energy is exact to 0.01 % (measured; see
-    #: ``OcpOptions.energy_error_tol_j``); the minimum-time ones, whose energy is only a tie-break,
+    #: ``GuardOptions.energy_error_tol_j``); the minimum-time ones, whose energy is only a tie-break,
     #: under-count it by up to 0.13 % (Table III, measured: a pitch-down within one long interval at the
     #: end of the cruise, where the climb power's ``max(., 0)`` has its kink) -- a tenth of the energy
     #: certificate's 5 %, and 3 times below what the unguarded least-energy cruise under-counted (1.4 %).
@@ -395,20 +396,69 @@ def _control_fn(t_nodes: NDArray, values: Sequence[NDArray], k: int, scheme: str
     return u
 
 
-#: The re-simulated flight between the points (:func:`resimulate`, keys ``dense_*``): per sample its
-#: interval, time, re-simulated states and the controls (and their rates) of the interpolant it flies.
-DENSE_KEYS = ("interval", "t", "alt", "vv", "vl", "thrust", "pitch", "roll", "pitch_rate", "roll_rate")
+@dataclass(frozen=True, eq=False)
+class FlownSamples:
+    """The re-simulated flight between the points (:attr:`Resimulation.samples`): ``samples_per_interval``
+    instants of every interval of non-zero duration, ends included, in time order. One entry per sample."""
+
+    #: The point interval ``j`` (from point ``j`` to ``j + 1``) each sample lies in (whole numbers, as
+    #: floats), and its time, s.
+    interval: NDArray[np.float64]
+    t_s: NDArray[np.float64]
+    #: The re-simulated states: altitude, m (the cruise's own in cruise), vertical airspeed, m/s (0 in
+    #: cruise), and horizontal airspeed, m/s (the hover's ``|W(h)|`` in the vertical phases).
+    alt_m: NDArray[np.float64]
+    airspeed_v_ms: NDArray[np.float64]
+    airspeed_h_ms: NDArray[np.float64]
+    #: The controls the flight flies there: the transcription's interpolants (in cruise the thrust that
+    #: holds the flight level at the flown pitch and roll), N and rad.
+    thrust_N: NDArray[np.float64]
+    pitch_rad: NDArray[np.float64]
+    roll_rad: NDArray[np.float64]
+    #: The time derivatives of the pitch and roll interpolants, rad/s.
+    pitch_rate_rads: NDArray[np.float64]
+    roll_rate_rads: NDArray[np.float64]
 
 
-def flown_power_w(sim: dict[str, NDArray[np.float64]], vehicle: Vehicle) -> NDArray[np.float64]:
-    """The battery power (W) of the re-simulated flight at its dense instants (``sim`` from
+@dataclass(frozen=True, eq=False)
+class Resimulation:
+    """The solved controls flown again (:func:`resimulate`). The per-point arrays have one entry per point
+    of the trajectory, NaN where their equations were not flown."""
+
+    #: Per point, the vertical phases re-simulated (Eq. 7; the cruise's points keep the cruise altitude):
+    #: altitude, m, and vertical airspeed, m/s.
+    alt_m: NDArray[np.float64]
+    airspeed_v_ms: NDArray[np.float64]
+    #: Per point, the cruise on the OCP's planar grid equations (grid wind, turned across the route, and
+    #: the grid's scale): EPSG:32118 east and north, m, grid heading, rad, and horizontal airspeed, m/s.
+    planar_east_m: NDArray[np.float64]
+    planar_north_m: NDArray[np.float64]
+    planar_heading_rad: NDArray[np.float64]
+    planar_airspeed_h_ms: NDArray[np.float64]
+    #: Per point, the cruise on the latitude/longitude equations of the ellipsoid (true wind and heading),
+    #: projected to EPSG:32118 east and north, m.
+    latlon_east_m: NDArray[np.float64]
+    latlon_north_m: NDArray[np.float64]
+    #: The flown cruise as dense polylines, (k, 2) EPSG:32118 points, m: the planar flight and the lat/lon
+    #: flight (projected) at the same instants, and a bound on either flight's distance from its polyline,
+    #: m (``1.5 max|x''| dt^2 / 8`` with ``|x''|`` sampled on the re-simulation).
+    flown_xy_m: NDArray[np.float64]
+    flown_latlon_xy_m: NDArray[np.float64]
+    flown_deviation_m: float
+    #: The flight between the points.
+    samples: FlownSamples
+
+
+def flown_power_w(sim: Resimulation, vehicle: Vehicle) -> NDArray[np.float64]:
+    """The battery power (W) of the re-simulated flight at its samples between the points (``sim`` from
     :func:`resimulate`): Eq. 1 on the re-simulated states and the controls flown there."""
-    T, th, vl, vv = (sim[f"dense_{k}"] for k in ("thrust", "pitch", "vl", "vv"))
+    d = sim.samples
+    T, th, vl, vv = d.thrust_N, d.pitch_rad, d.airspeed_h_ms, d.airspeed_v_ms
     Tp = np.maximum(T, 0.0)
     return dyn.power_w(Tp, dyn.induced_velocity(Tp, th, vl, vv, vehicle), th, vl, vv, vehicle)
 
 
-def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], vehicle: Vehicle, limits: Limits,
+def check_between_points(traj: Trajectory, sim: Resimulation, vehicle: Vehicle, limits: Limits,
                          options: VerifyOptions | None = None, power_w: NDArray[np.float64] | None = None
                          ) -> tuple[BoundCheck, ...]:
     """Every bound and path constraint of :func:`check_bounds` *between* the points, with the same
@@ -419,11 +469,11 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
     (``power_w``: :func:`flown_power_w`, if already computed)."""
     o = options or VerifyOptions()
     rt = o.bound_rel_tol
-    d = {k: sim[f"dense_{k}"] for k in DENSE_KEYS}
-    phase = np.asarray(traj.phase)[d["interval"].astype(int)]     # interval j: the phase of its first point
+    d = sim.samples
+    phase = np.asarray(traj.phase)[d.interval.astype(int)]     # interval j: the phase of its first point
     asc, des, cru = phase == "ascent", phase == "descent", phase == "cruise"
     vert = asc | des
-    T, th, ph, vv, vl = d["thrust"], d["pitch"], d["roll"], d["vv"], d["vl"]
+    T, th, ph, vv, vl = d.thrust_N, d.pitch_rad, d.roll_rad, d.airspeed_v_ms, d.airspeed_h_ms
     vvm, vlm, a_max = limits.max_vertical_speed_ms, limits.max_horizontal_speed_ms, limits.max_accel_ms2
     P = flown_power_w(sim, vehicle) if power_w is None else power_w
     a_v = dyn.vertical_acceleration(T, th, vl, vv, vehicle)
@@ -438,8 +488,8 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
         ("horizontal_airspeed", _viol(vl[cru], 0.0, vlm), rt * vlm, "m/s"),
         ("pitch", math.degrees(_viol(th, -th_max, th_max)), rt * limits.max_pitch_deg, "deg"),
         ("roll", math.degrees(_viol(ph, -ph_max, ph_max)), rt * limits.max_roll_deg, "deg"),
-        ("pitch_rate", math.degrees(_viol(d["pitch_rate"], -thd, thd)), rt * limits.max_pitch_rate_degs, "deg/s"),
-        ("roll_rate", math.degrees(_viol(d["roll_rate"], -phd, phd)), rt * limits.max_roll_rate_degs, "deg/s"),
+        ("pitch_rate", math.degrees(_viol(d.pitch_rate_rads, -thd, thd)), rt * limits.max_pitch_rate_degs, "deg/s"),
+        ("roll_rate", math.degrees(_viol(d.roll_rate_rads, -phd, phd)), rt * limits.max_roll_rate_degs, "deg/s"),
         ("horizontal_accel", _viol(a_l[cru], -a_max, a_max), rt * a_max, "m/s^2"),
         ("vertical_accel", _viol(a_v[vert], -a_max, a_max), rt * a_max, "m/s^2"),
         ("thrust", _viol(T, 0.0, np.inf), 1e-6, "N"),
@@ -451,7 +501,7 @@ def check_between_points(traj: Trajectory, sim: dict[str, NDArray[np.float64]], 
     return tuple(BoundCheck(f"{name}_between_points", float(v), tol, unit) for name, v, tol, unit in checks)
 
 
-def check_energy_as_flown(traj: Trajectory, sim: dict[str, NDArray[np.float64]], vehicle: Vehicle,
+def check_energy_as_flown(traj: Trajectory, sim: Resimulation, vehicle: Vehicle,
                           options: VerifyOptions | None = None, power_w: NDArray[np.float64] | None = None
                           ) -> BoundCheck:
     """The battery energy of the flight as flown against the trajectory's: the power of the
@@ -461,14 +511,14 @@ def check_energy_as_flown(traj: Trajectory, sim: dict[str, NDArray[np.float64]],
     ``energy_rel_tol`` of the trajectory's energy."""
     o = options or VerifyOptions()
     P = flown_power_w(sim, vehicle) if power_w is None else power_w
-    cuts = np.flatnonzero(np.diff(sim["dense_interval"])) + 1
-    flown_j = sum(float(simpson(p, x=t)) for p, t in zip(np.split(P, cuts), np.split(sim["dense_t"], cuts))
+    cuts = np.flatnonzero(np.diff(sim.samples.interval)) + 1
+    flown_j = sum(float(simpson(p, x=t)) for p, t in zip(np.split(P, cuts), np.split(sim.samples.t_s, cuts))
                   if t.size > 1)
     e_mj = float(traj.energy_MJ[-1])
     return BoundCheck("energy_as_flown", max(flown_j / 1e6 - e_mj, 0.0), o.energy_rel_tol * e_mj, "MJ")
 
 
-def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], limits: Limits,
+def check_phase_changes(traj: Trajectory, sim: Resimulation, limits: Limits,
                         options: VerifyOptions | None = None) -> tuple[BoundCheck, ...]:
     """The states' continuity at the phase changes, on the re-simulated flight: the re-simulated climb
     must reach the cruise with the cruise's vertical speed (0) and the cruise must end with the
@@ -480,12 +530,12 @@ def check_phase_changes(traj: Trajectory, sim: dict[str, NDArray[np.float64]], l
     i0, i1 = _cruise_range(traj)
     # the vertical speed of the re-simulated ascent at its end (the cruise's first point) and of the
     # descent at its start (0 by its initial state): the second is exact, the first is what is tested
-    vv_jump = abs(float(sim["vv"][i0])) if i0 > 0 else 0.0      # (a hand-built cruise has no ascent)
+    vv_jump = abs(float(sim.airspeed_v_ms[i0])) if i0 > 0 else 0.0      # (a hand-built cruise has no ascent)
     # the air velocity (speed and heading) the re-simulated cruise ends with against the descent's hover:
     # the magnitude of the vector jump, so that a heading error counts by the velocity it makes (at the
     # hover's low airspeed a tenth of a degree is 0.01 m/s, while the open-loop heading is most sensitive)
-    v_end, v_hover = float(sim["vl_pl"][i1]), float(traj.airspeed_h_ms[i1])
-    dpsi = float(sim["psi_pl"][i1]) - math.radians(float(traj.heading_deg[i1]))
+    v_end, v_hover = float(sim.planar_airspeed_h_ms[i1]), float(traj.airspeed_h_ms[i1])
+    dpsi = float(sim.planar_heading_rad[i1]) - math.radians(float(traj.heading_deg[i1]))
     v_jump = math.sqrt(max((v_end - v_hover) ** 2 + 4 * v_end * v_hover * math.sin(dpsi / 2) ** 2, 0.0))
     return (BoundCheck("vertical_speed_at_phase_change", vv_jump, rt * limits.max_vertical_speed_ms, "m/s"),
             BoundCheck("air_velocity_at_phase_change", v_jump, rt * limits.max_horizontal_speed_ms, "m/s"))
@@ -507,7 +557,7 @@ def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms
 
 def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOptions | None = None,
                wind_grid: Wind | None = None, wind_profile: Any = None,
-               planar_scale: float | None = None, turn: Any = None) -> dict[str, NDArray[np.float64]]:
+               planar_scale: float | None = None, turn: Any = None) -> Resimulation:
     """Re-simulate the solved controls. ``wind`` is the true wind of the cruise; ``wind_grid`` its grid
     components (default :func:`uamlit.data.geo.grid_wind` between the first and last cruise points);
     ``wind_profile`` (:mod:`uamlit.data.wind_profile`), if given, the wind of the vertical phases, which
@@ -515,14 +565,10 @@ def resimulate(traj: Trajectory, vehicle: Vehicle, wind: Wind, options: VerifyOp
     flown of the planar equations (default :func:`cruise_planar_scale`); ``turn`` how the grid wind turns
     across the route (default :func:`cruise_wind_turn`).
 
-    Returns per-point arrays ``alt`` and ``vv`` (vertical phases re-simulated, cruise copied),
-    ``east_pl, north_pl, psi_pl [rad], vl_pl`` (cruise, planar grid equations), ``east_ll, north_ll``
-    (cruise, lat/lon ellipsoid equations in the true frame, projected to EPSG:32118), NaN where not
-    simulated; the flight between the points as the ``dense_*`` arrays of :data:`DENSE_KEYS`
-    (``samples_per_interval`` instants of every interval, ends included; angles in rad); the flown planar
-    cruise as a dense polyline ``flown_xy`` (k, 2) with ``flown_deviation_m``, a bound on the flight's
-    distance from it (``1.5 max|x''| dt^2 / 8`` with ``|x''|`` sampled on the re-simulation), and the
-    lat/lon cruise, projected, as ``flown_ll_xy`` at the same instants (same bound)."""
+    Returns a :class:`Resimulation`: per point the vertical phases re-simulated (cruise copied), the
+    cruise on the planar grid equations and on the lat/lon ellipsoid equations in the true frame
+    (projected to EPSG:32118), NaN where not simulated; the flown cruise as dense polylines with a bound
+    on the flight's distance from them; and the flight between the points (:class:`FlownSamples`)."""
     o = options or VerifyOptions()
     if wind_grid is None:
         i0, i1 = _cruise_range(traj)
@@ -551,13 +597,14 @@ class _Resim:
         self.o, self.scale, self.turn = options, scale, turn
         n = traj.t_s.size
         self.controls = (traj.thrust_N, np.radians(traj.pitch_deg), np.radians(traj.roll_deg))
-        self.out = {k: np.full(n, np.nan) for k in ("alt", "vv", "east_ll", "north_ll", "east_pl", "north_pl",
-                                                     "psi_pl", "vl_pl")}
+        self.alt, self.vv = np.full(n, np.nan), np.full(n, np.nan)
+        self.east_pl, self.north_pl, self.psi_pl, self.vl_pl = (np.full(n, np.nan) for _ in range(4))
         self.lat_ll, self.lon_ll = np.full(n, np.nan), np.full(n, np.nan)
         self.flown: list[NDArray[np.float64]] = []
         self.flown_ll: list[NDArray[np.float64]] = []
         self.flown_dev = 0.0
-        self.dense: dict[str, list[NDArray[np.float64]]] = {k: [] for k in DENSE_KEYS}
+        #: Per sampled interval, the columns of :class:`FlownSamples` (in its field order).
+        self.samples: list[tuple[NDArray[np.float64], ...]] = []
 
     def _flown_controls(self, j: int, level: bool):
         """The controls flown on interval ``j`` (a function of time returning thrust, pitch, roll): the
@@ -581,17 +628,17 @@ class _Resim:
         t = self.traj.t_s
         T, th, ph = self._flown_controls(j, level)(ts)
         _, dth, dph = _control_fn(t, list(self.controls), j, self.traj.scheme, derivative=True)(ts)
-        for key, v in zip(DENSE_KEYS, (np.full(ts.size, j), ts, alt, vv, vl, T, th, ph, dth, dph)):
-            self.dense[key].append(np.broadcast_to(np.asarray(v, float), ts.shape).copy())
+        self.samples.append(tuple(np.broadcast_to(np.asarray(v, float), ts.shape).copy()
+                                  for v in (np.full(ts.size, j), ts, alt, vv, vl, T, th, ph, dth, dph)))
         return T, th, ph
 
     def vertical(self, k: int, k_end: int) -> None:
         """Altitude and vertical speed over intervals ``k..k_end-1``, hovering in the wind (of each
         re-simulated altitude with a profile)."""
-        traj, out, o, veh, t = self.traj, self.out, self.o, self.vehicle, self.traj.t_s
+        traj, o, veh, t = self.traj, self.o, self.vehicle, self.traj.t_s
         T, th, _ = self.controls
         y = np.array([traj.alt_m[k], traj.airspeed_v_ms[k]])
-        out["alt"][k] = y[0]
+        self.alt[k] = y[0]
         for j in range(k, k_end):
             u = _control_fn(t, [T, th], j, traj.scheme)
             vlj = float(traj.airspeed_h_ms[j])
@@ -608,13 +655,13 @@ class _Resim:
                 ys = solve_ivp(rhs, (t[j], t[j + 1]), y, method="DOP853", rtol=o.rtol, atol=o.atol, t_eval=ts).y
                 y = ys[:, -1]
                 self._sample(j, ts, ys[0], ys[1], speed(ys[0]))
-            out["alt"][j + 1], out["vv"][j + 1] = y[0], y[1]
+            self.alt[j + 1], self.vv[j + 1] = y[0], y[1]
 
     def cruise(self, k: int, k_end: int) -> None:
         """The cruise over intervals ``k..k_end-1`` twice: on the ellipsoid in latitude/longitude (true
         wind and heading) and in the planar grid equations (grid wind, turned across the route, and the
         grid's scale), each flown curve as a dense polyline."""
-        traj, out, o, veh, t = self.traj, self.out, self.o, self.vehicle, self.traj.t_s
+        traj, o, veh, t = self.traj, self.o, self.vehicle, self.traj.t_s
         h = float(traj.alt_m[k])
         vmin = o.min_airspeed_ms
         psi0 = math.radians(traj.heading_deg[k])
@@ -622,7 +669,7 @@ class _Resim:
         y_ll = np.array([math.radians(traj.lat[k]), math.radians(traj.lon[k]), psi0, vl0])
         y_pl = np.array([traj.east_m[k], traj.north_m[k], psi0, vl0])
         self.lat_ll[k], self.lon_ll[k] = traj.lat[k], traj.lon[k]
-        out["east_pl"][k], out["north_pl"][k], out["psi_pl"][k], out["vl_pl"][k] = y_pl
+        self.east_pl[k], self.north_pl[k], self.psi_pl[k], self.vl_pl[k] = y_pl
         self.flown.append(y_pl[None, :2].copy())
         self.flown_ll.append(np.degrees(y_ll[None, :2]))
         for j in range(k, k_end):
@@ -651,8 +698,8 @@ class _Resim:
                 y_pl = sol.y[:, -1]
                 self._flown_piece(sol, sol_ll, span, j)
             self.lat_ll[j + 1], self.lon_ll[j + 1] = math.degrees(y_ll[0]), math.degrees(y_ll[1])
-            out["east_pl"][j + 1], out["north_pl"][j + 1], out["psi_pl"][j + 1], out["vl_pl"][j + 1] = y_pl
-            out["alt"][j + 1] = h
+            self.east_pl[j + 1], self.north_pl[j + 1], self.psi_pl[j + 1], self.vl_pl[j + 1] = y_pl
+            self.alt[j + 1] = h
 
     def _flown_piece(self, sol, sol_ll, span: tuple[float, float], j: int) -> None:
         """Interval ``j`` of the flown curves (planar and lat/lon), sampled so that the flight stays
@@ -670,17 +717,21 @@ class _Resim:
         self.flown.append(sol.sol(tm)[:2].T)
         self.flown_ll.append(np.degrees(sol_ll.sol(tm)[:2].T))
 
-    def result(self) -> dict[str, NDArray[np.float64]]:
-        out = self.out
+    def result(self) -> Resimulation:
+        n = self.traj.t_s.size
+        east_ll, north_ll = np.full(n, np.nan), np.full(n, np.nan)
         ok = np.isfinite(self.lat_ll)
-        out["east_ll"][ok], out["north_ll"][ok] = to_planar(self.lat_ll[ok], self.lon_ll[ok])
-        out["flown_xy"] = np.vstack(self.flown) if self.flown else np.zeros((0, 2))
+        east_ll[ok], north_ll[ok] = to_planar(self.lat_ll[ok], self.lon_ll[ok])
         ll = np.vstack(self.flown_ll) if self.flown_ll else np.zeros((0, 2))
-        out["flown_ll_xy"] = np.column_stack(to_planar(ll[:, 0], ll[:, 1])) if len(ll) else np.zeros((0, 2))
-        out["flown_deviation_m"] = np.asarray(self.flown_dev)
-        for key, parts in self.dense.items():
-            out[f"dense_{key}"] = np.concatenate(parts) if parts else np.zeros(0)
-        return out
+        columns = zip(*self.samples) if self.samples else ((),) * len(fields(FlownSamples))
+        samples = FlownSamples(*(np.concatenate(c) if c else np.zeros(0) for c in columns))
+        return Resimulation(
+            alt_m=self.alt, airspeed_v_ms=self.vv,
+            planar_east_m=self.east_pl, planar_north_m=self.north_pl, planar_heading_rad=self.psi_pl,
+            planar_airspeed_h_ms=self.vl_pl, latlon_east_m=east_ll, latlon_north_m=north_ll,
+            flown_xy_m=np.vstack(self.flown) if self.flown else np.zeros((0, 2)),
+            flown_latlon_xy_m=np.column_stack(to_planar(ll[:, 0], ll[:, 1])) if len(ll) else np.zeros((0, 2)),
+            flown_deviation_m=float(self.flown_dev), samples=samples)
 
 
 def _footprint_set(footprints: FootprintSet | Sequence[shapely.Geometry], limits: Limits) -> FootprintSet:
@@ -721,11 +772,11 @@ def verify(trajectory: Trajectory, footprints: FootprintSet | Sequence[shapely.G
     bounds = (check_bounds(traj, vehicle, limits, o) + check_between_points(traj, sim, vehicle, limits, o, power)
               + check_phase_changes(traj, sim, limits, o) + (check_energy_as_flown(traj, sim, vehicle, o, power),))
     planned = curve_clearance(planned_curve(traj, wg, o, scale, turn), fp, o)
-    flown = curve_clearance(SampledCurve(sim["flown_xy"], float(sim["flown_deviation_m"])), fp, o)
-    flown_ll = curve_clearance(SampledCurve(sim["flown_ll_xy"], float(sim["flown_deviation_m"])), fp, o)
-    drift = _nanmax(np.hypot(sim["east_pl"] - traj.east_m, sim["north_pl"] - traj.north_m))
-    frame = _nanmax(np.hypot(sim["east_ll"] - sim["east_pl"], sim["north_ll"] - sim["north_pl"]))
-    drift_alt = _nanmax(np.abs(sim["alt"] - traj.alt_m))
+    flown = curve_clearance(SampledCurve(sim.flown_xy_m, sim.flown_deviation_m), fp, o)
+    flown_ll = curve_clearance(SampledCurve(sim.flown_latlon_xy_m, sim.flown_deviation_m), fp, o)
+    drift = _nanmax(np.hypot(sim.planar_east_m - traj.east_m, sim.planar_north_m - traj.north_m))
+    frame = _nanmax(np.hypot(sim.latlon_east_m - sim.planar_east_m, sim.latlon_north_m - sim.planar_north_m))
+    drift_alt = _nanmax(np.abs(sim.alt_m - traj.alt_m))
     buf = fp.lateral_buffer_m
     failures = []
     for what, c in (("planned path", planned), ("re-simulated flight", flown),

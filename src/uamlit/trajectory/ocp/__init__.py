@@ -56,14 +56,14 @@ Section II-C at every point; the bounds of Eq. 9 at every point (accelerations a
 right-hand sides there); pitch and roll rates by differences of consecutive points,
 ``|theta_{k+1} - theta_k| <= thetadot_max (t_{k+1} - t_k)``. One mesh-accuracy guard (not a model
 constraint): over every cruise interval ``(V_l + 1 m/s)`` changes by at most a factor
-``OcpOptions.max_airspeed_ratio = 2`` (see there), so that the free durations cannot put the whole
+``GuardOptions.max_airspeed_ratio = 2`` (see there), so that the free durations cannot put the whole
 acceleration from hover into one long interval. A second (Hermite-Simpson): on every cruise interval
 outside the end blocks, Simpson's heading increment agrees with Boole's five-point rule on the flown
-interpolants within ``OcpOptions.heading_error_tol_rad`` (:func:`_quadrature_error_guard`), so that a
+interpolants within ``GuardOptions.heading_error_tol_rad`` (:func:`_quadrature_error_guard`), so that a
 roll-out during an airspeed change cannot sit in one long interval (a persistent heading error).
 When the objective weighs energy (``energy``, a cost index > 0) the same guard holds the energy
-increment (``OcpOptions.energy_error_tol_j``), the Hermite midpoint stays within
-``OcpOptions.midpoint_error_tol_m`` of the flight its acceleration describes, and the controls are
+increment (``GuardOptions.energy_error_tol_j``), the Hermite midpoint stays within
+``GuardOptions.midpoint_error_tol_m`` of the flight its acceleration describes, and the controls are
 smoothed (``OcpOptions.energy_control_smoothing``): the least-energy cruise is a singular arc, on which
 the pitch otherwise chatters between nodes and midpoints, the flight drifts and its energy is
 under-counted.
@@ -85,7 +85,7 @@ interval's cubic, by its four control points) and circle ``(c, r)`` a separating
 ``n = (cos(beta), sin(beta))`` is a decision variable and ``n.(p - c) >= r + margin`` for every control
 point ``p``: the hull, hence the curve, lies in that half-plane (Eq. 27, conservative by the hull). It
 is smooth, unlike the clipped projection. Only the (piece, circle) pairs near the route get such a
-direction (``OcpOptions.circle_active_set``): a relaxation, re-solved with the pairs its solution comes
+direction (``CircleOptions.active_set``): a relaxation, re-solved with the pairs its solution comes
 close to until it clears every circle, when it is a local optimum of the all-pairs problem
 (:func:`solve_d_ocp`). ``obstacle_margin_m`` (2 m) keeps the flown flight, which
 differs from the solved curve by the re-simulation's drift, outside the exact 25 m buffer. Distances
@@ -97,7 +97,7 @@ only, the NLP is free to let the controls alternate between nodes and midpoints:
 in sign over the long mid-route intervals with a zero Simpson sum of the turn rate (the transcribed
 heading stays put while the continuous-time controls turn the vehicle; on the real rows 1-2 degrees of
 heading error, i.e. several hundred metres of drift), and the pitch and thrust alternating so that the
-cubic speed profile overshoots V_l,max and V_v,max between the points. ``OcpOptions.continuous_bounds``
+cubic speed profile overshoots V_l,max and V_v,max between the points. ``TranscriptionOptions.continuous_bounds``
 (default) bounds the Hermite cubics and control quadratics on every interval, which removes both, and
 imposes the path constraints between the points too (the thrust, acceleration and power limits at the
 controls' hull point; between its points the cruise flies the level thrust of its pitch and roll, so its
@@ -111,66 +111,69 @@ optional quadratic penalty on consecutive control differences (``control_smoothi
 was 1e-3 before) is kept for experiments.
 
 **Initial guess.** The candidate's waypoint polyline, time-parametrised from hover to hover with
-``guess_speed_fraction * V_l,max`` airspeed in the wind and ``guess_accel_ms2`` at both ends
+``GuessOptions.speed_fraction * V_l,max`` airspeed in the wind and ``GuessOptions.accel_ms2`` at both ends
 (:func:`time_parametrise`); headings, airspeeds, pitch and roll follow from finite differences.
 D-OCP starts from the straight line (the paper's D-OCP has no planner).
 
 **The package** (as Drake's ``MultipleShooting`` base apart from ``DirectCollocation``, and openap-top's
-``Base`` apart from its phase modules):
+phases on a shared ``Base``), each module importing only the ones above it:
 
 * :mod:`~uamlit.trajectory.ocp.problem`: the problem and result types (:class:`OcpProblem`,
-  :class:`OcpOptions`, :class:`SolveRecord`, :class:`Trajectory`, :class:`OcpResult`);
-* :mod:`~uamlit.trajectory.ocp.guess`: the initial guess (:func:`time_parametrise`, the cruise layout);
+  :class:`OcpOptions` with its groups :class:`TranscriptionOptions`, :class:`GuardOptions`,
+  :class:`CircleOptions`, :class:`GuessOptions`; :class:`SolveRecord`, :class:`Trajectory`,
+  :class:`OcpResult`);
 * :mod:`~uamlit.trajectory.ocp.transcription`: the NLP wrapper, the quadratures, the duration blocks,
-  the rate limits, the bounds between the points and the quadrature error guard;
-* :mod:`~uamlit.trajectory.ocp.phases`: the vertical phases, the cruise, their links and the energy;
-* :mod:`~uamlit.trajectory.ocp.obstacles`: the regions (GCS-OCP) and circles (D-OCP);
-* :mod:`~uamlit.trajectory.ocp.assemble`: the :class:`Trajectory` of a solution;
-* :mod:`~uamlit.trajectory.ocp.solve`: one NLP from the builders (:func:`_solve`), the GCS-OCP and D-OCP
-  solves and the sweeps of Algorithm 1 (:func:`run_gcs_ocp`, :func:`run_d_ocp`).
+  the rate limits, the bounds between the points and the interpolants;
+* :mod:`~uamlit.trajectory.ocp.guess`: the initial guess (:func:`time_parametrise`, the cruise layout);
+* :mod:`~uamlit.trajectory.ocp.phases`: the phase protocol (:class:`Phase`, :class:`Constraint`), the
+  scales, the energy chained across the phases, the links and the rows every phase shares;
+* :mod:`~uamlit.trajectory.ocp.vertical` and :mod:`~uamlit.trajectory.ocp.cruise`: the paper's phases
+  (:class:`VerticalPhase` for the ascent and the descent, :class:`CruisePhase` with its guards);
+* :mod:`~uamlit.trajectory.ocp.obstacles`: the regions (GCS-OCP) and circles (D-OCP) on the cruise, a
+  :class:`Constraint` (:class:`CruiseObstacles`);
+* :mod:`~uamlit.trajectory.ocp.assemble`: the :class:`Trajectory` of a solution, from the phases' columns;
+* :mod:`~uamlit.trajectory.ocp.solve`: one NLP from a sequence of phases (:func:`_solve`, by default
+  :func:`default_phases`), the GCS-OCP and D-OCP solves and the sweeps of Algorithm 1
+  (:func:`run_gcs_ocp`, :func:`run_d_ocp`).
 
-Every name is re-exported here: ``from uamlit.trajectory.ocp import X`` and ``from uamlit import ocp; ocp.X``.
+**Adding a phase or a constraint.** A hover hold, a transition or a required time of arrival is one
+class: a :class:`Phase` (``guess``, ``build``, ``columns``) passed in ``solve_gcs_ocp(..., phases=...)``,
+or a :class:`Constraint` (``apply``) in ``constraints=...``; ``tests/test_ocp.py`` adds both.
+
+``__all__`` below is the public API (``from uamlit.trajectory.ocp import X``, ``from uamlit import ocp;
+ocp.X``); tests of the internals import them from their modules.
 """
 
 from __future__ import annotations
 
-from uamlit.trajectory.ocp.assemble import _assemble
-from uamlit.trajectory.ocp.guess import (_GUESS_POWER_W, _GUESS_RAMP_S, CruiseGuess, VerticalGuess, _allocate,
-                                         _block_times, _cruise_spec, _CruiseSpec, _duration_blocks,
-                                         _guess_controls_cruise, _PathProfile, _vertical_guess, ground_speed_along,
-                                         time_parametrise)
-from uamlit.trajectory.ocp.obstacles import (BETA, CURVE_NAMES, HalfSpaces, _all_pairs, _circle_constraints, _Curve,
-                                             _curve_points, _guess_pieces, _hull_proximity, _initial_circle_mask,
-                                             _inside, _pairs_of, _piece_points, _region_constraints, _rows_not_in,
-                                             _solution_pieces, _unit_rows, _with_neighbours, circles_from_polygons,
-                                             obstacle_constraints)
-from uamlit.trajectory.ocp.phases import (ASCENT, CRUISE, DESCENT, CruisePhase, EnergyChain, Scales, VerticalPhase,
-                                          cruise_phase, link_phases, vertical_phase)
-from uamlit.trajectory.ocp.problem import (CONVERGED_STATUSES, OBJECTIVES, TIMEOUT_STATUSES, NodeAllocation, Objective,
-                                           OcpOptions,
-                                           OcpProblem, OcpResult, Scheme, SegmentDurations, SolveRecord, Trajectory,
-                                           _calm, check_objective, json_safe)
-from uamlit.trajectory.ocp.solve import (Accept, CandidateLike, _best, _result, _solve, _spend_wall_time,
-                                         _unconverged_status, objective_key, run_d_ocp, run_gcs_ocp, solve_d_ocp, solve_gcs_ocp)
-from uamlit.trajectory.ocp.transcription import (_BOOLE_S, _BOOLE_W, _block_steps_mx, _cubic_at, _hs_indices, _Nlp,
-                                                 _quadratic_at, _quadrature, _quadrature_error_guard, block_steps,
-                                                 control_hull, cumulative_integral, points_per_interval, rate_limits,
-                                                 state_hull, vertical_blocks)
+from uamlit.trajectory.ocp.cruise import CruisePhase, CruiseSymbols
+from uamlit.trajectory.ocp.guess import CruiseGuess, VerticalGuess, ground_speed_along, time_parametrise
+from uamlit.trajectory.ocp.obstacles import CruiseObstacles, HalfSpaces, circles_from_polygons
+from uamlit.trajectory.ocp.phases import (BuildContext, Constraint, EnergyChain, Phase, PhaseColumns, PhaseSymbols,
+                                          Scales)
+from uamlit.trajectory.ocp.problem import (CONVERGED_STATUSES, OBJECTIVES, TIMEOUT_STATUSES, CircleOptions,
+                                           GuardOptions, GuessOptions, NodeAllocation, Objective, OcpOptions,
+                                           OcpProblem, TranscriptionOptions, OcpResult, Scheme, SegmentDurations, SolveRecord,
+                                           Trajectory, check_objective)
+from uamlit.trajectory.ocp.solve import (Accept, CandidateLike, PhasePlan, best_result, default_phases, objective_key, run_d_ocp,
+                                         run_gcs_ocp, solve_d_ocp, solve_gcs_ocp)
+from uamlit.trajectory.ocp.transcription import cumulative_integral
+from uamlit.trajectory.ocp.vertical import VerticalPhase, VerticalSymbols
 
 __all__ = [
     # problem and results
-    "OcpProblem", "OcpOptions", "SolveRecord", "OcpResult", "Trajectory", "json_safe", "Scheme", "NodeAllocation",
-    "SegmentDurations", "CONVERGED_STATUSES", "TIMEOUT_STATUSES", "OBJECTIVES", "Objective", "objective_key", "check_objective",
-    # guess
+    "OcpProblem", "OcpOptions", "TranscriptionOptions", "GuardOptions", "CircleOptions", "GuessOptions", "SolveRecord", "OcpResult", "Trajectory", "Scheme", "NodeAllocation",
+    "SegmentDurations", "CONVERGED_STATUSES", "TIMEOUT_STATUSES", "OBJECTIVES", "Objective", "objective_key",
+    "check_objective",
+    # the guess
     "time_parametrise", "ground_speed_along", "CruiseGuess", "VerticalGuess",
-    # transcription
-    "points_per_interval", "vertical_blocks", "block_steps", "cumulative_integral", "rate_limits", "state_hull",
-    "control_hull",
-    # phases
-    "ASCENT", "CRUISE", "DESCENT", "Scales", "EnergyChain", "VerticalPhase", "CruisePhase", "vertical_phase",
-    "cruise_phase", "link_phases",
+    # the phases and their protocol
+    "Phase", "PhaseSymbols", "PhaseColumns", "Constraint", "BuildContext", "Scales", "EnergyChain", "VerticalPhase",
+    "VerticalSymbols", "CruisePhase", "CruiseSymbols", "PhasePlan", "default_phases",
     # obstacles
-    "circles_from_polygons", "obstacle_constraints", "BETA", "CURVE_NAMES", "HalfSpaces",
-    # solve
-    "Accept", "CandidateLike", "solve_gcs_ocp", "solve_d_ocp", "run_gcs_ocp", "run_d_ocp",
+    "circles_from_polygons", "CruiseObstacles", "HalfSpaces",
+    # the trajectory's energy
+    "cumulative_integral",
+    # solves
+    "Accept", "CandidateLike", "best_result", "solve_gcs_ocp", "solve_d_ocp", "run_gcs_ocp", "run_d_ocp",
 ]

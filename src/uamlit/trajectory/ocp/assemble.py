@@ -1,9 +1,12 @@
-"""The solution as a :class:`~uamlit.trajectory.ocp.problem.Trajectory`: the phases' decision variables
-read through the typed phase records of :mod:`uamlit.trajectory.ocp.phases`, one row per point, and the
-derived columns from :mod:`uamlit.trajectory.dynamics` (see the package docstring, :mod:`uamlit.trajectory.ocp`).
+"""The solution as a :class:`~uamlit.trajectory.ocp.problem.Trajectory`: each phase's columns
+(:meth:`uamlit.trajectory.ocp.phases.Phase.columns`) joined in order, one row per point (consecutive phases
+share their boundary point, which the later phase keeps), and the derived columns from
+:mod:`uamlit.trajectory.dynamics` (see the package docstring, :mod:`uamlit.trajectory.ocp`).
 """
 
 from __future__ import annotations
+
+from typing import Sequence
 
 import casadi as ca
 import numpy as np
@@ -11,60 +14,54 @@ from numpy.typing import NDArray
 
 from uamlit.data.geo import to_latlon
 from uamlit.trajectory import dynamics as dyn
-from uamlit.trajectory.ocp.phases import CruisePhase, VerticalPhase
+from uamlit.trajectory.ocp.phases import Phase, PhaseColumns, PhaseSymbols
 from uamlit.trajectory.ocp.problem import OcpOptions, OcpProblem, Trajectory
-from uamlit.trajectory.ocp.transcription import _Nlp, block_steps, cumulative_integral, points_per_interval
+from uamlit.trajectory.ocp.transcription import _Nlp, cumulative_integral
 
 
-def _assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, options: OcpOptions,
-              ascent: VerticalPhase, cruise: CruisePhase, descent: VerticalPhase) -> Trajectory:
+def _linked_headings(columns: Sequence[PhaseColumns]) -> list[NDArray[np.float64]]:
+    """Each phase's headings with its NaNs (a phase that holds the heading of the one it links to) set to
+    the previous phase's last heading, or for the first phase to the next one's first."""
+    psi = [c.heading_rad.copy() for c in columns]
+    for i in [*range(1, len(psi)), 0]:
+        gap = np.isnan(psi[i])
+        if gap.any() and (i > 0 or len(psi) > 1):
+            psi[i][gap] = psi[i - 1][-1] if i > 0 else psi[1][0]
+    return psi
+
+
+def assemble(nlp: _Nlp, x: NDArray[np.float64], problem: OcpProblem, options: OcpOptions,
+             phases: Sequence[Phase], symbols: Sequence[PhaseSymbols]) -> Trajectory:
     """Per-point arrays of the solution (nodes, and midpoints for Hermite-Simpson); derived quantities from
     :mod:`uamlit.trajectory.dynamics` (exact ``max`` and root-found ``v_i``, not the NLP's epigraph and decision
     variable)."""
-    veh, wind = problem.vehicle, problem.wind
-    m = points_per_interval(options.scheme)
+    veh = problem.vehicle
 
     def val(var: ca.MX) -> NDArray[np.float64]:
         return nlp.value_of(x, var)
 
-    vw = dyn.hover_airspeed(wind)
-    hc = problem.cruise_altitude_m
-    dt_c = block_steps(val(cruise.dur), cruise.blocks, m)
-    dt_a = block_steps(val(ascent.dur), ascent.blocks, m)
-    dt_d = block_steps(val(descent.dur), descent.blocks, m)
-    na, nc, nd = dt_a.size, dt_c.size, dt_d.size          # point-to-point steps
-    t = np.concatenate([[0.0], np.cumsum(np.concatenate([dt_a, dt_c, dt_d]))])
-    phase = np.array(["ascent"] * na + ["cruise"] * nc + ["descent"] * (nd + 1))
-    # ascent points 0..na-1 | cruise points 0..nc-1 | descent points 0..nd
-    alt = np.concatenate([val(ascent.h)[:-1], np.full(nc, hc), val(descent.h)])
-    vv = np.concatenate([val(ascent.vv)[:-1], np.zeros(nc), val(descent.vv)])
-    east = np.concatenate([np.full(na, problem.origin_xy[0]), val(cruise.east)[:-1],
-                           np.full(nd + 1, problem.destination_xy[0])])
-    north = np.concatenate([np.full(na, problem.origin_xy[1]), val(cruise.north)[:-1],
-                            np.full(nd + 1, problem.destination_xy[1])])
-    psi_end = val(cruise.psi)[-1]
-    psi_start = val(cruise.psi)[0]
-    psi = np.concatenate([np.full(na, psi_start), val(cruise.psi)[:-1], np.full(nd + 1, psi_end)])
-    vl = np.concatenate([np.full(na, vw), val(cruise.vl)[:-1], np.full(nd + 1, vw)])
-    we, wn = np.full(t.size, wind.east_ms), np.full(t.size, wind.north_ms)
-    if problem.wind_profile is not None:      # the vertical phases hover in the wind of their altitude
-        vert = phase != "cruise"
-        winds = [problem.wind_profile.at(float(h)) for h in alt[vert]]
-        vl[vert] = problem.vertical_airspeed_ms(alt[vert])
-        we[vert], wn[vert] = [w.east_ms for w in winds], [w.north_ms for w in winds]
-        psi[vert] = np.where(vl[vert] > dyn.CALM_WIND_MS, [dyn.hover_heading(w) for w in winds], psi[vert])
-    T = np.concatenate([val(ascent.T)[:-1], val(cruise.T)[:-1], val(descent.T)])
-    th = np.concatenate([val(ascent.th)[:-1], val(cruise.th)[:-1], val(descent.th)])
-    ph = np.concatenate([np.zeros(na), val(cruise.ph)[:-1], np.zeros(nd + 1)])
-    T = np.maximum(T, 0.0)
+    cols = [p.columns(s, val, problem, options) for p, s in zip(phases, symbols)]
+    last = len(cols) - 1
+
+    def joined(arrays: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+        return np.concatenate([a if i == last else a[:-1] for i, a in enumerate(arrays)])
+
+    def column(name: str) -> NDArray[np.float64]:
+        return joined([getattr(c, name) for c in cols])
+
+    t = np.concatenate([[0.0], np.cumsum(np.concatenate([c.steps_s for c in cols]))])
+    phase = joined([np.full(c.altitude_m.size, p.name) for p, c in zip(phases, cols)])
+    alt, vv, east, north = column("altitude_m"), column("vertical_speed_ms"), column("east_m"), column("north_m")
+    psi, vl = joined(_linked_headings(cols)), column("airspeed_ms")
+    we, wn = column("wind_east_ms"), column("wind_north_ms")
+    T, th, ph = np.maximum(column("thrust_n"), 0.0), column("pitch_rad"), column("roll_rad")
     vi = dyn.induced_velocity(T, th, vl, vv, veh)
     P = dyn.power_w(T, vi, th, vl, vv, veh)
-    e = cumulative_integral(t, P, options.scheme)
+    e = cumulative_integral(t, P, options.transcription.scheme)
     ge, gn = vl * np.sin(psi) + we, vl * np.cos(psi) + wn
     lat, lon = to_latlon(east, north)
     return Trajectory(
         t_s=t, phase=phase, east_m=east, north_m=north, alt_m=alt, lat=lat, lon=lon,
         heading_deg=np.degrees(psi), airspeed_h_ms=vl, airspeed_v_ms=vv, ground_speed_ms=np.hypot(ge, gn),
         pitch_deg=np.degrees(th), roll_deg=np.degrees(ph), thrust_N=T, power_kW=P / 1e3, energy_MJ=e / 1e6,
-        induced_velocity_ms=vi, scheme=options.scheme)
-
+        induced_velocity_ms=vi, scheme=options.transcription.scheme)

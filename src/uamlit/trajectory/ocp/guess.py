@@ -123,20 +123,20 @@ class _CruiseSpec:
 def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, options: OcpOptions,
                  regions: Sequence[Region] | None, circles: NDArray[np.float64] | None) -> _CruiseSpec:
     """The cruise layout and guess along ``path``: ``n_cruise`` intervals allocated to its pieces
-    (``options.node_allocation``), the end blocks, and the guessed position of every point."""
+    (``options.transcription.node_allocation``), the end blocks, and the guessed position of every point."""
     lim = problem.limits
-    v_air = options.guess_speed_fraction * lim.max_horizontal_speed_ms
-    prof = time_parametrise(path, v_air, options.guess_accel_ms2, problem.wind)
+    v_air = options.guess.speed_fraction * lim.max_horizontal_speed_ms
+    prof = time_parametrise(path, v_air, options.guess.accel_ms2, problem.wind)
     n_seg = len(path) - 1
     t_knots = prof.t_of_s(prof.s_knots)
     seg_t = np.diff(t_knots)
-    if options.node_allocation == "equal":
+    if options.transcription.node_allocation == "equal":
         seg_nodes = _allocate(n_cruise, np.ones(n_seg))
-    elif options.node_allocation == "time":
+    elif options.transcription.node_allocation == "time":
         seg_nodes = _allocate(n_cruise, seg_t)
     else:
-        raise ValueError(f"unknown node allocation {options.node_allocation!r}")
-    m = points_per_interval(options.scheme)
+        raise ValueError(f"unknown node allocation {options.transcription.node_allocation!r}")
+    m = points_per_interval(options.transcription.scheme)
     hs = None
     if regions is not None:
         if len(regions) != n_seg:
@@ -144,12 +144,12 @@ def _cruise_spec(problem: OcpProblem, path: NDArray[np.float64], n_cruise: int, 
         hs = tuple((np.asarray(r.A, float), np.asarray(r.b, float)) for r in regions)
     # Duration blocks. With free durations and end refinement, ``e`` extra intervals open the first
     # segment and close the last (on top of N_cr), each end block with its own duration.
-    e = max(int(options.end_refinement), 0) if options.segment_durations == "free" else 0
+    e = max(int(options.transcription.end_refinement), 0) if options.transcription.segment_durations == "free" else 0
     seg_nodes = list(seg_nodes)
     if e:
         seg_nodes[0] += e
         seg_nodes[-1] += e
-    blocks, block_t, is_end = _duration_blocks(seg_nodes, seg_t, e, options.end_step_max_s)
+    blocks, block_t, is_end = _duration_blocks(seg_nodes, seg_t, e, options.transcription.end_step_max_s)
     t_nodes = _block_times(blocks, block_t, m)
     xy = prof.point(prof.s_of_t(t_nodes))
     # Pin the segment ends exactly on the guess path's vertices (they lie in the intersections).
@@ -204,6 +204,8 @@ class CruiseGuess:
     T: NDArray[np.float64]
     vi: NDArray[np.float64]
     c: NDArray[np.float64]
+    #: The guessed cruise duration, s.
+    duration: float
 
 
 def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, options: OcpOptions
@@ -223,7 +225,7 @@ def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, option
         psi = np.unwrap(psi)
         psi += dyn.hover_heading(wind) - psi[0]
     vl = np.clip(vl, 0.0, lim.max_horizontal_speed_ms)
-    omega = np.clip(np.gradient(psi, t), -options.max_turn_rate_rads, options.max_turn_rate_rads)
+    omega = np.clip(np.gradient(psi, t), -options.guards.max_turn_rate_rads, options.guards.max_turn_rate_rads)
     acc = np.gradient(vl, t)
     th_max, ph_max = math.radians(lim.max_pitch_deg), math.radians(lim.max_roll_deg)
     theta = np.clip(np.arctan((dyn.drag(vl, 0.0, veh) + veh.mass_kg * acc) / veh.weight_n), -0.9 * th_max, 0.9 * th_max)
@@ -232,7 +234,8 @@ def _guess_controls_cruise(xy: NDArray, dt: NDArray, problem: OcpProblem, option
     thrust = veh.weight_n / (np.cos(phi) * np.cos(theta))
     vi = dyn.induced_velocity(thrust, theta, vl, 0.0, veh)
     climb = np.maximum(dyn.climb_power_w(thrust, theta, vl, 0.0), 0.0)
-    return CruiseGuess(vl=vl, psi=psi, omega=omega, theta=theta, phi=phi, T=thrust, vi=vi, c=climb)
+    return CruiseGuess(vl=vl, psi=psi, omega=omega, theta=theta, phi=phi, T=thrust, vi=vi, c=climb,
+                       duration=float(np.sum(dt)))
 
 
 _GUESS_RAMP_S = 1.0
@@ -256,12 +259,12 @@ class VerticalGuess:
 
 def _vertical_guess(h_from: float, h_to: float, n: int, problem: OcpProblem, options: OcpOptions
                     ) -> VerticalGuess:
-    """Vertical speed ramping linearly from rest to ``guess_vertical_fraction * V_v,max`` over the first
+    """Vertical speed ramping linearly from rest to ``GuessOptions.vertical_fraction * V_v,max`` over the first
     end block, constant, and back to rest over the last (without end blocks: zero at both ends and
     constant between); altitudes integrated from it and scaled to end exactly at ``h_to``."""
     veh, wind = problem.vehicle, problem.wind
-    m = points_per_interval(options.scheme)
-    v = math.copysign(options.guess_vertical_fraction * problem.limits.max_vertical_speed_ms, h_to - h_from)
+    m = points_per_interval(options.transcription.scheme)
+    v = math.copysign(options.guess.vertical_fraction * problem.limits.max_vertical_speed_ms, h_to - h_from)
     blocks = vertical_blocks(n, options)
     dh = abs(h_to - h_from)
     if len(blocks) == 3:

@@ -7,6 +7,7 @@ circle active set (:func:`_initial_circle_mask`, :func:`_hull_proximity`, :func:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import casadi as ca
@@ -14,8 +15,9 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from uamlit.trajectory.ocp.cruise import CruiseSymbols
 from uamlit.trajectory.ocp.guess import _CruiseSpec
-from uamlit.trajectory.ocp.phases import CRUISE, CruisePhase
+from uamlit.trajectory.ocp.phases import CRUISE, BuildContext, PhaseSymbols
 from uamlit.trajectory.ocp.problem import OcpOptions
 from uamlit.trajectory.ocp.transcription import _hs_indices, _Nlp, points_per_interval
 
@@ -54,19 +56,31 @@ def circles_from_polygons(polygons: Sequence[shapely.Polygon | shapely.MultiPoly
 
 
 
-def obstacle_constraints(nlp: _Nlp, cruise: CruisePhase, spec: _CruiseSpec, options: OcpOptions, L: float) -> None:
+@dataclass(frozen=True)
+class CruiseObstacles:
+    """The obstacles of ``spec`` on the cruise, as a :class:`~uamlit.trajectory.ocp.phases.Constraint`
+    (:func:`obstacle_constraints`)."""
+
+    spec: _CruiseSpec
+
+    def apply(self, ctx: BuildContext, phases: Sequence[PhaseSymbols]) -> None:
+        (cruise,) = [p for p in phases if isinstance(p, CruiseSymbols)]
+        obstacle_constraints(ctx.nlp, cruise, self.spec, ctx.options, ctx.scales.L)
+
+
+def obstacle_constraints(nlp: _Nlp, cruise: CruiseSymbols, spec: _CruiseSpec, options: OcpOptions, L: float) -> None:
     """The cruise's obstacles: the inner control points (Hermite-Simpson with ``continuous_obstacles``),
     then the regions of ``spec`` (GCS-OCP) or its circles (D-OCP, the pairs ``spec.circle_pairs`` or all)."""
-    m = points_per_interval(options.scheme)
-    E, N, xy0 = cruise.east, cruise.north, spec.guess_xy
-    curve = _curve_points(nlp, E, N, cruise.ve, cruise.vn, cruise.dt, m, options.continuous_obstacles, xy0, L)
+    m = points_per_interval(options.transcription.scheme)
+    east, north, xy0 = cruise.east, cruise.north, spec.guess_xy
+    curve = _curve_points(nlp, east, north, cruise.ve, cruise.vn, cruise.dt, m, options.continuous_obstacles, xy0, L)
     if spec.regions is not None:
-        _region_constraints(nlp, E, N, curve, spec.regions, spec.seg_nodes, m, options.obstacle_margin_m, L,
+        _region_constraints(nlp, east, north, curve, spec.regions, spec.seg_nodes, m, options.obstacle_margin_m, L,
                             ends=(xy0[0], xy0[-1]))
     if spec.circles is not None and len(spec.circles):
         pairs = spec.circle_pairs if spec.circle_pairs is not None else \
             _all_pairs(_guess_pieces(xy0, m, curve is not None).shape[0], len(spec.circles))
-        _circle_constraints(nlp, E, N, curve, spec.circles, pairs, xy0, m, options.obstacle_margin_m, L)
+        _circle_constraints(nlp, east, north, curve, spec.circles, pairs, xy0, m, options.obstacle_margin_m, L)
 
 
 
@@ -76,7 +90,7 @@ def _unit_rows(A: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[
     return A / norm[:, None], b / norm
 
 
-def _curve_points(nlp: _Nlp, E: ca.MX, N: ca.MX, ve: ca.MX, vn: ca.MX, dt: ca.MX, m: int, continuous: bool,
+def _curve_points(nlp: _Nlp, east: ca.MX, north: ca.MX, ve: ca.MX, vn: ca.MX, dt: ca.MX, m: int, continuous: bool,
                   guess_xy: NDArray[np.float64], L: float) -> _Curve | None:
     """The inner Bernstein control points of every cruise interval's Hermite cubic of position,
     ``x_k + h v_k / 3`` and ``x_{k+1} - h v_{k+1} / 3`` (east and north of each, one row per interval),
@@ -89,10 +103,10 @@ def _curve_points(nlp: _Nlp, E: ca.MX, N: ca.MX, ve: ca.MX, vn: ca.MX, dt: ca.MX
     Hessian grew past 4 GB on a 72-circle corridor."""
     if m != 2 or not continuous:
         return None
-    i0, _, i1 = _hs_indices(E.shape[0])
+    i0, _, i1 = _hs_indices(east.shape[0])
     g0, g1 = guess_xy[i0], guess_xy[i1]
     out = []
-    for name, col, x, v, sign, frac in zip(CURVE_NAMES, (0, 1, 0, 1), (E[i0], N[i0], E[i1], N[i1]),
+    for name, col, x, v, sign, frac in zip(CURVE_NAMES, (0, 1, 0, 1), (east[i0], north[i0], east[i1], north[i1]),
                                            (ve[i0], vn[i0], ve[i1], vn[i1]), (1.0, 1.0, -1.0, -1.0),
                                            ((2 * g0 + g1) / 3, (2 * g0 + g1) / 3, (g0 + 2 * g1) / 3,
                                             (g0 + 2 * g1) / 3)):
@@ -118,7 +132,7 @@ def _end_margins(A: NDArray[np.float64], b: NDArray[np.float64], point: NDArray[
     return np.where(slack >= margin_m, margin_m, np.maximum(slack - END_ROW_SLACK_M, 0.0))
 
 
-def _region_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, regions: Sequence[HalfSpaces],
+def _region_constraints(nlp: _Nlp, east: ca.MX, north: ca.MX, curve: _Curve | None, regions: Sequence[HalfSpaces],
                         seg_nodes: Sequence[int], m: int,
                         margin_m: float, L: float, ends: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
                         ) -> None:
@@ -142,9 +156,9 @@ def _region_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, reg
         first, last = k0, k0 + m * nj
         if prev is not None:
             keep = _rows_not_in(Aj, bj, *prev)
-            _inside(nlp, E[k0], N[k0], Aj[keep], bj[keep], L)
+            _inside(nlp, east[k0], north[k0], Aj[keep], bj[keep], L)
             first = k0 + 1
-        _inside(nlp, E[first:last + 1], N[first:last + 1], Aj, bj, L)
+        _inside(nlp, east[first:last + 1], north[first:last + 1], Aj, bj, L)
         if curve is not None:
             for ce, cn in ((curve.b1e, curve.b1n), (curve.b2e, curve.b2n)):
                 _inside(nlp, ce[q0:q0 + nj], cn[q0:q0 + nj], Aj, bj, L)
@@ -159,7 +173,7 @@ def _inside(nlp: _Nlp, e: ca.MX, n: ca.MX, A: NDArray[np.float64], b: NDArray[np
     nlp.constrain(ca.mtimes(ca.horzcat(e, n), ca.DM(A.T)) - ca.repmat(ca.DM(b).T, e.shape[0], 1), -np.inf, 0.0, L)
 
 
-def _circle_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, circles: NDArray[np.float64],
+def _circle_constraints(nlp: _Nlp, east: ca.MX, north: ca.MX, curve: _Curve | None, circles: NDArray[np.float64],
                         pairs: NDArray[np.int64], xy0: NDArray[np.float64], m: int, margin_m: float,
                         L: float) -> None:
     """D-OCP (Eq. 27): cruise piece ``q`` clears circle ``j`` grown by ``margin_m`` for every pair
@@ -175,7 +189,7 @@ def _circle_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, cir
         return
     circ = np.asarray(circles, float)
     q, j = pairs[:, 0], pairs[:, 1]
-    points = _piece_points(E, N, curve)
+    points = _piece_points(east, north, curve)
     _, beta0 = _hull_proximity(_guess_pieces(xy0, m, curve is not None)[q], circ[j, :2])
     beta = nlp.var(BETA, len(q), 1.0, beta0)
     cb, sb = ca.cos(beta), ca.sin(beta)
@@ -185,14 +199,14 @@ def _circle_constraints(nlp: _Nlp, E: ca.MX, N: ca.MX, curve: _Curve | None, cir
         nlp.constrain(cb * (ee[rows] - cx) + sb * (nn[rows] - cy) - r, 0.0, np.inf, L)
 
 
-def _piece_points(E: ca.MX, N: ca.MX, curve: _Curve | None) -> list[tuple[ca.MX, ca.MX]]:
+def _piece_points(east: ca.MX, north: ca.MX, curve: _Curve | None) -> list[tuple[ca.MX, ca.MX]]:
     """(east, north) of the control points of every cruise piece, one pair of vectors per control point:
     node, inner, inner, node of each interval (with ``curve``) or the two ends of each point-to-point
     segment."""
     if curve is None:
-        return [(E[:-1], N[:-1]), (E[1:], N[1:])]
-    i0, _, i1 = _hs_indices(E.shape[0])
-    return [(E[i0], N[i0]), (curve.b1e, curve.b1n), (curve.b2e, curve.b2n), (E[i1], N[i1])]
+        return [(east[:-1], north[:-1]), (east[1:], north[1:])]
+    i0, _, i1 = _hs_indices(east.shape[0])
+    return [(east[i0], north[i0]), (curve.b1e, curve.b1n), (curve.b2e, curve.b2n), (east[i1], north[i1])]
 
 
 def _guess_pieces(xy0: NDArray[np.float64], m: int, curved: bool) -> NDArray[np.float64]:
@@ -270,14 +284,14 @@ def _rows_not_in(A: NDArray[np.float64], b: NDArray[np.float64], A_prev: NDArray
 
 def _initial_circle_mask(spec: _CruiseSpec, circles: NDArray[np.float64], options: OcpOptions
                          ) -> NDArray[np.bool_]:
-    """The first solve's pieces x circles mask: the grown circle within ``circle_reach_m`` of the
-    piece's guess (every pair with ``circle_active_set`` off)."""
-    m = points_per_interval(options.scheme)
+    """The first solve's pieces x circles mask: the grown circle within ``CircleOptions.reach_m`` of the
+    piece's guess (every pair with ``CircleOptions.active_set`` off)."""
+    m = points_per_interval(options.transcription.scheme)
     pieces = _guess_pieces(spec.guess_xy, m, m == 2 and options.continuous_obstacles)
-    if not options.circle_active_set:
+    if not options.circles.active_set:
         return np.ones((len(pieces), len(circles)), bool)
     clear, _ = _hull_proximity(pieces[:, None], circles[None, :, :2])
-    return clear - (circles[:, 2] + options.obstacle_margin_m)[None, :] <= options.circle_reach_m
+    return clear - (circles[:, 2] + options.obstacle_margin_m)[None, :] <= options.circles.reach_m
 
 
 def _with_neighbours(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:

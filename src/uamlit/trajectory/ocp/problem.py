@@ -127,10 +127,10 @@ class OcpProblem:
 
 
 @dataclass(frozen=True)
-class OcpOptions:
-    """Transcription choices. The paper's are ``scheme="euler"``, ``node_allocation="equal"``,
-    ``segment_durations="shared"``, ``end_refinement=0``, ``control_smoothing=0``; the defaults are the
-    better-measured ones
+class TranscriptionOptions:
+    """How the three phases are cut into intervals and collocated. The paper's are ``scheme="euler"``,
+    ``node_allocation="equal"``, ``segment_durations="shared"``, ``end_refinement=0`` and
+    ``vertical_end_refinement=0`` (:meth:`paper`); the defaults are the better-measured ones
     (``benchmarks/bench_ocp.py``): Hermite-Simpson re-simulates to within metres where Euler drifts by
     kilometres, and free per-segment durations give 15-20 % shorter flights through several regions
     than one shared step (a shared step forces equal time in every region)."""
@@ -159,30 +159,31 @@ class OcpOptions:
     #: about 4 s on each ramp (ascent 95.9 s against its 88.9 s bound on the no-obstacle row 1/163).
     #: 0 gives the paper's N_as equal intervals.
     vertical_end_refinement: int = 2
-    #: Cruise curve inside its regions: the Bernstein control points of each cruise interval's
-    #: Hermite cubic of position (``x_k + h v_k / 3`` and ``x_{k+1} - h v_{k+1} / 3``) satisfy the
-    #: interval's region (GCS-OCP) or clear every circle (D-OCP), so the continuous curve, not only its
-    #: points, avoids the obstacles (convex hull). Hermite-Simpson only.
-    continuous_obstacles: bool = True
-    #: Safety margin, m: the regions are shrunk by it (``A x <= b - margin``, unit normals) and the D-OCP
-    #: circles grown by it, so that the flown flight -- which differs from the solved curve by the
-    #: re-simulation's drift and IPOPT's constraint tolerance -- stays outside the exact 25 m buffer.
-    obstacle_margin_m: float = OBSTACLE_MARGIN_M
-    #: D-OCP: constrain each cruise piece only against the circles near it and grow that set until the
-    #: solution clears every circle (the active-set loop of :func:`solve_d_ocp`); ``False`` gives every
-    #: (piece, circle) pair its separating direction in one solve.
-    circle_active_set: bool = True
-    #: D-OCP active set, first solve: a (piece, circle) pair is kept when the circle, grown by its
-    #: ``obstacle_margin_m``, comes within this distance of the piece's initial guess, m.
-    circle_reach_m: float = 400.0
-    #: D-OCP active set, later solves: a pair not kept is added (with the same circle's pairs of the two
-    #: neighbouring pieces) when the solved piece's control-point hull comes within this distance of the
-    #: grown circle, m (0: only pairs that the solution violates; ``inf``: every pair after the first
-    #: solve, i.e. the full problem re-solved from the reduced optimum). The loop ends when none is added.
-    circle_guard_m: float = 50.0
-    #: D-OCP active set: at most this many solves on a reduced pair set; if the last one still comes
-    #: within ``circle_guard_m`` of a circle it was not constrained against, one more solve with every pair.
-    circle_max_rounds: int = 4
+    #: Hermite-Simpson only: the speed, pitch, roll and rate bounds hold *between* the collocation
+    #: points too, not only at them. The speeds V_v and V_l are cubic on each interval (the Hermite
+    #: interpolant of the transcription) and stay within their bounds when the cubic's Bernstein
+    #: coefficients ``x_k + h f_k / 3`` and ``x_{k+1} - h f_{k+1} / 3`` do (convex hull); the pitch and roll
+    #: are quadratic (node, midpoint, node) and stay within ``+-max`` when ``2 u_m - (u_k + u_{k+1}) / 2``
+    #: does; the rates are bounded on the quadratic (``quadratic_rate_limits``). Without this, the
+    #: re-simulated flight exceeded V_v,max by 40 % and V_l,max by 9 % between the points of otherwise
+    #: feasible solutions (``benchmarks/bench_ocp.py``).
+    continuous_bounds: bool = True
+    #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
+    #: in continuous time) instead of by point differences (implied by ``continuous_bounds``).
+    quadratic_rate_limits: bool = False
+
+    @classmethod
+    def paper(cls) -> "TranscriptionOptions":
+        """The paper's transcription (Section IV-B): forward Euler, one shared cruise step, the cruise
+        nodes split equally among the regions, no refined ends."""
+        return cls(scheme="euler", node_allocation="equal", segment_durations="shared", end_refinement=0,
+                   vertical_end_refinement=0)
+
+@dataclass(frozen=True)
+class GuardOptions:
+    """Mesh-accuracy and numerical guards of the cruise: rows that are no part of the model but keep the
+    transcribed flight close to the one flown (see the package docstring)."""
+
     #: Mesh-accuracy guard: over one cruise interval (node to node) ``V_l + airspeed_ratio_offset_ms``
     #: may change by at most this factor (``inf`` disables it). The turn rate ``T sin(phi) / (m V_l)``
     #: varies like ``1 / V_l``; Simpson's rule on ``1 / V`` over an interval where V grows by a factor
@@ -217,17 +218,64 @@ class OcpOptions:
     #: an interval's midpoint ``h^2 (a_0 - 2 a_m + a_1) / 96`` from the flight whose acceleration is the
     #: quadratic through the point values ``a`` (along the path ``a_l``, across it ``V_l omega``).
     midpoint_error_tol_m: float = 1.0
-    #: Hermite-Simpson only: bound the pitch and roll rates on the quadratic control interpolant (exact
-    #: in continuous time) instead of by point differences (implied by ``continuous_bounds``).
-    quadratic_rate_limits: bool = False
-    #: Cruise airspeed of the initial guess as a fraction of V_l,max.
-    guess_speed_fraction: float = 0.9
-    #: Vertical airspeed of the initial guess as a fraction of V_v,max.
-    guess_vertical_fraction: float = 0.95
-    #: Along-path acceleration of the initial guess's speed profile, m/s^2.
-    guess_accel_ms2: float = 1.0
     #: Numerical guard on the turn rate |omega|, rad/s (inactive above ~2 m/s airspeed).
     max_turn_rate_rads: float = 1.0
+
+@dataclass(frozen=True)
+class CircleOptions:
+    """D-OCP's obstacles as circles: the active set of (piece, circle) pairs (:func:`solve_d_ocp`)."""
+
+    #: D-OCP: constrain each cruise piece only against the circles near it and grow that set until the
+    #: solution clears every circle (the active-set loop of :func:`solve_d_ocp`); ``False`` gives every
+    #: (piece, circle) pair its separating direction in one solve.
+    active_set: bool = True
+    #: D-OCP active set, first solve: a (piece, circle) pair is kept when the circle, grown by its
+    #: ``obstacle_margin_m``, comes within this distance of the piece's initial guess, m.
+    reach_m: float = 400.0
+    #: D-OCP active set, later solves: a pair not kept is added (with the same circle's pairs of the two
+    #: neighbouring pieces) when the solved piece's control-point hull comes within this distance of the
+    #: grown circle, m (0: only pairs that the solution violates; ``inf``: every pair after the first
+    #: solve, i.e. the full problem re-solved from the reduced optimum). The loop ends when none is added.
+    guard_m: float = 50.0
+    #: D-OCP active set: at most this many solves on a reduced pair set; if the last one still comes
+    #: within ``guard_m`` of a circle it was not constrained against, one more solve with every pair.
+    max_rounds: int = 4
+
+@dataclass(frozen=True)
+class GuessOptions:
+    """The initial guess: the candidate's polyline flown at a fraction of the limits (:func:`time_parametrise`)."""
+
+    #: Cruise airspeed of the initial guess as a fraction of V_l,max.
+    speed_fraction: float = 0.9
+    #: Vertical airspeed of the initial guess as a fraction of V_v,max.
+    vertical_fraction: float = 0.95
+    #: Along-path acceleration of the initial guess's speed profile, m/s^2.
+    accel_ms2: float = 1.0
+
+@dataclass(frozen=True)
+class OcpOptions:
+    """Everything that decides how an OCP is transcribed and solved, one idea per group: the
+    transcription (:class:`TranscriptionOptions`), the guards (:class:`GuardOptions`), D-OCP's circles
+    (:class:`CircleOptions`), the initial guess (:class:`GuessOptions`), the obstacles' rows, the
+    objective and the solver (:class:`uamlit.params.SolverOptions`)."""
+
+    #: How the phases are cut into intervals and collocated.
+    transcription: TranscriptionOptions = field(default_factory=TranscriptionOptions)
+    #: The cruise's mesh-accuracy and numerical guards.
+    guards: GuardOptions = field(default_factory=GuardOptions)
+    #: D-OCP's circle active set.
+    circles: CircleOptions = field(default_factory=CircleOptions)
+    #: The initial guess.
+    guess: GuessOptions = field(default_factory=GuessOptions)
+    #: Cruise curve inside its regions: the Bernstein control points of each cruise interval's
+    #: Hermite cubic of position (``x_k + h v_k / 3`` and ``x_{k+1} - h v_{k+1} / 3``) satisfy the
+    #: interval's region (GCS-OCP) or clear every circle (D-OCP), so the continuous curve, not only its
+    #: points, avoids the obstacles (convex hull). Hermite-Simpson only.
+    continuous_obstacles: bool = True
+    #: Safety margin, m: the regions are shrunk by it (``A x <= b - margin``, unit normals) and the D-OCP
+    #: circles grown by it, so that the flown flight -- which differs from the solved curve by the
+    #: re-simulation's drift and IPOPT's constraint tolerance -- stays outside the exact 25 m buffer.
+    obstacle_margin_m: float = OBSTACLE_MARGIN_M
     #: Weight of the quadratic penalty on consecutive control differences (mean of squares, controls
     #: scaled by m g and by their angle limits) added to the objective t_F / t_ref; 0 disables it.
     #: It suppressed node/midpoint roll ringing before ``continuous_bounds``, which now does that job
@@ -246,15 +294,6 @@ class OcpOptions:
     #: the same mean acceleration while V_l sits on its bound); a tiny energy term picks the
     #: least-energy trajectory among the (almost) fastest ones. 0 disables it.
     energy_weight: float = 1e-2
-    #: Hermite-Simpson only: the speed, pitch, roll and rate bounds hold *between* the collocation
-    #: points too, not only at them. The speeds V_v and V_l are cubic on each interval (the Hermite
-    #: interpolant of the transcription) and stay within their bounds when the cubic's Bernstein
-    #: coefficients ``x_k + h f_k / 3`` and ``x_{k+1} - h f_{k+1} / 3`` do (convex hull); the pitch and roll
-    #: are quadratic (node, midpoint, node) and stay within ``+-max`` when ``2 u_m - (u_k + u_{k+1}) / 2``
-    #: does; the rates are bounded on the quadratic (``quadratic_rate_limits``). Without this, the
-    #: re-simulated flight exceeded V_v,max by 40 % and V_l,max by 9 % between the points of otherwise
-    #: feasible solutions (``benchmarks/bench_ocp.py``).
-    continuous_bounds: bool = True
     #: The IPOPT settings (:class:`uamlit.params.SolverOptions`; default: the paper's tolerance and
     #: iteration limit).
     solver: SolverOptions = field(default_factory=SolverOptions)
@@ -306,14 +345,14 @@ class SolveRecord:
     n_constraints: int
     flight_time_s: float
     #: Cruise intervals actually transcribed: ``n_cruise`` (N_cr, raised to the number of segments if
-    #: smaller) plus the end blocks' ``2 * OcpOptions.end_refinement``.
+    #: smaller) plus the end blocks' ``2 * TranscriptionOptions.end_refinement``.
     n_cruise_intervals: int = 0
     #: Whether the selection's ``accept`` test approved the converged solution: ``True`` / ``False``;
     #: ``None`` if the solve did not converge or no test was given.
     accepted: bool | None = None
     #: D-OCP: solves of the circle active-set loop behind this record (its ``iterations``,
     #: ``ipopt_time_s`` and ``build_time_s`` are their totals; the NLP size and the status are the
-    #: last solve's); 1 with ``OcpOptions.circle_active_set`` off; 0 for GCS-OCP.
+    #: last solve's); 1 with ``CircleOptions.active_set`` off; 0 for GCS-OCP.
     circle_rounds: int = 0
     #: D-OCP: (cruise piece, circle) pairs with a separating direction in the last solve, and all pairs.
     circle_pairs: int = 0

@@ -2,14 +2,16 @@
 :func:`_solve` assembles one NLP from the phase builders of :mod:`uamlit.trajectory.ocp.phases` and the
 obstacles of :mod:`uamlit.trajectory.ocp.obstacles` and solves it; :func:`solve_gcs_ocp` and
 :func:`solve_d_ocp` pose one GCS-OCP or D-OCP (the latter with its circle active set);
-:func:`run_gcs_ocp` and :func:`run_d_ocp` sweep candidates and N_cr and keep the best (:func:`_best`,
+:func:`run_gcs_ocp` and :func:`run_d_ocp` sweep candidates and N_cr and keep the best (:func:`best_result`,
 Algorithm 1). See the package docstring (:mod:`uamlit.trajectory.ocp`).
 """
 
 from __future__ import annotations
 
+import operator
 import time
 from dataclasses import replace
+from functools import reduce
 from typing import Any, Callable, Literal, Protocol, Sequence
 
 import casadi as ca
@@ -18,15 +20,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from uamlit.decomposition.regions import Region
 from uamlit.margins import CONTAIN_TOL_M, OBJECTIVE_TIE, SNAP_STEP_M, ranked, snapped
-from uamlit.trajectory.ocp.assemble import _assemble
-from uamlit.trajectory.ocp.guess import _cruise_spec, _CruiseSpec, _guess_controls_cruise, _vertical_guess
-from uamlit.trajectory.ocp.obstacles import (BETA, _hull_proximity, _initial_circle_mask, _pairs_of,
-                                             _solution_pieces, _with_neighbours, obstacle_constraints)
-from uamlit.trajectory.ocp.phases import (ASCENT, DESCENT, CruisePhase, EnergyChain, Scales, VerticalPhase,
-                                          cruise_phase, link_phases, vertical_phase)
+from uamlit.trajectory.ocp.assemble import assemble
+from uamlit.trajectory.ocp.cruise import CruisePhase
+from uamlit.trajectory.ocp.guess import _cruise_spec, _CruiseSpec
+from uamlit.trajectory.ocp.obstacles import (BETA, CruiseObstacles, _hull_proximity, _initial_circle_mask, _pairs_of,
+                                             _solution_pieces, _with_neighbours)
+from uamlit.trajectory.ocp.phases import (BuildContext, Constraint, EnergyChain, Phase, PhaseSymbols, Scales,
+                                          link_phases, smoothing_terms)
 from uamlit.trajectory.ocp.problem import (CONVERGED_STATUSES, TIMEOUT_STATUSES, OcpOptions, OcpProblem, OcpResult,
                                            SolveRecord, Trajectory)
 from uamlit.trajectory.ocp.transcription import _Nlp, points_per_interval
+from uamlit.trajectory.ocp.vertical import VerticalPhase
 
 
 class CandidateLike(Protocol):
@@ -39,43 +43,64 @@ class CandidateLike(Protocol):
 # --------------------------------------------------------------------------------------------------
 # Build and solve one OCP
 # --------------------------------------------------------------------------------------------------
+#: The phases of one solve, from the problem and the cruise's layout (:func:`default_phases`).
+PhasePlan = Callable[[OcpProblem, _CruiseSpec], Sequence[Phase]]
+
+
+def default_phases(problem: OcpProblem, spec: _CruiseSpec) -> tuple[Phase, ...]:
+    """The paper's three phases: vertical ascent, level cruise laid out by ``spec``, vertical descent."""
+    return VerticalPhase.ascent(problem), CruisePhase(spec), VerticalPhase.descent(problem)
+
+
 def _solve(problem: OcpProblem, spec: _CruiseSpec, options: OcpOptions, label: str,
-           warm: dict[str, NDArray[np.float64]] | None = None
+           warm: dict[str, NDArray[np.float64]] | None = None, phases: PhasePlan = default_phases,
+           constraints: Sequence[Constraint] = ()
            ) -> tuple[SolveRecord, Trajectory | None, dict[str, NDArray[np.float64]]]:
-    """Build and solve one NLP; the record, the trajectory (None unless converged) and the value of
-    every decision variable by name (unscaled; a warm start for :class:`_Nlp`)."""
+    """Build and solve one NLP from ``phases`` (see :mod:`uamlit.trajectory.ocp.phases`): guess, build and
+    link the phases, add the obstacles of ``spec`` and the other ``constraints``, the objective; the
+    record, the trajectory (None unless converged) and the value of every decision variable by name
+    (unscaled; a warm start for :class:`_Nlp`)."""
     t_build = time.perf_counter()
-    if options.segment_durations not in ("free", "shared"):
-        raise ValueError(f"unknown segment_durations {options.segment_durations!r}")
-    tr = problem.transcription
-    h0, hf, hc = problem.origin_elevation_m, problem.destination_elevation_m, problem.cruise_altitude_m
-    ga = _vertical_guess(h0, hc, tr.n_ascent, problem, options)
-    gd = _vertical_guess(hc, hf, tr.n_descent, problem, options)
-    gc = _guess_controls_cruise(spec.guess_xy, spec.guess_dt, problem, options)
-    scales = Scales.of(problem, max(ga.duration + gd.duration + float(np.sum(spec.guess_dt)), 1.0))
+    if options.transcription.segment_durations not in ("free", "shared"):
+        raise ValueError(f"unknown segment_durations {options.transcription.segment_durations!r}")
+    plan = tuple(phases(problem, spec))
+    guesses = [p.guess(problem, options) for p in plan]
+    scales = Scales.of(problem, _guessed_flight_time_s([g.duration for g in guesses]))
     nlp = _Nlp(warm)
     energy = EnergyChain(scales.e_max)
-    ascent = vertical_phase(nlp, problem, options, scales, energy, ASCENT, ga, h0, hc, +1.0)
-    cruise = cruise_phase(nlp, problem, options, scales, energy, spec, gc)
-    descent = vertical_phase(nlp, problem, options, scales, energy, DESCENT, gd, hc, hf, -1.0)
-    link_phases(nlp, ascent, cruise, descent, scales)
-    obstacle_constraints(nlp, cruise, spec, options, scales.L)
-    objective = _objective(options, scales, energy, ascent, cruise, descent)
+    ctx = BuildContext(nlp, problem, options, scales, energy)
+    symbols = [p.build(ctx, g) for p, g in zip(plan, guesses)]
+    link_phases(nlp, symbols, scales)
+    for constraint in (CruiseObstacles(spec), *constraints):
+        constraint.apply(ctx, symbols)
+    objective = _objective(options, scales, energy, symbols)
     build_s = time.perf_counter() - t_build
     x, stats = nlp.solve(objective, options.solver.nlpsol_options(options.objective))
     build_s += float(stats["create_s"])   # the transcription plus CasADi's derivatives
-    record = _record(label, spec, options, nlp, x, stats, build_s, (ascent, cruise, descent))
+    record = _record(label, spec, options, nlp, x, stats, build_s, symbols)
     values = {k: nlp.value(x, k) for k in nlp.layout}
     if not record.converged:
         return record, None, values
-    return record, _assemble(nlp, x, problem, options, ascent, cruise, descent), values
+    return record, assemble(nlp, x, problem, options, plan, symbols), values
 
 
-def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent: VerticalPhase, cruise: CruisePhase,
-               descent: VerticalPhase) -> ca.MX:
+def _guessed_flight_time_s(durations_s: Sequence[float]) -> float:
+    """The time unit of the NLP: the phases' guessed durations summed, the first and the last phase first,
+    then the others in order (at least 1 s). IPOPT's path depends on the last bit of the unit (a local
+    optimum 2 % apart on the small dog-leg of the tests at N_cr = 20 with Euler steps), and this is the
+    order in which the three phases of the paper were always summed, so their solutions stay bit for bit
+    what they were before the phases became a protocol."""
+    d = list(durations_s)
+    total = d[0] + d[-1] if len(d) > 1 else d[0]
+    for x in d[1:-1]:
+        total += x
+    return max(total, 1.0)
+
+
+def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, phases: Sequence[PhaseSymbols]) -> ca.MX:
     """The scaled objective of ``options.objective``: ``t_F / t_ref`` (time, with the energy tie-break
     ``energy_weight``), ``E(t_F) / E_guess`` (energy) or ``(t_F + c E(t_F)) / t_ref`` (cost index, ``c``
-    in s/MJ), plus the control smoothing.
+    in s/MJ), plus the control smoothing; ``t_F`` is the sum of the phases' durations.
 
     Control smoothing: the transcribed t_F does not depend on how the controls vary *between* nodes
     (e.g. thrust alternating about the same mean), so the NLP can have near-free "ringing"
@@ -83,7 +108,7 @@ def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent:
     representative (on the real rows the roll ringing cost several hundred metres of re-simulation
     drift; the penalty ~0.1 % of t_F). Minimising energy, the pitch chatters likewise on the cruise's
     singular arc (``OcpOptions.energy_control_smoothing``)."""
-    t_f = ascent.duration + cruise.duration + descent.duration
+    t_f = reduce(operator.add, [p.duration for p in phases])
     e_ref = max(energy.guess_end, 1.0)
     if options.objective == "energy":
         objective = energy.final / e_ref
@@ -95,21 +120,13 @@ def _objective(options: OcpOptions, scales: Scales, energy: EnergyChain, ascent:
             objective = objective + options.energy_weight * energy.final / e_ref
     w = options.smoothing
     if w > 0:
-        mg, th_max = scales.mg, scales.th_max
-        reg = 0
-        n_diffs = 0
-        for u_, sc in ((ascent.T, mg), (cruise.T, mg), (descent.T, mg), (ascent.th, th_max), (cruise.th, th_max),
-                       (descent.th, th_max), (cruise.ph, scales.ph_max)):
-            d_ = (u_[1:] - u_[:-1]) / sc
-            reg += ca.sumsqr(d_)
-            n_diffs += d_.shape[0]
+        reg, n_diffs = smoothing_terms(phases, scales)
         objective = objective + w * reg / n_diffs
     return objective
 
 
 def _record(label: str, spec: _CruiseSpec, options: OcpOptions, nlp: _Nlp, x: NDArray[np.float64],
-            stats: dict[str, Any], build_s: float, phases: tuple[VerticalPhase, CruisePhase, VerticalPhase]
-            ) -> SolveRecord:
+            stats: dict[str, Any], build_s: float, phases: Sequence[PhaseSymbols]) -> SolveRecord:
     """The :class:`SolveRecord` of one IPOPT run (its status, times and NLP size)."""
     nc = int(sum(spec.seg_nodes))
     status = str(stats.get("return_status", "unknown"))
@@ -117,7 +134,7 @@ def _record(label: str, spec: _CruiseSpec, options: OcpOptions, nlp: _Nlp, x: ND
     ipopt_s = float(stats.get("t_wall_total", float("nan")))
     eval_s = float(sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")))
     ft = float(sum(np.sum(nlp.value_of(x, p.dur)) for p in phases))
-    return SolveRecord(label, nc - spec.n_extra, options.scheme, status, converged, int(stats.get("iter_count", -1)),
+    return SolveRecord(label, nc - spec.n_extra, options.transcription.scheme, status, converged, int(stats.get("iter_count", -1)),
                        ipopt_s, build_s, nlp.nx, nlp.ng, ft if converged else float("nan"), nc, eval_time_s=eval_s)
 
 
@@ -140,12 +157,14 @@ def _result(record: SolveRecord, traj: Trajectory | None, label: str) -> OcpResu
 
 
 def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess_path: ArrayLike,
-                  n_cruise: int, options: OcpOptions | None = None, label: str = "gcs") -> OcpResult:
+                  n_cruise: int, options: OcpOptions | None = None, label: str = "gcs",
+                  phases: PhasePlan = default_phases, constraints: Sequence[Constraint] = ()) -> OcpResult:
     """One GCS-OCP solve: the cruise split into ``len(regions_in_order)`` segments, segment ``j`` inside
     region ``j`` (Eq. 28); the initial guess follows ``guess_path`` (start, transition points, goal;
     ``len(regions) + 1`` rows). ``n_cruise`` is raised to the number of segments if smaller; the
-    default end blocks add ``2 * options.end_refinement`` intervals (``SolveRecord.n_cruise`` is the
-    N_cr asked for)."""
+    default end blocks add ``2 * options.transcription.end_refinement`` intervals (``SolveRecord.n_cruise`` is the
+    N_cr asked for). ``phases`` and ``constraints``: another sequence of phases (the paper's three by
+    default) and rows on top of them (:mod:`uamlit.trajectory.ocp.phases`)."""
     options = options or OcpOptions()
     path = np.asarray(guess_path, float).reshape(-1, 2)
     if len(path) != len(regions_in_order) + 1:
@@ -161,7 +180,7 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
     regions_in_order = [r.snapped() for r in regions_in_order]
     n_cr = max(int(n_cruise), len(regions_in_order))
     spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
-    record, traj, _ = _solve(problem, spec, options, label)
+    record, traj, _ = _solve(problem, spec, options, label, phases=phases, constraints=constraints)
     return _result(record, traj, label)
 
 
@@ -170,15 +189,15 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     """One D-OCP solve: circular obstacles (k, 3) avoided by every cruise piece (Eq. 27); straight-line
     initial guess (the paper's D-OCP has no planner).
 
-    **Active set** (``options.circle_active_set``). A separating direction and four rows for every
+    **Active set** (``options.circles.active_set``). A separating direction and four rows for every
     (piece, circle) pair make the NLP grow like ``pieces x circles``; on a dense corridor (100-200
     circles, 100-160 pieces) most pairs are hundreds of metres apart and can never be active. So the
-    first solve keeps only the pairs whose grown circle comes within ``circle_reach_m`` of the piece's
+    first solve keeps only the pairs whose grown circle comes within ``CircleOptions.reach_m`` of the piece's
     initial guess; each solution is then checked against *every* circle by the exact distance from
     the centre to the piece's control-point hull (:func:`_hull_proximity`), and the pairs that come
-    within ``circle_guard_m`` of their grown circle (with the same circle's pairs of the neighbouring
+    within ``CircleOptions.guard_m`` of their grown circle (with the same circle's pairs of the neighbouring
     pieces) are added and the problem re-solved, warm-started from the previous solution, until none
-    is added (at most ``circle_max_rounds`` reduced solves, then one with every pair).
+    is added (at most ``CircleOptions.max_rounds`` reduced solves, then one with every pair).
 
     Why the result is the full problem's: the reduced NLP is a *relaxation* of the full one (it drops
     constraints and the ``beta`` variables that appear only in them; the objective does not depend on
@@ -186,7 +205,7 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     to the direction from the centre to the closest point of the hull makes it feasible for the full
     NLP (a disc and a convex hull at positive distance have that separating line). Every full-feasible
     point near it projects onto a reduced-feasible point near ``x*``, whose objective is at least
-    ``f(x*)``: so ``x*`` is a local optimum of the full NLP too. With ``circle_guard_m > 0`` the
+    ``f(x*)``: so ``x*`` is a local optimum of the full NLP too. With ``CircleOptions.guard_m > 0`` the
     dropped rows are inactive by that much, so ``x*`` with zero multipliers on them is a KKT point of
     the full NLP, and the flight time equals the full solve's up to IPOPT's tolerance whenever both
     reach the same local optimum. A reduced solve that does not converge ends the loop (its record
@@ -203,7 +222,7 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
     if not len(circ):
         record, traj, _ = _solve(problem, spec, options, label)
         return _result(record, traj, label)
-    m = points_per_interval(options.scheme)
+    m = points_per_interval(options.transcription.scheme)
     curved = m == 2 and options.continuous_obstacles
     grown = circ[:, 2] + options.obstacle_margin_m
     keep = _initial_circle_mask(spec, circ, options)
@@ -220,10 +239,10 @@ def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options:
             break
         pieces = _solution_pieces(values, m, curved)
         clear, _ = _hull_proximity(pieces[:, None], circ[None, :, :2])
-        near = ~keep & (clear - grown[None, :] < options.circle_guard_m)
+        near = ~keep & (clear - grown[None, :] < options.circles.guard_m)
         if not near.any():
             break                                # clears every circle it was not constrained against
-        keep = np.ones_like(keep) if rounds >= options.circle_max_rounds else keep | _with_neighbours(near)
+        keep = np.ones_like(keep) if rounds >= options.circles.max_rounds else keep | _with_neighbours(near)
         # re-solve from this solution, each pair's direction towards the closest point of its piece
         q, j = _pairs_of(keep).T
         warm = {**values, BETA: _hull_proximity(pieces[q], circ[j, :2])[1]}
@@ -244,7 +263,7 @@ def objective_key(options: OcpOptions | None) -> Callable[[OcpResult], float]:
     return lambda r: o.objective_value(r.flight_time_s, float(r.trajectory.energy_MJ[-1]))
 
 
-def _best(results: Sequence[OcpResult], accept: Accept | None = None,
+def best_result(results: Sequence[OcpResult], accept: Accept | None = None,
           known: dict[int, bool] | None = None, key: Callable[[OcpResult], float] | None = None) -> OcpResult:
     """The least objective (``key``; default the flight time) among the converged solves of ``results`` that ``accept`` approves (all
     converged solves if ``accept`` is None); "rejected" with the least-time rejected trajectory if the test
@@ -308,7 +327,7 @@ def run_gcs_ocp(problem: OcpProblem, regions: Sequence[Region], candidates: Sequ
         regs = [by_id[int(i)] for i in cand.region_ids]
         for n_cr in n_set:
             results.append(solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{ci}/N{n_cr}"))
-    return _best(results, accept, key=objective_key(options))
+    return best_result(results, accept, key=objective_key(options))
 
 
 def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[int] | None = None,
@@ -323,7 +342,7 @@ def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[in
     verdicts: dict[int, bool] = {}
 
     def approved(trajectory: Trajectory) -> bool:
-        # each trajectory is tested once, here or in _best
+        # each trajectory is tested once, here or in best_result
         if id(trajectory) not in verdicts:
             verdicts[id(trajectory)] = True if accept is None else bool(accept(trajectory))
         return verdicts[id(trajectory)]
@@ -334,4 +353,4 @@ def run_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise_set: Sequence[in
         results.append(res)
         if until_accepted and res.ok and approved(res.trajectory):
             break
-    return _best(results, approved if accept is not None else None, verdicts, key=objective_key(options))
+    return best_result(results, approved if accept is not None else None, verdicts, key=objective_key(options))

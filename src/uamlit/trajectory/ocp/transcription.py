@@ -1,28 +1,24 @@
 """The transcription of the OCP into an NLP (the part Drake's ``MultipleShooting`` base class holds apart
 from ``DirectCollocation``): the NLP wrapper :class:`_Nlp`, the quadratures of the dynamics, the
 Hermite-Simpson point indices, the duration blocks, the rate limits, the bounds between the points
-(state and control hulls) and the quadrature error guard. See the package docstring
+(state and control hulls) and the interpolants and Boole's rule that the cruise's quadrature error
+guard uses (:func:`uamlit.trajectory.ocp.cruise._quadrature_error_guard`). See the package docstring
 (:mod:`uamlit.trajectory.ocp`) for the transcription they make up.
 """
 
 from __future__ import annotations
 
 import ctypes
-import math
 import time
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import Any, Sequence
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uamlit.trajectory import dynamics as dyn
-from uamlit.trajectory.ocp.problem import OcpOptions, OcpProblem
-
-if TYPE_CHECKING:   # the guard reads the cruise's symbols; phases.py builds on this module
-    from uamlit.trajectory.ocp.phases import CruisePhase
+from uamlit.trajectory.ocp.problem import OcpOptions
 
 
 # --------------------------------------------------------------------------------------------------
@@ -165,8 +161,8 @@ def _quadrature(scheme: str, x: ca.MX, f: ca.MX, dt: ca.MX) -> ca.MX:
 
 def vertical_blocks(n: int, options: OcpOptions) -> tuple[int, ...]:
     """Intervals per duration block of a vertical phase of ``n`` intervals: ``(e, n, e)`` with
-    ``e = options.vertical_end_refinement`` end intervals for each ramp, or ``(n,)``."""
-    e = max(int(options.vertical_end_refinement), 0)
+    ``e = options.transcription.vertical_end_refinement`` end intervals for each ramp, or ``(n,)``."""
+    e = max(int(options.transcription.vertical_end_refinement), 0)
     return (e, n, e) if e else (n,)
 
 
@@ -188,7 +184,7 @@ def _block_steps_mx(dur: ca.MX, blocks: Sequence[int], m: int) -> tuple[ca.MX, c
 # --------------------------------------------------------------------------------------------------
 def _hs_continuous(options: OcpOptions) -> bool:
     """Whether the bounds hold between the points too (Hermite-Simpson with ``continuous_bounds``)."""
-    return points_per_interval(options.scheme) == 2 and options.continuous_bounds
+    return points_per_interval(options.transcription.scheme) == 2 and options.transcription.continuous_bounds
 
 
 def rate_limits(nlp: _Nlp, options: OcpOptions, u: ca.MX, rate: float, dt_pt: ca.MX, scale: float) -> None:
@@ -196,7 +192,7 @@ def rate_limits(nlp: _Nlp, options: OcpOptions, u: ca.MX, rate: float, dt_pt: ca
     on the quadratic control interpolant through node, midpoint, node, whose derivative is linear
     in time and so bounded on the interval iff it is at both ends:
     ``|-3 u_0 + 4 u_m - u_1| <= rate h`` and ``|u_0 - 4 u_m + 3 u_1| <= rate h``."""
-    if points_per_interval(options.scheme) == 2 and (options.quadratic_rate_limits or options.continuous_bounds):
+    if points_per_interval(options.transcription.scheme) == 2 and (options.transcription.quadratic_rate_limits or options.transcription.continuous_bounds):
         i0, im, i1 = _hs_indices(u.shape[0])
         h = dt_pt[i0] + dt_pt[im]
         for d in (-3 * u[i0] + 4 * u[im] - u[i1], u[i0] - 4 * u[im] + 3 * u[i1]):
@@ -210,7 +206,7 @@ def rate_limits(nlp: _Nlp, options: OcpOptions, u: ca.MX, rate: float, dt_pt: ca
 
 def state_hull(nlp: _Nlp, options: OcpOptions, x: ca.MX, f: ca.MX, dt: ca.MX, lb: float, ub: float,
                scale: float) -> None:
-    """``lb <= x(t) <= ub`` on the Hermite cubic of every interval (``options.continuous_bounds``)."""
+    """``lb <= x(t) <= ub`` on the Hermite cubic of every interval (``options.transcription.continuous_bounds``)."""
     if not _hs_continuous(options):
         return
     i0, _, i1 = _hs_indices(x.shape[0])
@@ -219,7 +215,7 @@ def state_hull(nlp: _Nlp, options: OcpOptions, x: ca.MX, f: ca.MX, dt: ca.MX, lb
 
 
 def control_hull(nlp: _Nlp, options: OcpOptions, u: ca.MX, u_max: float) -> None:
-    """``|u(t)| <= u_max`` on the quadratic through node, midpoint, node (``options.continuous_bounds``)."""
+    """``|u(t)| <= u_max`` on the quadratic through node, midpoint, node (``options.transcription.continuous_bounds``)."""
     if not _hs_continuous(options):
         return
     i0, im, i1 = _hs_indices(u.shape[0])
@@ -243,67 +239,6 @@ def _cubic_at(x: ca.MX, f: ca.MX, h: ca.MX, i0: list[int], i1: list[int], s: flo
     """The Hermite cubic of a state (values ``x``, slopes ``f`` at the nodes) at fraction ``s``."""
     return ((2 * s**3 - 3 * s**2 + 1) * x[i0] + (s**3 - 2 * s**2 + s) * h * f[i0]
             + (3 * s**2 - 2 * s**3) * x[i1] + (s**3 - s**2) * h * f[i1])
-
-
-def _quadrature_error_guard(nlp: _Nlp, c: "CruisePhase", dt: ca.MX, intervals: NDArray[np.int64],
-                            problem: OcpProblem, options: OcpOptions) -> None:
-    """Hermite-Simpson mesh-accuracy guard on the cruise ``intervals``: Simpson's rule (the
-    transcription's increment of heading, position and (when the objective weighs energy) energy over
-    an interval) must agree with Boole's five-point rule within ``heading_error_tol_rad``,
-    ``position_error_tol_m`` and ``energy_error_tol_j``.
-
-    Boole's two extra points, at 1/4 and 3/4 of the interval, take the pitch and roll on their quadratics
-    and the level thrust there (what the re-simulation flies), the airspeed and the heading on their
-    Hermite cubics and the induced velocity on its quadratic, and evaluate the turn rate
-    ``T sin(phi) / (m V_l)``, the ground velocity and the power there. Simpson's rule
-    integrates the quadratic through the node, midpoint and node values: it is exact when the turn rate
-    is, and errs where a roll transition and an airspeed change share one long interval (``1 / V_l``
-    times a curved roll). The difference of the two rules estimates that error (Boole's is of higher
-    order), and, the error being a local one, bounds it where it matters: a heading error persists along
-    the rest of the route. The guard costs no flight time where the turns happen in short intervals; it
-    moves the roll-out of a turn out of a long interval otherwise."""
-    if len(intervals) == 0:
-        return
-    q = intervals.tolist()
-    i0, im, i1 = (2 * intervals).tolist(), (2 * intervals + 1).tolist(), (2 * intervals + 2).tolist()
-    h = dt[q]
-    vehicle, wind = problem.vehicle, problem.wind
-
-    def power(v: ca.MX, th: ca.MX, ph: ca.MX, vi: ca.MX) -> ca.MX:
-        """The power at the level thrust, the climb term's ``max(., 0)`` smoothed (by at most 50 W, the
-        same at all five points, so that the rules' difference does not see it)."""
-        thrust = dyn.level_thrust(th, ph, vehicle)
-        climb = dyn.climb_power_w(thrust, th, v, 0.0)
-        return dyn.power_from_parts_w(thrust, vi, th, v, 0.0, 0.5 * (climb + ca.sqrt(climb**2 + 1e4)), vehicle)
-
-    def at(s: float) -> tuple[tuple[ca.MX, ...], tuple[ca.MX, ...]]:
-        """At fraction ``s`` of every interval: (V_l, theta, phi, v_i), and the rates (omega, east',
-        north'); the variables at the points, the interpolants between them."""
-        if s in (0.0, 0.5, 1.0):
-            i = {0.0: i0, 0.5: im, 1.0: i1}[s]
-            return (c.vl[i], c.th[i], c.ph[i], c.vi[i]), (c.om[i], c.ve[i], c.vn[i])
-        v = _cubic_at(c.vl, c.al, h, i0, i1, s)
-        psi = _cubic_at(c.psi, c.om, h, i0, i1, s)
-        th, ph = _quadratic_at(c.th, i0, im, i1, s), _quadratic_at(c.ph, i0, im, i1, s)
-        omega = dyn.level_thrust(th, ph, vehicle) * ca.sin(ph) / (vehicle.mass_kg * ca.fmax(v, 1.0))
-        return (v, th, ph, _quadratic_at(c.vi, i0, im, i1, s)), (omega, *dyn.planar_velocity(v, psi, wind))
-
-    points = [at(s) for s in _BOOLE_S]
-    r = [rates for _, rates in points]
-    checks = [(k, tol) for k, tol in ((0, options.heading_error_tol_rad), (1, options.position_error_tol_m),
-                                      (2, options.position_error_tol_m)) if math.isfinite(tol)]
-    if options.weighs_energy:
-        if math.isfinite(options.midpoint_error_tol_m):   # the Hermite midpoint's error, along and across the path
-            tol = options.midpoint_error_tol_m
-            for acc in (c.al, c.vl * c.om):
-                nlp.constrain(h**2 * (acc[i0] - 2 * acc[im] + acc[i1]) / 96, -tol, tol, tol)
-        if math.isfinite(options.energy_error_tol_j):     # the energy increment (the power is built only here)
-            r = [ri + (power(*state),) for ri, (state, _) in zip(r, points)]
-            checks.append((3, options.energy_error_tol_j))
-    for k, tol in checks:
-        simpson = h * (r[0][k] + 4 * r[2][k] + r[4][k]) / 6
-        boole = h * sum(w * ri[k] for w, ri in zip(_BOOLE_W, r))
-        nlp.constrain(boole - simpson, -tol, tol, tol)
 
 
 def cumulative_integral(t: NDArray[np.float64], f: NDArray[np.float64], scheme: str) -> NDArray[np.float64]:
