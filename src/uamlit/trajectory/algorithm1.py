@@ -182,14 +182,13 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
     objective = (options or OcpOptions()).objective
     by_objective = objective != "time"   # energy or cost index: the near-ties rule
 
-    def done(value: float, reach: float = 0.0) -> bool:   # the incumbent is certified (within 1 + reach of it)
-        if objective == "time":
-            return certified(value, lower_bound_s * (1.0 + reach), search.tolerance)
-        if objective == "energy" and energy_lower_bound_mj is not None:
-            return certified(value, energy_lower_bound_mj * (1.0 + reach), search.energy_tolerance)
-        return False
+    # the bound that certifies this objective and its tolerance (none for a cost index)
+    certificate = ((lower_bound_s, search.tolerance) if objective == "time" else
+                   (energy_lower_bound_mj, search.energy_tolerance)
+                   if objective == "energy" and energy_lower_bound_mj is not None else None)
 
-    certifiable = objective == "time" or (objective == "energy" and energy_lower_bound_mj is not None)
+    def done(value: float, reach: float = 0.0) -> bool:   # the incumbent is certified (within 1 + reach of it)
+        return certificate is not None and certified(value, certificate[0] * (1.0 + reach), certificate[1])
 
     ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
@@ -224,7 +223,7 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
                 incumbent, incumbent_bound = v, bounds[ci]
             if done(incumbent) or last - v <= search.refine_gain * abs(v):
                 break
-            if certifiable and not done(v, search.refine_reach):
+            if certificate is not None and not done(v, search.refine_reach):
                 break   # too far above the certificate for a refinement to reach it
             last = v
         if math.isfinite(incumbent) and done(incumbent):
