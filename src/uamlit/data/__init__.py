@@ -3,4 +3,5 @@
 cruise altitude (``obstacles``), the wind and its altitude profiles (``wind``, ``wind_profile``) and the
 free-space checks (``freespace``). The public API is these modules; names are imported from them."""
 
-__all__ = ["geo", "buildings", "download", "scenarios", "places", "obstacles", "wind", "wind_profile", "freespace"]
+__all__ = ["geo", "buildings", "download", "scenarios", "places", "obstacles", "wind", "wind_profile", "freespace",
+           "vertiports"]
