@@ -193,6 +193,31 @@ def build_parser() -> argparse.ArgumentParser:
     _add_plan_args(best)
     best.set_defaults(func=cmd_best_altitude)
 
+    atlas = sub.add_parser("atlas", help="plan every ordered pair of vertiports at every altitude with GCS-OCP "
+                                         "(Dask; resumable) into a GeoParquet of routes and a summary")
+    atlas.add_argument("--vertiports", type=Path, required=True, metavar="CSV",
+                       help="vertiport file in the format of data/vertiports.csv")
+    atlas.add_argument("--sites", default=None, metavar="IDS",
+                       help="only these vertiports of the file, comma-separated ids, in the file's order "
+                            "(default: all)")
+    atlas.add_argument("--altitudes", default="136,150,200", metavar="LIST",
+                       help="cruise altitudes, m AMSL (default 136,150,200)")
+    atlas.add_argument("--out", type=Path, required=True, metavar="DIR",
+                       help="output folder: routes.parquet, summary.csv, timings.csv and parts/ (a rerun "
+                            "plans only the chunks missing from parts/)")
+    from uamlit.trajectory.ocp import OBJECTIVES
+
+    atlas.add_argument("--objective", choices=OBJECTIVES, default="time",
+                       help="what the OCP minimises, as in plan (default %(default)s)")
+    atlas.add_argument("--cost-index", type=float, default=None, metavar="C",
+                       help="the cost index C of --objective cost-index, s/MJ")
+    where = atlas.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="existing Dask scheduler, tcp://host:port")
+    atlas.add_argument("--chunk-size", type=int, default=8, metavar="N", help="flights per Dask task (default 8)")
+    atlas.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
+    atlas.set_defaults(func=cmd_atlas)
+
     data = sub.add_parser("data", help="building data")
     dsub = data.add_subparsers(dest="data_command", required=True)
     dl = dsub.add_parser("download", help="download tall NYC Open Data building footprints")
@@ -469,6 +494,54 @@ def cmd_best_altitude(args: argparse.Namespace) -> int:
         atomic_write_text(tmp / "best.csv", best.to_csv(index=False))
         atomic_write_text(tmp / "summary.json", json.dumps(summary, indent=2))
     print(json.dumps({k: v for k, v in summary.items() if k != "curve"}, indent=2))
+    return EXIT_OK
+
+
+def cmd_atlas(args: argparse.Namespace) -> int:
+    """``uamlit atlas``: every input is checked (one line, exit 2) before a worker starts or a file is written."""
+    from uamlit.data.buildings import resolve_buildings_path
+    from uamlit.data.vertiports import load_vertiports
+    from uamlit.studies.atlas import AtlasIncomplete, AtlasOptions, run_atlas
+
+    if not args.vertiports.is_file():
+        raise CliError(f"--vertiports {args.vertiports}: no such file")
+    try:
+        altitudes = _altitude_list(args.altitudes)
+    except argparse.ArgumentTypeError as exc:
+        raise CliError(f"--altitudes: {exc}") from None
+    if args.cost_index is not None and args.objective != "cost-index":
+        raise CliError(f"--cost-index needs --objective cost-index (got --objective {args.objective})")
+    if args.objective == "cost-index" and args.cost_index is None:
+        raise CliError("--objective cost-index needs --cost-index C (s/MJ)")
+    if args.workers < 1:
+        raise CliError("--workers must be at least 1")
+    if args.chunk_size < 1:
+        raise CliError("--chunk-size must be at least 1")
+    opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective,
+                        cost_index_s_per_mj=0.0 if args.cost_index is None else args.cost_index,
+                        chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler)
+    sites = load_vertiports(args.vertiports)
+    if args.sites is not None:
+        wanted = [x.strip() for x in args.sites.split(",") if x.strip()]
+        unknown = sorted(set(wanted) - {v.id for v in sites})
+        if unknown:
+            raise CliError(f"--sites: {', '.join(unknown)} not in {args.vertiports}")
+        sites = tuple(v for v in sites if v.id in set(wanted))
+    if len(sites) < 2:
+        raise CliError(f"--vertiports {args.vertiports}: the atlas needs at least 2 vertiports, the file has {len(sites)}")
+    path = resolve_buildings_path(args.buildings)
+    try:
+        res = run_atlas(sites, path, opts, args.out, progress=_progress)
+    except AtlasIncomplete as exc:
+        raise CliError(str(exc), EXIT_EXTERNAL) from None
+    t = res.timings["runtime_s"].astype(float)
+    _progress(f"{res.n_tasks} flights ({len(res.planned_chunks)} chunks planned, {len(res.skipped_chunks)} "
+              f"skipped) in {res.wall_s:.1f} s -> {args.out}")
+    print(json.dumps({"flights": res.n_tasks, "chunks": res.n_chunks, "planned_chunks": len(res.planned_chunks),
+                      "skipped_chunks": len(res.skipped_chunks), "wall_s": round(res.wall_s, 1),
+                      "runtime_median_s": round(float(t.median()), 2), "runtime_p95_s": round(float(t.quantile(0.95)), 2),
+                      "status": res.routes["status"].value_counts().to_dict(),
+                      "routes": str(args.out / "routes.parquet"), "summary": str(args.out / "summary.csv")}, indent=2))
     return EXIT_OK
 
 

@@ -6,4 +6,4 @@ beyond the paper (chapter 7, :mod:`~uamlit.studies.beyond`), the time-energy tra
 (:mod:`~uamlit.studies.pareto`) and flights over grids of cruise altitudes and wind profiles on Dask
 (:mod:`~uamlit.studies.altitude`). The public API is these modules; names are imported from them."""
 
-__all__ = ["results", "stages", "ablations", "dense", "beyond", "pareto", "altitude"]
+__all__ = ["results", "stages", "ablations", "dense", "beyond", "pareto", "altitude", "atlas"]

@@ -1,0 +1,539 @@
+"""The atlas (issue 23): every ordered pair of vertiports at every cruise altitude, planned with GCS-OCP
+on Dask, as one GeoParquet route library.
+
+**Tasks.** :func:`atlas_tasks` lists every ordered pair of distinct vertiports at every altitude in a
+deterministic order -- altitude first, then origin, then destination, each in the order given -- and
+each task has a stable key ``<altitude>/<origin id>/<destination id>`` (e.g. ``136/jfk/laguardia``).
+:func:`atlas_chunks` cuts the list into chunks of ``chunk_size`` consecutive tasks (so a chunk holds one
+altitude as far as possible); a chunk's key is its index and a hash of its tasks, the planning
+configuration, the building file's content and the code version (:func:`uamlit.batch.code_version`): a
+change of any of them plans the chunk again.
+
+**Workers.** :func:`plan_chunk` runs on a worker: it takes the building data from the per-process cache
+of :mod:`uamlit.batch` (loaded once per worker process) and plans each pair with
+``pipeline.plan(scenario, buildings, "gcs-ocp", config)`` -- verified as flown and certified as any
+flight. A pair that cannot be flown is a row with its reason (:func:`reason_of`: ``outside the data``,
+``inside an obstacle``, ``enclosed``, ``cut off``, ``narrow passage``, ...; the solver's ``dnc: ...``),
+never a gap. *Shared between pairs*: the imports and the building data, per worker process (measured
+by ``benchmarks/bench_atlas.py``: 1.6x against a fresh process per flight on short harbour routes).
+Sharing more was measured too: the obstacles of one altitude over the whole data
+(``footprints_at_altitude``) cost about 14 ms per flight and a corridor's obstacles about 20 ms, 0.1 %
+of the median flight (5-13 s), so they are not shared: the plans stay exactly those of ``uamlit plan``.
+
+**Runs.** :func:`run_atlas` submits the chunks that are not yet in ``out_dir/parts/`` to Dask (a
+``LocalCluster`` of single-threaded worker processes, or ``Client(scheduler)``); the client writes each
+finished chunk atomically to ``out_dir/parts/<key>.parquet``, so a rerun (after an interruption, a lost
+worker, a deleted part) plans only what is missing. A lost worker's chunk is rerun by Dask on another
+worker. At the end it writes, each atomically:
+
+* ``routes.parquet``: GeoParquet (EPSG:4326), one row per task in task order (:data:`ROUTE_COLUMNS`),
+  the geometry the 4D track as flown (a LineString Z of lon, lat, altitude AMSL in m, simplified to
+  ``simplify_m`` in 3D) with its times (``track_t_s``, s after departure). **Deterministic**: it holds no
+  run time, and the same inputs give the same file, byte for byte;
+* ``summary.csv``: per altitude, the counts of ``ok`` and of each reason a pair is not flown, the median
+  and p95 of the flight time (deterministic too);
+* ``timings.csv``: what varies between runs, one row per task (:data:`TIMING_COLUMNS`: run time, CPU
+  time, the stage times, IPOPT time, the worker).
+
+If a chunk fails on the cluster (e.g. every worker that tried it was lost) nothing but the finished parts
+is written and :class:`AtlasIncomplete` says so; a rerun resumes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import os
+import socket
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+#: The default cruise altitudes of the atlas, m AMSL.
+DEFAULT_ALTITUDES_M: tuple[float, ...] = (136.0, 150.0, 200.0)
+
+#: The columns of ``routes.parquet`` (besides ``geometry``) and their dtypes, in order.
+ROUTE_COLUMNS: dict[str, str] = {
+    "key": "string", "altitude_m": "float64", "origin_id": "string", "dest_id": "string",
+    "origin_lat": "float64", "origin_lon": "float64", "origin_elev_m": "float64",
+    "dest_lat": "float64", "dest_lon": "float64", "dest_elev_m": "float64",
+    "status": "string", "reason": "string", "message": "string", "objective": "string",
+    "flight_time_s": "float64", "energy_MJ": "float64", "lower_bound_s": "float64", "gap_pct": "float64",
+    "energy_lower_bound_MJ": "float64", "straight_km": "float64", "flown_km": "float64",
+    "n_solves": "Int64", "stop_reason": "string", "verified": "boolean", "certified": "boolean",
+    "n_obstacles": "Int64", "n_regions": "Int64", "min_clearance_m": "float64", "n_track_points": "Int64",
+    "track_t_s": "object",
+}
+#: The columns of ``timings.csv``: what varies between runs.
+TIMING_COLUMNS: tuple[str, ...] = ("key", "runtime_s", "cpu_s", "obstacles_s", "iris_s", "gcs_s", "ocp_s",
+                                   "ipopt_time_s", "worker")
+#: Reasons a pair is not flown, by a phrase of its one-line message (first match wins).
+_REASONS: tuple[tuple[str, str], ...] = (
+    ("outside the building data", "outside the data"),
+    ("outside the New York City area", "outside NYC"),
+    ("lies inside obstacle", "inside an obstacle"),
+    ("m from the buffered planform", "too close to an obstacle"),
+    ("is enclosed by buildings", "enclosed"),
+    ("is cut off from", "cut off"),
+    ("only through a passage", "narrow passage"),
+    ("do not join", "regions do not join"),
+    ("does not join", "not joined"),
+    ("elevation", "elevation"),
+)
+
+
+class AtlasIncomplete(RuntimeError):
+    """Some chunks failed on the cluster: their parts are missing, no routes file was written."""
+
+
+@dataclass(frozen=True)
+class AtlasOptions:
+    """How an atlas is run. ``objective`` and ``cost_index_s_per_mj`` as :class:`uamlit.pipeline.PlanConfig`
+    takes them; ``workers``: local Dask worker processes (ignored with ``scheduler``, a Dask scheduler
+    address such as ``tcp://10.0.0.5:8786``); ``simplify_m``: the tolerance of the tracks written, m."""
+
+    altitudes_m: tuple[float, ...] = DEFAULT_ALTITUDES_M
+    objective: str = "time"
+    cost_index_s_per_mj: float = 0.0
+    chunk_size: int = 8
+    workers: int = 2
+    scheduler: str | None = None
+    simplify_m: float = 2.0
+
+    def __post_init__(self) -> None:
+        from uamlit.params import Limits
+
+        alts = tuple(float(h) for h in self.altitudes_m)
+        if not alts:
+            raise ValueError("the atlas needs at least one altitude")
+        if len(set(alts)) != len(alts):
+            raise ValueError(f"repeated altitude in {', '.join(f'{h:g}' for h in alts)}")
+        for h in alts:
+            Limits().check_altitude(h)
+        object.__setattr__(self, "altitudes_m", alts)
+        if int(self.chunk_size) < 1:
+            raise ValueError(f"chunk size must be at least 1, got {self.chunk_size}")
+        if self.scheduler is None and int(self.workers) < 1:
+            raise ValueError(f"workers must be at least 1, got {self.workers}")
+        if not (self.simplify_m >= 0 and math.isfinite(self.simplify_m)):
+            raise ValueError(f"simplify_m must be a finite number >= 0, got {self.simplify_m}")
+        self.plan_config()  # checks the objective and the cost index
+
+    def plan_config(self, base=None):
+        """The :class:`uamlit.pipeline.PlanConfig` of every flight: ``base`` (default: the defaults of
+        ``uamlit plan``) with this objective."""
+        from uamlit.pipeline import PlanConfig
+
+        return replace(base or PlanConfig(), objective=self.objective,
+                       cost_index_s_per_mj=float(self.cost_index_s_per_mj))
+
+
+@dataclass(frozen=True)
+class AtlasTask:
+    """One flight of the atlas: an ordered pair of vertiports at one cruise altitude."""
+
+    altitude_m: float
+    origin_id: str
+    origin_lat: float
+    origin_lon: float
+    origin_elev_m: float
+    dest_id: str
+    dest_lat: float
+    dest_lon: float
+    dest_elev_m: float
+
+    @property
+    def key(self) -> str:
+        return f"{self.altitude_m:g}/{self.origin_id}/{self.dest_id}"
+
+    def scenario(self):
+        from uamlit.data.scenarios import Scenario
+
+        return Scenario(origin_lat=self.origin_lat, origin_lon=self.origin_lon, altitude_m=self.altitude_m,
+                        origin_elev_m=self.origin_elev_m, dest_lat=self.dest_lat, dest_lon=self.dest_lon,
+                        dest_elev_m=self.dest_elev_m, origin_id=self.origin_id, name=self.key)
+
+
+@dataclass(frozen=True)
+class AtlasChunk:
+    index: int
+    key: str
+    tasks: tuple[AtlasTask, ...]
+
+
+def atlas_tasks(vertiports: Sequence[Any], altitudes_m: Iterable[float]) -> list[AtlasTask]:
+    """Every ordered pair of distinct vertiports at every altitude: altitude first, then origin, then
+    destination, in the given orders. ``vertiports``: objects with ``id``, ``lat``, ``lon`` and
+    ``ground_elev_m`` (:class:`uamlit.data.vertiports.Vertiport`)."""
+    vs = list(vertiports)
+    ids = [str(v.id) for v in vs]
+    if len(set(ids)) != len(ids):
+        dup = sorted({i for i in ids if ids.count(i) > 1})
+        raise ValueError(f"repeated vertiport id(s) {', '.join(dup)}")
+    if len(vs) < 2:
+        raise ValueError(f"the atlas needs at least 2 vertiports, got {len(vs)}")
+    return [AtlasTask(float(h), str(o.id), float(o.lat), float(o.lon), float(o.ground_elev_m),
+                      str(d.id), float(d.lat), float(d.lon), float(d.ground_elev_m))
+            for h in altitudes_m for o in vs for d in vs if o.id != d.id]
+
+
+def _digest(payload: Any) -> str:
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def atlas_chunks(tasks: Sequence[AtlasTask], chunk_size: int, config, buildings_path: str | Path,
+                 simplify_m: float = AtlasOptions.simplify_m) -> list[AtlasChunk]:
+    """``tasks`` in chunks of ``chunk_size`` consecutive tasks, each with its key
+    ``<index>-<hash of its tasks, the config, the building file, the code and simplify_m>``."""
+    from uamlit.batch import code_version, file_hash
+    from uamlit.io import json_safe
+
+    common = {"config": json_safe(asdict(config)), "buildings": file_hash(buildings_path), "code": code_version(),
+              "simplify_m": float(simplify_m)}
+    out = []
+    for i, start in enumerate(range(0, len(tasks), int(chunk_size))):
+        chunk = tuple(tasks[start:start + int(chunk_size)])
+        key = f"{i:05d}-{_digest({**common, 'tasks': [asdict(t) for t in chunk]})}"
+        out.append(AtlasChunk(i, key, chunk))
+    return out
+
+
+# --------------------------------------------------------------------------------------------------
+# On a worker
+# --------------------------------------------------------------------------------------------------
+def _cached_buildings(buildings_path: str | Path):
+    from uamlit.batch import _buildings
+
+    p = Path(buildings_path).resolve()
+    st = p.stat()
+    return _buildings(str(p), st.st_size, st.st_mtime_ns)
+
+
+def plan_chunk(tasks: Sequence[AtlasTask], buildings_path: str | Path, config, simplify_m: float = 2.0) -> list[dict]:
+    """Plan every task of a chunk (on a worker): one row per task (:func:`plan_task`), the building data
+    loaded once per worker process."""
+    data = _cached_buildings(buildings_path)
+    return [plan_task(t, data, config, simplify_m) for t in tasks]
+
+
+def reason_of(message: str) -> str:
+    """The short reason of a one-line planning error (:data:`_REASONS`), else ``planning error``."""
+    for phrase, reason in _REASONS:
+        if phrase in message:
+            return reason
+    return "planning error"
+
+
+def simplify_3d(xyz: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Indices of the points kept by Ramer-Douglas-Peucker in 3D (every dropped point within
+    ``tolerance_m`` of the segment between the kept points around it); always the first and last."""
+    xyz = np.asarray(xyz, float)
+    n = len(xyz)
+    if n <= 2 or tolerance_m <= 0:
+        return np.arange(n)
+    keep = np.zeros(n, bool)
+    keep[[0, n - 1]] = True
+    stack = [(0, n - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = xyz[i], xyz[j]
+        ab = b - a
+        pts = xyz[i + 1:j] - a
+        den = float(ab @ ab)
+        if den > 0:
+            s = np.clip(pts @ ab / den, 0.0, 1.0)
+            d = np.linalg.norm(pts - s[:, None] * ab, axis=1)
+        else:
+            d = np.linalg.norm(pts, axis=1)
+        k = int(np.argmax(d))
+        if d[k] > tolerance_m:
+            m = i + 1 + k
+            keep[m] = True
+            stack += [(i, m), (m, j)]
+    return np.flatnonzero(keep)
+
+
+def _track(traj, simplify_m: float) -> tuple[bytes, list[float], float]:
+    """The track as flown, simplified: (WKB of a LineString Z lon/lat/alt, times in s, flown km)."""
+    import shapely
+    from pyproj import Geod
+
+    lat, lon = np.asarray(traj.lat, float), np.asarray(traj.lon, float)
+    alt, t = np.asarray(traj.alt_m, float), np.asarray(traj.t_s, float)
+    flown_km = round(float(Geod(ellps="WGS84").line_length(lon, lat)) / 1000.0, 4)
+    k = simplify_3d(np.column_stack([traj.east_m, traj.north_m, alt]), simplify_m)
+    coords = np.column_stack([np.round(lon[k], 7), np.round(lat[k], 7), np.round(alt[k], 2)])
+    return shapely.to_wkb(shapely.LineString(coords)), [round(float(x), 2) for x in t[k]], flown_km
+
+
+def _empty_row(task: AtlasTask, config) -> dict:
+    from uamlit.data.geo import geodesic_distance_m
+    from uamlit.pipeline import config_objective
+
+    row: dict[str, Any] = {c: None for c in ROUTE_COLUMNS}
+    row.update({c: getattr(task, c) for c in ("altitude_m", "origin_id", "origin_lat", "origin_lon", "origin_elev_m",
+                                               "dest_id", "dest_lat", "dest_lon", "dest_elev_m")})
+    row["key"] = task.key
+    row["objective"] = config_objective(config)
+    row["straight_km"] = round(geodesic_distance_m(task.origin_lat, task.origin_lon, task.dest_lat,
+                                                   task.dest_lon) / 1000.0, 4)
+    row.update({c: None for c in TIMING_COLUMNS if c != "key"})
+    row["track_wkb"] = None
+    return row
+
+
+def plan_task(task: AtlasTask, buildings, config, simplify_m: float = 2.0) -> dict:
+    """One row of the atlas: the pair planned with ``pipeline.plan(..., "gcs-ocp", config)``; a pair that
+    cannot be planned is a row with ``status`` ``not_flyable`` (a one-line :class:`PlanningError` or
+    ``ValueError``: ``reason`` short, ``message`` the line) or ``error`` (anything else)."""
+    from uamlit.pipeline import plan
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    row = _empty_row(task, config)
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        res = plan(task.scenario(), buildings, "gcs-ocp", config)
+    except ValueError as exc:          # PlanningError and the scenario's own checks: one line
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        row.update(status="not_flyable", reason=reason_of(msg), message=msg)
+    except Exception as exc:  # noqa: BLE001 - recorded as a row, the atlas goes on
+        row.update(status="error", reason=type(exc).__name__, message=f"{type(exc).__name__}: {exc}".splitlines()[0])
+    else:
+        r = res.row()
+        ok = res.status == "ok"
+        row.update({k: r.get(k) for k in ("flight_time_s", "energy_MJ", "lower_bound_s", "gap_pct",
+                                          "energy_lower_bound_MJ", "n_solves", "n_obstacles", "n_regions",
+                                          "min_clearance_m", "ipopt_time_s", "obstacles_s", "iris_s", "gcs_s",
+                                          "ocp_s")})
+        row.update(status=res.status, reason="ok" if ok else res.status_reason,
+                   message=None if ok else res.status_reason, stop_reason=res.stop_reason,
+                   verified=None if res.verification is None else bool(res.verification.passed),
+                   certified=bool(ok and r.get("gap_pct") is not None
+                                  and r["gap_pct"] <= 100.0 * config.certificate_tolerance + 1e-9))
+        if res.trajectory is not None:
+            wkb, times, flown = _track(res.trajectory, simplify_m)
+            row.update(track_wkb=wkb, track_t_s=times, flown_km=flown, n_track_points=len(times))
+    row["runtime_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0
+    return row
+
+
+# --------------------------------------------------------------------------------------------------
+# The run
+# --------------------------------------------------------------------------------------------------
+def _fmt_s(s: float) -> str:
+    s = max(0, int(round(s)))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+class ProgressBar:
+    """A text bar of flights done out of the total, with the time elapsed and an estimate of the time
+    left (from the rate of the flights planned in this run; skipped chunks count as done)."""
+
+    def __init__(self, total: int, skipped: int = 0, width: int = 30):
+        self.total, self.skipped, self.width = int(total), int(skipped), width
+        self.done = int(skipped)
+        self.t0 = time.perf_counter()
+
+    def update(self, n: int) -> str:
+        self.done += int(n)
+        return self.line()
+
+    def line(self) -> str:
+        frac = self.done / self.total if self.total else 1.0
+        fill = int(round(frac * self.width))
+        elapsed = time.perf_counter() - self.t0
+        planned = self.done - self.skipped
+        left = self.total - self.done
+        eta = "~" + _fmt_s(elapsed / planned * left) if planned and left else ("0:00" if not left else "?")
+        skipped = f", {self.skipped} skipped" if self.skipped else ""
+        return (f"[{'#' * fill}{'.' * (self.width - fill)}] {self.done}/{self.total} flights{skipped}, "
+                f"{_fmt_s(elapsed)} elapsed, {eta} left")
+
+
+def _part_frame(rows: list[dict]) -> pd.DataFrame:
+    cols = [c for c in ROUTE_COLUMNS] + ["track_wkb"] + [c for c in TIMING_COLUMNS if c != "key"]
+    df = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
+    return _typed(df)
+
+
+def _typed(df: pd.DataFrame) -> pd.DataFrame:
+    types = {**ROUTE_COLUMNS, "track_wkb": "object", "runtime_s": "float64", "cpu_s": "float64",
+             "obstacles_s": "float64", "iris_s": "float64", "gcs_s": "float64", "ocp_s": "float64",
+             "ipopt_time_s": "float64", "worker": "string"}
+    out = df.copy()
+    for c, t in types.items():
+        if c in out.columns and t != "object":
+            out[c] = out[c].astype(t)
+    if "track_t_s" in out.columns:
+        out["track_t_s"] = [None if v is None or (not isinstance(v, (list, np.ndarray)) and pd.isna(v))
+                            else [float(x) for x in v] for v in out["track_t_s"]]
+    return out
+
+
+def _parquet_bytes(df: pd.DataFrame) -> bytes:
+    buf = io.BytesIO()
+    df.to_parquet(buf, index=False)
+    return buf.getvalue()
+
+
+def write_part(path: Path, rows: list[dict]) -> None:
+    from uamlit.io import atomic_write_bytes
+
+    atomic_write_bytes(path, _parquet_bytes(_part_frame(rows)))
+
+
+def read_part(path: Path) -> pd.DataFrame:
+    return _typed(pd.read_parquet(path))
+
+
+def routes_frame(parts: Sequence[pd.DataFrame]):
+    """The routes GeoDataFrame (EPSG:4326) of the parts, in their order, without the timing columns."""
+    import geopandas as gpd
+    import shapely
+
+    df = pd.concat(parts, ignore_index=True) if parts else _part_frame([])
+    geom = [None if b is None or (isinstance(b, float) and math.isnan(b)) else shapely.from_wkb(b)
+            for b in df["track_wkb"]]
+    return gpd.GeoDataFrame(_typed(df[list(ROUTE_COLUMNS)]).reset_index(drop=True), geometry=geom, crs="EPSG:4326")
+
+
+def timings_frame(parts: Sequence[pd.DataFrame]) -> pd.DataFrame:
+    df = pd.concat(parts, ignore_index=True) if parts else _part_frame([])
+    return df[list(TIMING_COLUMNS)].reset_index(drop=True)
+
+
+def _slug(reason: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in str(reason).lower()).strip("_")
+
+
+def summary_frame(routes: pd.DataFrame) -> pd.DataFrame:
+    """Per altitude: pairs, ``ok``, not flown, one count per reason (``n_<reason>``), and the median and p95
+    of the flight time of the ``ok`` pairs (s). Deterministic (no run time)."""
+    reasons = sorted({str(r) for r in routes.loc[routes["status"] != "ok", "reason"].dropna()})
+    rows = []
+    for h, g in routes.groupby("altitude_m", sort=False):
+        ok = g[g["status"] == "ok"]
+        t = ok["flight_time_s"].astype(float).to_numpy()
+        row = {"altitude_m": float(h), "pairs": len(g), "ok": len(ok), "not_ok": len(g) - len(ok),
+               "certified": int(ok["certified"].fillna(False).astype(bool).sum())}
+        for r in reasons:
+            row[f"n_{_slug(r)}"] = int((g.loc[g["status"] != "ok", "reason"] == r).sum())
+        row["flight_time_median_s"] = round(float(np.median(t)), 3) if t.size else None
+        row["flight_time_p95_s"] = round(float(np.percentile(t, 95)), 3) if t.size else None
+        e = ok["energy_MJ"].astype(float).to_numpy()
+        row["energy_median_MJ"] = round(float(np.median(e)), 3) if e.size else None
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+@dataclass(frozen=True, eq=False)
+class AtlasResult:
+    routes: Any              # GeoDataFrame
+    summary: pd.DataFrame
+    timings: pd.DataFrame
+    out_dir: Path
+    n_tasks: int
+    n_chunks: int
+    #: Chunks planned in this run, and chunks found in ``out_dir/parts`` and skipped.
+    planned_chunks: tuple[str, ...]
+    skipped_chunks: tuple[str, ...]
+    wall_s: float
+
+
+def _validate_buildings(buildings_path) -> Path:
+    from uamlit.data.buildings import resolve_buildings_path
+
+    return resolve_buildings_path(buildings_path).resolve()
+
+
+def run_atlas(vertiports: Sequence[Any], buildings_path: str | Path | None, options: AtlasOptions | None = None,
+              out_dir: str | Path = "atlas", progress: Callable[[str], None] | None = None,
+              config=None) -> AtlasResult:
+    """Plan the atlas of ``vertiports`` on Dask and write ``out_dir`` (see the module docstring); chunks
+    already in ``out_dir/parts`` are skipped. ``config``: the base :class:`uamlit.pipeline.PlanConfig`
+    (default: ``uamlit plan``'s), with ``options``' objective. Every input is checked before anything
+    is written or any worker is started."""
+    options = options or AtlasOptions()
+    config = options.plan_config(config)
+    path = _validate_buildings(buildings_path)
+    tasks = atlas_tasks(vertiports, options.altitudes_m)
+    chunks = atlas_chunks(tasks, options.chunk_size, config, path, options.simplify_m)
+    out = Path(out_dir)
+    parts_dir = out / "parts"
+    part_path = {c.key: parts_dir / f"{c.key}.parquet" for c in chunks}
+    done = {c.key for c in chunks if part_path[c.key].is_file()}
+    todo = [c for c in chunks if c.key not in done]
+    bar = ProgressBar(len(tasks), sum(len(c.tasks) for c in chunks if c.key in done))
+    say = progress or (lambda _line: None)
+    say(bar.line())
+    t0 = time.perf_counter()
+    failures: list[str] = []
+    if todo:
+        failures = _run_chunks(todo, str(path), config, options, part_path, bar, say)
+    if failures:
+        raise AtlasIncomplete(f"{len(failures)} of {len(chunks)} chunks failed ({failures[0]}); the "
+                              f"{len(chunks) - len(failures)} finished are in {parts_dir}: rerun to plan the rest")
+    parts = [read_part(part_path[c.key]) for c in chunks]
+    routes = routes_frame(parts)
+    timings = timings_frame(parts)
+    summary = summary_frame(routes)
+    from uamlit.io import atomic_write_bytes, atomic_write_text
+
+    atomic_write_bytes(out / "routes.parquet", routes_parquet_bytes(routes))
+    atomic_write_text(out / "summary.csv", summary.to_csv(index=False, lineterminator="\n"))
+    atomic_write_text(out / "timings.csv", timings.to_csv(index=False, lineterminator="\n"))
+    return AtlasResult(routes, summary, timings, out, len(tasks), len(chunks), tuple(c.key for c in todo),
+                       tuple(sorted(done)), time.perf_counter() - t0)
+
+
+def routes_parquet_bytes(routes) -> bytes:
+    buf = io.BytesIO()
+    routes.to_parquet(buf, index=False)
+    return buf.getvalue()
+
+
+def _run_chunks(todo: list[AtlasChunk], path: str, config, options: AtlasOptions, part_path: dict,
+                bar: ProgressBar, say: Callable[[str], None]) -> list[str]:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    if options.scheduler:
+        cluster, client = None, Client(options.scheduler)
+    else:
+        cluster = LocalCluster(n_workers=int(options.workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    failures: list[str] = []
+    try:
+        futures = {client.submit(plan_chunk, c.tasks, path, config, options.simplify_m,
+                                 key=f"atlas-{c.key}", pure=False, priority=-c.index): c for c in todo}
+        for fut in as_completed(futures):
+            c = futures[fut]
+            try:
+                rows = fut.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: the part stays missing
+                failures.append(f"chunk {c.key}: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
+                say(f"chunk {c.key} failed: {failures[-1]}")
+                continue
+            write_part(part_path[c.key], rows)
+            say(bar.update(len(c.tasks)))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return failures
+
+
+def read_routes(path: str | Path):
+    """``routes.parquet`` as a GeoDataFrame."""
+    import geopandas as gpd
+
+    return gpd.read_parquet(path)
