@@ -14,6 +14,9 @@ parts:
   - caption: Beyond the paper
     chapters:
       - file: notebooks/07_beyond
+  - caption: The network
+    chapters:
+      - file: notebooks/08_network
   - caption: Back matter
     chapters:
       - file: book/references

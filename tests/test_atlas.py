@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import numpy as np
 import pytest
 
 from uamlit.studies import atlas
@@ -275,3 +276,60 @@ def test_killed_worker_gives_the_complete_identical_atlas(reference, tmp_path):
                     p.wait(timeout=30)
                 except subprocess.TimeoutExpired:
                     pass
+
+
+# --------------------------------------------------------------------------------------------------
+# What chapter 8 shows: the pair table and the best altitude per pair (synthetic routes)
+# --------------------------------------------------------------------------------------------------
+def _toy_routes():
+    import pandas as pd
+
+    rows = []
+    times = {("a", "b"): (300.0, 290.0), ("b", "a"): (310.0, 310.0005), ("a", "c"): (400.0, None)}
+    for (o, d), (t136, t200) in times.items():
+        for h, t in ((136.0, t136), (200.0, t200)):
+            rows.append({"origin_id": o, "dest_id": d, "altitude_m": h, "status": "ok" if t else "not_flyable",
+                         "flight_time_s": t})
+    return pd.DataFrame(rows)
+
+
+def test_pair_matrix_is_origin_by_destination_with_gaps_blank():
+    from uamlit.studies.atlas import pair_matrix
+
+    m = pair_matrix(_toy_routes(), 200.0)
+    assert list(m.index) == list(m.columns) == ["a", "b", "c"]
+    assert m.loc["a", "b"] == 290.0 and np.isnan(m.loc["a", "c"]) and np.isnan(m.loc["a", "a"])
+
+
+def test_best_altitude_saves_against_the_lowest_and_ties_keep_the_lower():
+    from uamlit.studies.atlas import best_altitudes
+
+    best = best_altitudes(_toy_routes()).set_index(["origin_id", "dest_id"])
+    assert best.loc[("a", "b"), "best_altitude_m"] == 200.0
+    assert best.loc[("a", "b"), "saved_s"] == pytest.approx(10.0)
+    assert best.loc[("a", "b"), "saved_pct"] == pytest.approx(100 * 10 / 300)
+    assert best.loc[("b", "a"), "best_altitude_m"] == 136.0      # 0.5 ms slower higher up: a tie
+    assert best.loc[("a", "c"), "best_altitude_m"] == 136.0      # not flown at 200 m
+
+
+def test_atlas_pictures_draw_the_flown_routes():
+    import geopandas as gpd
+    import matplotlib
+    import shapely
+
+    matplotlib.use("Agg")
+    from uamlit.data.vertiports import load_vertiports
+    from uamlit.report import maps, plots
+    from uamlit.studies.atlas import best_altitudes, pair_matrix
+
+    sites = [v for v in load_vertiports() if v.id in ("downtown-heliport", "jfk", "laguardia")]
+    df = _toy_routes().replace({"a": "downtown-heliport", "b": "jfk", "c": "laguardia"})
+    line = shapely.LineString([(-74.0, 40.70, 2.0), (-73.9, 40.68, 136.0), (-73.78, 40.64, 4.0)])
+    routes = gpd.GeoDataFrame(df, geometry=[line] * len(df), crs="EPSG:4326")
+    html = maps.atlas_map(routes, sites).get_root().render()
+    assert html.count("L.polyline") == int((routes["status"] == "ok").sum())
+    assert "136 m" in html and "200 m" in html and "Downtown Manhattan Heliport" in html
+    ax = plots.pair_matrix_axes(pair_matrix(routes, 136.0))
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["downtown-heliport", "jfk", "laguardia"]
+    ax = plots.altitude_savings_axes(best_altitudes(routes))
+    assert len(ax.patches) == 3

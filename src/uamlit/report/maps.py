@@ -116,3 +116,34 @@ def routes_map(scenarios: Iterable[Scenario], location: Sequence[float] = (40.72
                         weight=3).add_to(m)
         folium.Marker((s.origin_lat, s.origin_lon), tooltip=tip).add_to(m)
     return m
+
+
+def atlas_map(routes: gpd.GeoDataFrame, vertiports: Sequence, value: str = "flight_time_s",
+              label: str = "flight time, s", zoom_start: int = 11) -> folium.Map:
+    """The atlas's flown routes on a folium map, one layer per cruise altitude, each route coloured by
+    ``value`` (a column of ``routes``, EPSG:4326 tracks with ``altitude_m`` and ``status``; only ``ok``
+    rows are drawn), with the vertiports as markers (their name, kind and pads as tooltip) and a legend."""
+    import branca.colormap as bcm
+
+    ok = routes[routes["status"] == "ok"]
+    vals = ok[value].to_numpy(float)
+    lo, hi = (float(np.nanmin(vals)), float(np.nanmax(vals))) if len(vals) else (0.0, 1.0)
+    cmap = bcm.LinearColormap(["#440154", "#21918c", "#fde725"], vmin=lo, vmax=max(hi, lo + 1e-9), caption=label)
+    lat0 = float(np.mean([v.lat for v in vertiports])) if len(vertiports) else 40.72
+    lon0 = float(np.mean([v.lon for v in vertiports])) if len(vertiports) else -73.9
+    m = folium.Map(location=[lat0, lon0], zoom_start=zoom_start, control_scale=True)
+    for h, group in ok.groupby("altitude_m", sort=True):
+        layer = folium.FeatureGroup(name=f"{h:g} m", show=bool(h == ok["altitude_m"].min()))
+        for row in group.itertuples():
+            xy = np.asarray(row.geometry.coords)
+            folium.PolyLine([(float(la), float(lo_)) for lo_, la, *_ in xy], color=cmap(getattr(row, value)),
+                            weight=2, opacity=0.8,
+                            tooltip=f"{row.origin_id} -> {row.dest_id} at {h:g} m: {getattr(row, value):.0f}").add_to(layer)
+        layer.add_to(m)
+    for v in vertiports:
+        folium.CircleMarker([v.lat, v.lon], radius=4 + v.pads, color="black", weight=1, fill=True,
+                            fill_color="white", fill_opacity=1,
+                            tooltip=f"{v.name} ({v.kind}, {v.pads} pads)").add_to(m)
+    cmap.add_to(m)
+    folium.LayerControl(collapsed=False).add_to(m)
+    return m

@@ -396,3 +396,35 @@ def altitude_curves(altitudes, winds: Sequence[str]):
     axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def pair_matrix_axes(matrix, ax: Axes | None = None, label: str = "flight time, s", cmap: str = "viridis") -> Axes:
+    """A heat map of a square origin x destination table (a :class:`pandas.DataFrame`, origins as the
+    index; NaN where the pair was not flown, drawn blank): the atlas's pair times or energies."""
+    import pandas as pd
+
+    m = pd.DataFrame(matrix)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(0.32 * len(m.columns) + 2.5, 0.32 * len(m.index) + 1.5))
+    values = np.ma.masked_invalid(m.to_numpy(float))
+    im = ax.imshow(values, cmap=cmap, aspect="equal")
+    ax.set_xticks(range(len(m.columns)), [str(c) for c in m.columns], rotation=90, fontsize=7)
+    ax.set_yticks(range(len(m.index)), [str(i) for i in m.index], fontsize=7)
+    ax.set_xlabel("destination")
+    ax.set_ylabel("origin")
+    ax.figure.colorbar(im, ax=ax, shrink=0.8, label=label)
+    return ax
+
+
+def altitude_savings_axes(savings, ax: Axes | None = None, value: str = "saved_pct") -> Axes:
+    """The time the best altitude saves against the lowest per pair, sorted (a table with one row per
+    pair and a ``value`` column, %): how much a choice of altitude is worth across the network."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 3.2))
+    v = np.sort(np.asarray(savings[value], float)[np.isfinite(np.asarray(savings[value], float))])[::-1]
+    ax.bar(np.arange(v.size), v, width=1.0, color="tab:blue")
+    ax.set_xlabel("vertiport pairs, sorted")
+    ax.set_ylabel("time saved by the best altitude, %")
+    ax.set_xlim(-0.5, max(v.size, 1) - 0.5)
+    ax.grid(alpha=0.3, axis="y")
+    return ax

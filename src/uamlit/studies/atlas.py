@@ -537,3 +537,61 @@ def read_routes(path: str | Path):
     import geopandas as gpd
 
     return gpd.read_parquet(path)
+
+
+# --------------------------------------------------------------------------------------------------
+# What the chapter shows: pair tables and the best altitude per pair
+# --------------------------------------------------------------------------------------------------
+def pair_matrix(routes: pd.DataFrame, altitude_m: float, value: str = "flight_time_s") -> pd.DataFrame:
+    """Origin x destination table of ``value`` at one altitude (NaN where the pair was not flown), rows
+    and columns in the vertiports' order of the routes."""
+    order = list(dict.fromkeys(list(routes["origin_id"]) + list(routes["dest_id"])))
+    at = routes[(routes["altitude_m"] == float(altitude_m)) & (routes["status"] == "ok")]
+    m = at.pivot(index="origin_id", columns="dest_id", values=value).astype(float)
+    return m.reindex(index=order, columns=order)
+
+
+def best_altitudes(routes: pd.DataFrame, reference_m: float | None = None) -> pd.DataFrame:
+    """Per ordered pair flown at the reference altitude (default: the lowest of the atlas), the verified
+    altitude of least flight time and the time it saves against the reference, s and %. Ties within
+    :data:`uamlit.margins.TIME_TIE_S` keep the lower altitude."""
+    from uamlit.margins import TIME_TIE_S
+
+    ok = routes[routes["status"] == "ok"]
+    ref = float(ok["altitude_m"].min()) if reference_m is None else float(reference_m)
+    rows = []
+    for (o, d), g in ok.groupby(["origin_id", "dest_id"], sort=False):
+        base = g[g["altitude_m"] == ref]
+        if base.empty:
+            continue
+        g = g.sort_values("altitude_m")
+        t = g["flight_time_s"].astype(float).to_numpy()
+        best = int(np.flatnonzero(t <= t.min() + TIME_TIE_S)[0])
+        t_ref = float(base["flight_time_s"].iloc[0])
+        rows.append({"origin_id": o, "dest_id": d, "reference_m": ref, "reference_s": t_ref,
+                     "best_altitude_m": float(g["altitude_m"].iloc[best]), "best_s": float(t[best]),
+                     "saved_s": t_ref - float(t[best]), "saved_pct": 100.0 * (t_ref - float(t[best])) / t_ref})
+    return pd.DataFrame(rows)
+
+
+#: Where the committed atlas lives, under the results folder (``uamlit atlas ... --out data/results/atlas``).
+ATLAS_SUBDIR = "atlas"
+
+
+def read_atlas(folder: str | Path | None = None):
+    """The committed atlas: its routes (GeoDataFrame) and its per-altitude summary, from
+    ``<results>/atlas/`` (``folder``, or the committed ``data/results``)."""
+    from uamlit.studies.results import results_dir
+
+    base = results_dir(folder) / ATLAS_SUBDIR
+    path = base / "routes.parquet"
+    if not path.exists():
+        raise FileNotFoundError(f"atlas {path} is missing: run `uamlit atlas --out {base}` (see the README)")
+    return read_routes(path), pd.read_csv(base / "summary.csv")
+
+
+def read_timings(folder: str | Path | None = None) -> pd.DataFrame:
+    """The committed atlas's run times (``<results>/atlas/timings.csv``): what the machine decided."""
+    from uamlit.studies.results import results_dir
+
+    return pd.read_csv(results_dir(folder) / ATLAS_SUBDIR / "timings.csv")
