@@ -54,6 +54,7 @@ from uamlit.studies import atlas
 
 sites = load_vertiports()
 routes, summary = atlas.read_atlas(results_dir)
+timings = atlas.read_timings(results_dir)
 in_atlas = [v for v in sites if v.id in set(routes["origin_id"])]
 altitudes = sorted(routes["altitude_m"].unique())
 ok = routes[routes["status"] == "ok"]
@@ -63,7 +64,7 @@ glue("altitudes", (", ".join(f"{h:g}" for h in altitudes[:-1]) + " and " if len(
      + f"{altitudes[-1]:g} m", display=False)
 glue("n_tasks", f"{len(routes):,}", display=False)
 glue("n_full", f"{len(sites) * (len(sites) - 1) * len(atlas.DEFAULT_ALTITUDES_M):,}", display=False)
-pace_s = atlas.read_timings(results_dir)["runtime_s"].sum() / len(routes)
+pace_s = timings["runtime_s"].sum() / len(routes)
 glue("full_hours", f"{pace_s * len(sites) * (len(sites) - 1) * len(atlas.DEFAULT_ALTITUDES_M) / 2 / 3600:.1f}",
      display=False)
 glue("n_ok", f"{len(ok):,}", display=False)
@@ -159,7 +160,6 @@ ok[~ok["certified"].fillna(False).astype(bool)][["altitude_m", "origin_id", "des
 # flights to and from the airports take a median {glue:text}`rt_airports` s.
 
 # %% tags=[]
-timings = atlas.read_timings(results_dir)
 worst = timings.loc[timings["runtime_s"].idxmax()]
 glue("rt_median", f"{timings['runtime_s'].median():.1f}", display=False)
 glue("rt_p95", f"{timings['runtime_s'].quantile(0.95):.0f}", display=False)

@@ -87,6 +87,14 @@ def _buildings(path: str, size: int, mtime_ns: int):
     return load_buildings(path)
 
 
+def cached_buildings(buildings_path: str | Path):
+    """The building data of ``buildings_path``, loaded once per process (per file, size and mtime): what
+    every task a worker runs shares."""
+    p = Path(buildings_path).resolve()
+    st = p.stat()
+    return _buildings(str(p), st.st_size, st.st_mtime_ns)
+
+
 def run_task(scenario: Scenario, method: str, config: PlanConfig, buildings_path: str,
              cache_dir: str, force: bool) -> dict:
     """One (scenario, method) result row, from the cache when its inputs are unchanged."""
@@ -100,9 +108,7 @@ def run_task(scenario: Scenario, method: str, config: PlanConfig, buildings_path
     base = {"origin": scenario.origin_id, "name": scenario.name, "altitude_m": scenario.altitude_m,
             "origin_lat": scenario.origin_lat, "origin_lon": scenario.origin_lon, "method": method}
     try:
-        st = Path(buildings_path).stat()
-        data = _buildings(str(Path(buildings_path).resolve()), st.st_size, st.st_mtime_ns)
-        result = plan(scenario, data, method, config)
+        result = plan(scenario, cached_buildings(buildings_path), method, config)
         row = {**base, **result.row()}
     except Exception as exc:  # noqa: BLE001 - a failed scenario is recorded, the batch goes on
         row = {**base, "status": "failed", "error": f"{type(exc).__name__}: {exc}",

@@ -14,7 +14,7 @@ import geopandas as gpd
 import numpy as np
 
 from uamlit.trajectory.baselines import BL1Result, bl1
-from uamlit.data.buildings import BuildingData
+from uamlit.data.buildings import BuildingData, covers
 from uamlit.margins import OBSTACLE_MARGIN_M
 from uamlit.data.geo import CorridorGeometry, to_planar
 from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
@@ -89,7 +89,7 @@ def check_coverage(scenario: Scenario, buildings: gpd.GeoDataFrame) -> None:
     lon0, lat0, lon1, lat1 = buildings.total_bounds
     for what, lat, lon in (("origin", scenario.origin_lat, scenario.origin_lon),
                            ("destination", scenario.dest_lat, scenario.dest_lon)):
-        if not (lat0 <= lat <= lat1 and lon0 <= lon <= lon1):
+        if not covers(buildings, lat, lon):
             raise PlanningError(
                 f"{what} {lat:.5f},{lon:.5f} is outside the building data's coverage "
                 f"(lat {lat0:.3f}..{lat1:.3f}, lon {lon0:.3f}..{lon1:.3f})"

@@ -280,6 +280,12 @@ def _ids(raw: pd.DataFrame, p: Path) -> np.ndarray:
     return np.array([f"row:{i}" for i in range(len(raw))], dtype=object)
 
 
+def covers(buildings: gpd.GeoDataFrame, lat: float, lon: float) -> bool:
+    """Whether a point lies inside the area the building data covers: its bounding box (EPSG:4326)."""
+    lon0, lat0, lon1, lat1 = buildings.total_bounds
+    return bool(lat0 <= lat <= lat1 and lon0 <= lon <= lon1)
+
+
 def _default_source(schema: str, p: Path) -> str:
     return "nyc_open_data_footprints" if schema.startswith("open_data") else p.stem
 

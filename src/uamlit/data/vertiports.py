@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 import shapely
 
-from uamlit.data.buildings import BuildingData
+from uamlit.data.buildings import BuildingData, covers
 from uamlit.data.geo import NYC_BOUNDS, CorridorGeometry, to_planar
 from uamlit.data.obstacles import ObstacleOptions, obstacles_at_altitude
 from uamlit.data.scenarios import DATA_DIR, ELEVATION_RANGE_M
@@ -207,12 +207,6 @@ def _label(row_id: object, name: object) -> str:
     return f"{row_id} '{name}'" if name and name.lower() not in ("nan", "none") else str(row_id)
 
 
-def _covered(gdf: gpd.GeoDataFrame, lat: float, lon: float) -> bool:
-    """Inside the bounding box of the building data, as :func:`uamlit.pipeline.check_coverage` decides."""
-    lon0, lat0, lon1, lat1 = gdf.total_bounds
-    return bool(lat0 <= lat <= lat1 and lon0 <= lon <= lon1)
-
-
 def check_vertiport(v: Vertiport, buildings: BuildingData | gpd.GeoDataFrame, altitudes_m: Iterable[float],
                     limits: Limits | None = None, options: ObstacleOptions | None = None) -> dict[str, str]:
     """The verdicts of a site (see the module docstring): ``{"check_ground": ..., "check_136": ...}``, one
@@ -224,7 +218,7 @@ def check_vertiport(v: Vertiport, buildings: BuildingData | gpd.GeoDataFrame, al
         limits.check_altitude(h)
     keys = check_columns(altitudes)
     gdf = _frame(buildings)
-    if not _covered(gdf, v.lat, v.lon):
+    if not covers(gdf, v.lat, v.lon):   # as uamlit.pipeline.check_coverage decides
         return dict.fromkeys(keys, OUTSIDE)
     bounds = shapely.bounds(np.asarray(gdf.geometry.values, dtype=object))
     near = ((bounds[:, 0] <= v.lon + _NEAR_DEG) & (bounds[:, 2] >= v.lon - _NEAR_DEG)

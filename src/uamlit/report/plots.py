@@ -421,7 +421,8 @@ def altitude_savings_axes(savings, ax: Axes | None = None, value: str = "saved_p
     pair and a ``value`` column, %): how much a choice of altitude is worth across the network."""
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.2))
-    v = np.sort(np.asarray(savings[value], float)[np.isfinite(np.asarray(savings[value], float))])[::-1]
+    v = np.asarray(savings[value], float)
+    v = np.sort(v[np.isfinite(v)])[::-1]
     ax.bar(np.arange(v.size), v, width=1.0, color="tab:blue")
     ax.set_xlabel("vertiport pairs, sorted")
     ax.set_ylabel("time saved by the best altitude, %")

@@ -55,8 +55,10 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-#: The default cruise altitudes of the atlas, m AMSL.
-DEFAULT_ALTITUDES_M: tuple[float, ...] = (136.0, 150.0, 200.0)
+from uamlit.data.vertiports import ATLAS_ALTITUDES_M
+
+#: The default cruise altitudes of the atlas, m AMSL: those the vertiport file's sites are checked at.
+DEFAULT_ALTITUDES_M: tuple[float, ...] = ATLAS_ALTITUDES_M
 
 #: The columns of ``routes.parquet`` (besides ``geometry``) and their dtypes, in order.
 ROUTE_COLUMNS: dict[str, str] = {
@@ -207,18 +209,12 @@ def atlas_chunks(tasks: Sequence[AtlasTask], chunk_size: int, config, buildings_
 # --------------------------------------------------------------------------------------------------
 # On a worker
 # --------------------------------------------------------------------------------------------------
-def _cached_buildings(buildings_path: str | Path):
-    from uamlit.batch import _buildings
-
-    p = Path(buildings_path).resolve()
-    st = p.stat()
-    return _buildings(str(p), st.st_size, st.st_mtime_ns)
-
-
 def plan_chunk(tasks: Sequence[AtlasTask], buildings_path: str | Path, config, simplify_m: float = 2.0) -> list[dict]:
     """Plan every task of a chunk (on a worker): one row per task (:func:`plan_task`), the building data
     loaded once per worker process."""
-    data = _cached_buildings(buildings_path)
+    from uamlit.batch import cached_buildings
+
+    data = cached_buildings(buildings_path)
     return [plan_task(t, data, config, simplify_m) for t in tasks]
 
 
@@ -295,6 +291,7 @@ def plan_task(task: AtlasTask, buildings, config, simplify_m: float = 2.0) -> di
     cannot be planned is a row with ``status`` ``not_flyable`` (a one-line :class:`PlanningError` or
     ``ValueError``: ``reason`` short, ``message`` the line) or ``error`` (anything else)."""
     from uamlit.pipeline import plan
+    from uamlit.trajectory.algorithm1 import certified
 
     t0, c0 = time.perf_counter(), time.process_time()
     row = _empty_row(task, config)
@@ -316,8 +313,8 @@ def plan_task(task: AtlasTask, buildings, config, simplify_m: float = 2.0) -> di
         row.update(status=res.status, reason="ok" if ok else res.status_reason,
                    message=None if ok else res.status_reason, stop_reason=res.stop_reason,
                    verified=None if res.verification is None else bool(res.verification.passed),
-                   certified=bool(ok and r.get("gap_pct") is not None
-                                  and r["gap_pct"] <= 100.0 * config.certificate_tolerance + 1e-9))
+                   certified=bool(ok and res.lower_bound_s is not None
+                                  and certified(res.flight_time_s, res.lower_bound_s, config.certificate_tolerance)))
         if res.trajectory is not None:
             wkb, times, flown = _track(res.trajectory, simplify_m)
             row.update(track_wkb=wkb, track_t_s=times, flown_km=flown, n_track_points=len(times))
@@ -379,16 +376,10 @@ def _typed(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def _parquet_bytes(df: pd.DataFrame) -> bytes:
-    buf = io.BytesIO()
-    df.to_parquet(buf, index=False)
-    return buf.getvalue()
-
-
 def write_part(path: Path, rows: list[dict]) -> None:
     from uamlit.io import atomic_write_bytes
 
-    atomic_write_bytes(path, _parquet_bytes(_part_frame(rows)))
+    atomic_write_bytes(path, routes_parquet_bytes(_part_frame(rows)))
 
 
 def read_part(path: Path) -> pd.DataFrame:
@@ -496,6 +487,7 @@ def run_atlas(vertiports: Sequence[Any], buildings_path: str | Path | None, opti
 
 
 def routes_parquet_bytes(routes) -> bytes:
+    """A (Geo)DataFrame as Parquet bytes (a part, or the routes file)."""
     buf = io.BytesIO()
     routes.to_parquet(buf, index=False)
     return buf.getvalue()
