@@ -34,16 +34,18 @@
 #   the lower bound: both methods stop at their first verified solve.
 #
 # Every IPOPT solve, of either method, has the paper's tolerance ($10^{-4}$) and a fixed **iteration
-# limit** of 200 (`PlanConfig.solver`, `uamlit plan --max-iter`): convergence is decided by a
+# limit**: 200 for D-OCP (`PlanConfig.solver`) and 400 for GCS-OCP's solves on the candidates
+# (`PlanConfig.gcs_max_iterations`; both `uamlit plan --max-iter`): convergence is decided by a
 # count, never by the clock, so the same inputs give the same statuses on any machine. The paper's 3000
 # iterations would cost up to 50 minutes per D-OCP solve on the dense corridors (0.2-1 s per iteration
-# there); every converged solve we have recorded needed at most about 170 (the results table lists the
-# IPOPT statuses of every row), and 200 keeps a non-converging D-OCP row to about 10 minutes. A **DNC**
-# means "no $N_{cr}$ converged within 200 iterations". A wall-time cap of 30 minutes per solve
+# there); every converged D-OCP solve we have recorded needed at most about 170 (the results table lists
+# the IPOPT statuses of every row), and 200 keeps a non-converging D-OCP row to about 10 minutes. A
+# GCS-OCP iteration costs 20-60 ms, and among the towers a first solve can need more than 200 (Table
+# 5.4). A **DNC** means "no $N_{cr}$ converged within the limit". A wall-time cap of 30 minutes per solve
 # (`--max-solve-wall-s`) remains as a safety net against a runaway solve; a solve it stops would be reported
 # as its own status, **timeout**. It is far above the slowest solve of Table III (the slowest converged
-# one took {glue:text}`slowest_solve` s; a non-converging one stops at 200 iterations, at most about
-# 1 s each), so no status of this book depends on the machine's speed or load. D-OCP constrains each cruise interval only against the circles near it (an active set of
+# one took {glue:text}`slowest_solve` s; a non-converging D-OCP solve stops at 200 iterations, at most
+# about 1 s each), so no status of this book depends on the machine's speed or load. D-OCP constrains each cruise interval only against the circles near it (an active set of
 # interval-circle pairs, `CircleOptions.active_set`): the pairs within 400 m of the straight initial
 # guess first, then, re-solving from the solution, every pair the solution comes within 50 m of, until
 # the solution clears every circle. A relaxation whose solution is feasible for the full problem is a
@@ -181,7 +183,7 @@ glue("dense_docp", scale[(scale["method"] == "d-ocp")
 
 # %% tags=[]
 dense = results.read("dense", results_dir)   # uamlit.studies.dense.dense_table
-dense[["route", "status", "stop_reason", "n_solves", "flight_time_s", "gap_pct", "runtime_s"]].round(2)
+dense[["route", "status", "stop_reason", "n_solves", "iterations_max", "flight_time_s", "gap_pct", "runtime_s"]].round(2)
 
 # %% tags=[]
 for _, row in dense[dense["status"] != "ok"].iterrows():
@@ -192,22 +194,27 @@ ok = dense[dense["status"] == "ok"]
 dnc = dense[dense["status"] == "dnc"]
 for key, value in {"tw_n": len(dense), "tw_ok": len(ok), "tw_cert": int((ok["stop_reason"] == "certified").sum()),
                    "tw_median": f"{ok['runtime_s'].median():.0f}", "tw_worst": f"{ok['runtime_s'].max():.0f}",
-                   "tw_nf": int((dense["status"] == "not flyable").sum()), "tw_dnc": len(dnc),
-                   "tw_dnc_s": f"{dnc['runtime_s'].max():.0f}" if len(dnc) else "0"}.items():
+                   "tw_nf": int((dense["status"] == "not flyable").sum()),
+                   "tw_worst_route": ok.loc[ok["runtime_s"].idxmax(), "route"],
+                   "tw_worst_solves": int(ok.loc[ok["runtime_s"].idxmax(), "n_solves"]),
+                   "tw_iter": int(ok["iterations_max"].max()),
+                   "tw_iter_route": ok.loc[ok["iterations_max"].idxmax(), "route"],
+                   "tw_dnc_note": (f"{len(dnc)} route(s) end dnc: no solve converged within the limit."
+                                   if len(dnc) else "No route ends dnc.")}.items():
     glue(key, value, display=False)
 
 # %% [markdown] tags=[]
 # *Table 5.4: GCS-OCP from tower-side origins to JFK at 136 m (run times in s, of one machine, with the
 # two re-solves of Table 4.4 not counted).* Of {glue:text}`tw_n` routes {glue:text}`tw_ok` fly,
 # {glue:text}`tw_cert` of them certified within 1 %, in a median of {glue:text}`tw_median` s and at most
-# {glue:text}`tw_worst` s per flight (the slowest pass between towers through the bridge regions that
-# `uamlit.decomposition.decompose` lays along narrow passages, and need a finer $N_{cr}$ before a solve
-# verifies). {glue:text}`tw_nf` route(s) cannot be flown
+# {glue:text}`tw_worst` s per flight (the slowest, {glue:text}`tw_worst_route`, takes
+# {glue:text}`tw_worst_solves` solves: its first candidates converge, but their flights fail verification at
+# every $N_{cr}$, and the search moves on until one verifies). {glue:text}`tw_nf` route(s) cannot be flown
 # and say why in one line, at once: the free space joins them to the route only through a passage narrower
 # than the 5 m the trajectory needs with its 2 m margin (its place, its width, the free space's width and the
 # altitude at which a building beside it stops being an obstacle are printed above). An origin closer than
-# the margin to a buffer is refused the same way when the routes are drawn. {glue:text}`tw_dnc` route(s)
-# end `dnc` after {glue:text}`tw_dnc_s` s: IPOPT stops at its iteration limit on every candidate at every
-# $N_{cr}$ there, a failure that a finer $N_{cr}$ sometimes cures elsewhere (the calm-air row 3/136 of
-# chapter 7 converges at the fourth), so the search still tries them all; why these NLPs do not converge
-# is not understood yet.
+# the margin to a buffer is refused the same way when the routes are drawn. {glue:text}`tw_dnc_note` The
+# solves here need up to {glue:text}`tw_iter` IPOPT iterations ({glue:text}`tw_iter_route`), more than
+# D-OCP's 200: this is why GCS-OCP's solves have a budget of 400 (an iteration costs 20-60 ms). At 200,
+# Midtown (c) ended `dnc`: every solve of its search stopped at the limit, and every candidate was tried at
+# every $N_{cr}$ (`tests/test_pipeline.py` plans it).

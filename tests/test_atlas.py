@@ -131,7 +131,7 @@ def test_resume_of_reason_rows_only(tmp_path, buildings_path):
 # The command line: bad input is one line and no output
 # --------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("case", ["missing", "malformed", "low", "high", "one-site", "cost-index", "unknown-site",
-                                  "one-chosen"])
+                                  "one-chosen", "max-iter"])
 def test_cli_bad_input_one_line_no_output(tmp_path, capsys, case):
     from uamlit import cli
 
@@ -144,7 +144,8 @@ def test_cli_bad_input_one_line_no_output(tmp_path, capsys, case):
             "one-site": ["--vertiports", str(write_sites(tmp_path / "one.csv", ("downtown-heliport",)))],
             "cost-index": ["--vertiports", str(csv), "--objective", "cost-index"],
             "unknown-site": ["--vertiports", str(csv), "--sites", "downtown-heliport,atlantis"],
-            "one-chosen": ["--vertiports", str(csv), "--sites", "bbp-pier-1"]}[case]
+            "one-chosen": ["--vertiports", str(csv), "--sites", "bbp-pier-1"],
+            "max-iter": ["--vertiports", str(csv), "--max-iter", "0"]}[case]
     rc = cli.main(["atlas", *argv, "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == cli.EXIT_INPUT
@@ -152,7 +153,7 @@ def test_cli_bad_input_one_line_no_output(tmp_path, capsys, case):
     expected = {"missing": "no such file", "malformed": "cannot parse", "low": "outside the permitted 136-1225",
                 "high": "outside the permitted 136-1225", "one-site": "at least 2 vertiports",
                 "cost-index": "--cost-index", "unknown-site": "--sites: atlantis not in",
-                "one-chosen": "at least 2 vertiports"}[case]
+                "one-chosen": "at least 2 vertiports", "max-iter": "--max-iter must be at least 1"}[case]
     assert expected in err[0]
     assert not out.exists()
 
@@ -323,3 +324,15 @@ def test_atlas_pictures_draw_the_flown_routes():
     assert [t.get_text() for t in ax.get_xticklabels()] == ["downtown-heliport", "jfk", "laguardia"]
     ax = plots.altitude_savings_axes(best_altitudes(routes))
     assert len(ax.patches) == 3
+
+
+def test_the_atlas_plans_with_its_own_budget() -> None:
+    """The atlas's GCS-OCP solves get the committed atlas's budget (200) by default, ``uamlit plan``'s
+    with ``max_iterations=None``, any other when set (``uamlit atlas --max-iter``); below 1 is refused."""
+    from uamlit.pipeline import GCS_OCP_MAX_ITERATIONS
+
+    assert AtlasOptions().plan_config().ocp_options().solver.max_iterations == 200
+    assert AtlasOptions(max_iterations=None).plan_config().ocp_options().solver.max_iterations == GCS_OCP_MAX_ITERATIONS
+    assert AtlasOptions(max_iterations=300).plan_config().ocp_options().solver.max_iterations == 300
+    with pytest.raises(ValueError, match="at least 1"):
+        AtlasOptions(max_iterations=0)

@@ -38,3 +38,47 @@ def test_a_status_does_not_depend_on_the_machines_load(buildings) -> None:
     assert (r.status, len(r.ocp.records)) == (ref["status"], ref["n_solves"])
     if r.flight_time_s is not None:
         assert abs(r.flight_time_s - float(ref["flight_time_s"])) <= 1e-3
+
+
+def test_gcs_ocp_has_its_own_iteration_budget_and_d_ocp_keeps_200() -> None:
+    """GCS-OCP's solves get GCS_OCP_MAX_ITERATIONS (400), D-OCP the planning budget (200); None gives
+    GCS-OCP the solver's; a budget below 1 or an unknown method is refused."""
+    from dataclasses import replace
+
+    from uamlit.pipeline import GCS_OCP_MAX_ITERATIONS, PlanConfig
+
+    c = PlanConfig()
+    assert (GCS_OCP_MAX_ITERATIONS, PLAN_SOLVER.max_iterations) == (400, 200)
+    assert c.ocp_options().solver.max_iterations == 400
+    assert c.ocp_options("d-ocp").solver == PLAN_SOLVER
+    assert c.ocp_options().solver == replace(PLAN_SOLVER, max_iterations=400)   # the rest of the solver unchanged
+    assert PlanConfig(gcs_max_iterations=None).ocp_options().solver == PLAN_SOLVER
+    with pytest.raises(ValueError, match="at least 1"):
+        PlanConfig(gcs_max_iterations=0)
+    with pytest.raises(ValueError, match="unknown method 'bl1'"):
+        c.ocp_options("bl1")
+
+
+def test_max_iter_on_the_command_line_sets_both_budgets() -> None:
+    """``uamlit plan --max-iter N`` gives every solve N; without it each method keeps its default."""
+    from uamlit.cli import _config_from_args, build_parser
+
+    base = ["plan", "--origin", "40.825,-73.92", "--altitude", "136", "--out", "unused"]
+    default = _config_from_args(build_parser().parse_args(base))
+    assert (default.ocp_options().solver.max_iterations, default.ocp_options("d-ocp").solver.max_iterations) == (400, 200)
+    given = _config_from_args(build_parser().parse_args([*base, "--max-iter", "150"]))
+    assert (given.ocp_options().solver.max_iterations, given.ocp_options("d-ocp").solver.max_iterations) == (150, 150)
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_a_tower_side_route_needing_more_than_200_iterations_flies(buildings) -> None:
+    """Midtown (c) of the dense routes (issue 21): its first candidate converges in more than 200
+    iterations, so at a 200-iteration budget every solve stopped at the limit (20 solves, ``dnc``); with
+    GCS-OCP's budget it flies, verified, from its first solve."""
+    from uamlit.studies.dense import dense_scenarios
+
+    s = next(s for s in dense_scenarios(buildings) if s.name == "Midtown (c)")
+    r = plan(s, buildings, "gcs-ocp")
+    assert r.status == "ok" and len(r.ocp.records) == 1
+    assert 200 < r.ocp.records[0].iterations <= 400

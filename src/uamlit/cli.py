@@ -110,8 +110,9 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--candidates", type=int, default=d.n_candidates, metavar="K",
                    help="candidate polygon sequences kept (default %(default)s)")
     p.add_argument("--seed", type=int, default=d.seed, metavar="N", help="seed of the randomized rounding")
-    p.add_argument("--max-iter", type=int, default=d.solver.max_iterations, metavar="N",
-                   help="IPOPT iteration limit of one solve: the deterministic budget (default %(default)s)")
+    p.add_argument("--max-iter", type=int, default=None, metavar="N",
+                   help="IPOPT iteration limit of one solve: the deterministic budget (default: "
+                        f"{d.gcs_max_iterations} for GCS-OCP, {d.solver.max_iterations} for D-OCP)")
     p.add_argument("--max-solve-wall-s", type=float, default=d.solver.max_wall_time_s, metavar="S",
                    help="wall-time safety net of one IPOPT solve, s; a solve stopped by it is 'timeout' "
                         "(default %(default)s)")
@@ -201,6 +202,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="only these vertiports of the file, comma-separated ids, in the file's order "
                             "(default: all)")
     from uamlit.data.vertiports import ATLAS_ALTITUDES_M
+    from uamlit.pipeline import GCS_OCP_MAX_ITERATIONS
+    from uamlit.studies.atlas import AtlasOptions
 
     atlas_altitudes = ",".join(f"{h:g}" for h in ATLAS_ALTITUDES_M)
     atlas.add_argument("--altitudes", default=atlas_altitudes, metavar="LIST",
@@ -219,6 +222,9 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="existing Dask scheduler, tcp://host:port")
     atlas.add_argument("--chunk-size", type=int, default=8, metavar="N", help="flights per Dask task (default 8)")
+    atlas.add_argument("--max-iter", type=int, default=AtlasOptions.max_iterations, metavar="N",
+                       help="IPOPT iteration limit of every GCS-OCP solve (default %(default)s: the committed "
+                            f"atlas's budget; uamlit plan gives GCS-OCP {GCS_OCP_MAX_ITERATIONS})")
     atlas.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
     atlas.set_defaults(func=cmd_atlas)
 
@@ -370,7 +376,7 @@ def _config_from_args(args: argparse.Namespace):
 
     if getattr(args, "candidates", 1) < 1:
         raise CliError("--candidates must be at least 1")
-    if not args.max_iter >= 1:
+    if args.max_iter is not None and not args.max_iter >= 1:
         raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
     if not args.max_solve_wall_s > 0:
         raise CliError(f"--max-solve-wall-s must be positive, got {args.max_solve_wall_s:g}")
@@ -386,8 +392,9 @@ def _config_from_args(args: argparse.Namespace):
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
     return PlanConfig(params=params, objective=args.objective, cost_index_s_per_mj=cost_index,
                       wind_profile=_wind_from_args(args), n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
-                      solver=replace(PLAN_SOLVER, max_iterations=args.max_iter,
-                                     max_wall_time_s=args.max_solve_wall_s),
+                      solver=replace(PLAN_SOLVER, max_wall_time_s=args.max_solve_wall_s,
+                                     **({} if args.max_iter is None else {"max_iterations": args.max_iter})),
+                      **({} if args.max_iter is None else {"gcs_max_iterations": args.max_iter}),
                       search="exhaustive" if args.exhaustive else "bound-driven",
                       certificate_tolerance=args.tolerance / 100.0, transcription=args.transcription)
 
@@ -559,7 +566,9 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         raise CliError("--workers must be at least 1")
     if args.chunk_size < 1:
         raise CliError("--chunk-size must be at least 1")
-    opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective,
+    if args.max_iter < 1:
+        raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
+    opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective, max_iterations=args.max_iter,
                         cost_index_s_per_mj=0.0 if args.cost_index is None else args.cost_index,
                         chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler)
     sites = load_vertiports(args.vertiports)

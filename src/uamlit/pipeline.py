@@ -162,6 +162,28 @@ def run_bl1(prepared: Prepared) -> BL1Result:
 # --------------------------------------------------------------------------------------------------
 # Planning one scenario with one method
 # --------------------------------------------------------------------------------------------------
+#: The planning budget of one IPOPT solve. **200 iterations**, the deterministic budget that decides
+#: convergence, so that the same inputs give the same statuses on any machine (the paper uses 3000).
+#: Every converged D-OCP solve we have recorded needed at most ~170 iterations (166, on 73 circles;
+#: GCS-OCP has its own budget, below), while a D-OCP solve on the densest corridors costs 0.2-1 s per iteration, so
+#: 3000 would cost up to 50 minutes per solve; 200 bounds a non-converging D-OCP row to about 10
+#: minutes of worker time. A solve that reaches the limit is ``dnc``. **A 30-minute wall-time safety
+#: net** (IPOPT's ``max_wall_time``, shared by the rounds of D-OCP's active set) only stops a runaway
+#: solve: it is far above the slowest solve, converged or not, of every Table III row (at most about 1 s
+#: per iteration x 200 iterations; the column ``ipopt_s_max_solve`` of ``data/results/table3.csv`` is the
+#: slowest converged one), so it decides no status on a reasonable machine, even a loaded one (a 120 s
+#: net did: D-OCP on row 3/168 ended ``timeout`` instead of ``failed_verification`` on a busier
+#: machine). A solve it stops is reported as its own status, ``timeout``.
+PLAN_SOLVER = SolverOptions(max_iterations=200, max_wall_time_s=1800.0)
+#: The iteration budget of GCS-OCP's solves: **400**. A GCS-OCP iteration costs 20-60 ms (a D-OCP one
+#: 0.2-1 s), and among the towers the first candidate of a tower-side route can need more than 200:
+#: Midtown (c) of :mod:`uamlit.studies.dense` converged in 269 iterations (10 s) and was ``dnc`` after
+#: 20 solves and 781 s at 200, all of whose solves stopped at the limit. Every GCS-OCP solve of Table III
+#: converges within 115 iterations, so its rows are unchanged; D-OCP keeps the 200 of
+#: :data:`PLAN_SOLVER` (its rows too).
+GCS_OCP_MAX_ITERATIONS = 400
+
+
 @dataclass(frozen=True)
 class PlanConfig:
     """Everything that decides a plan besides the scenario and the data (defaults: the paper's)."""
@@ -176,6 +198,9 @@ class PlanConfig:
     #: The IPOPT settings of every solve (:class:`uamlit.params.SolverOptions`): the paper's tolerance,
     #: with the planning budget :data:`PLAN_SOLVER` instead of the paper's 3000 iterations.
     solver: SolverOptions = field(default_factory=lambda: PLAN_SOLVER)
+    #: The iteration budget of the solves on GCS's candidates (:data:`GCS_OCP_MAX_ITERATIONS`); None:
+    #: ``solver.max_iterations`` (D-OCP always takes ``solver``'s).
+    gcs_max_iterations: int | None = GCS_OCP_MAX_ITERATIONS
     #: Algorithm 1: ``bound-driven`` (:mod:`uamlit.trajectory.algorithm1`: the fewest solves that certify the
     #: answer) or ``exhaustive`` (the paper's: every candidate at every N_cr).
     search: str = "bound-driven"
@@ -195,32 +220,28 @@ class PlanConfig:
         from uamlit.trajectory.ocp.problem import check_objective
 
         check_objective(self.objective, self.cost_index_s_per_mj)
+        if self.gcs_max_iterations is not None and int(self.gcs_max_iterations) < 1:
+            raise ValueError(f"the GCS-OCP iteration budget must be at least 1, got {self.gcs_max_iterations}")
         if self.search not in SEARCHES:
             raise ValueError(f"unknown search {self.search!r}; choose from {', '.join(SEARCHES)}")
         if self.transcription not in TRANSCRIPTIONS:
             raise ValueError(f"unknown transcription {self.transcription!r}; choose from {', '.join(TRANSCRIPTIONS)}")
 
-    def ocp_options(self):
+    def ocp_options(self, method: str = "gcs-ocp"):
+        """The OCP options of ``method``'s solves: ``gcs-ocp`` (the candidates' solves, with
+        ``gcs_max_iterations``) or ``d-ocp`` (``solver`` as it is)."""
         from uamlit.trajectory.ocp import OcpOptions
 
         extra = paper_transcription() if self.transcription == "paper" else {}
-        return OcpOptions(solver=self.solver, objective=self.objective,
+        solver = self.solver
+        if method == "gcs-ocp" and self.gcs_max_iterations is not None:
+            solver = replace(solver, max_iterations=int(self.gcs_max_iterations))
+        elif method not in ("gcs-ocp", "d-ocp"):
+            raise ValueError(f"unknown method {method!r} of the OCP options; choose gcs-ocp or d-ocp")
+        return OcpOptions(solver=solver, objective=self.objective,
                           cost_index_s_per_mj=float(self.cost_index_s_per_mj), **extra)
 
 
-#: The planning budget of one IPOPT solve. **200 iterations**, the deterministic budget that decides
-#: convergence, so that the same inputs give the same statuses on any machine (the paper uses 3000).
-#: Every converged solve we have recorded needed at most ~170 iterations (GCS-OCP 20-80; D-OCP up to
-#: 166, on 73 circles), while a D-OCP solve on the densest corridors costs 0.2-1 s per iteration, so
-#: 3000 would cost up to 50 minutes per solve; 200 bounds a non-converging D-OCP row to about 10
-#: minutes of worker time. A solve that reaches the limit is ``dnc``. **A 30-minute wall-time safety
-#: net** (IPOPT's ``max_wall_time``, shared by the rounds of D-OCP's active set) only stops a runaway
-#: solve: it is far above the slowest solve, converged or not, of every Table III row (at most about 1 s
-#: per iteration x 200 iterations; the column ``ipopt_s_max_solve`` of ``data/results/table3.csv`` is the
-#: slowest converged one), so it decides no status on a reasonable machine, even a loaded one (a 120 s
-#: net did: D-OCP on row 3/168 ended ``timeout`` instead of ``failed_verification`` on a busier
-#: machine). A solve it stops is reported as its own status, ``timeout``.
-PLAN_SOLVER = SolverOptions(max_iterations=200, max_wall_time_s=1800.0)
 SEARCHES = ("bound-driven", "exhaustive")
 TRANSCRIPTIONS = ("ours", "paper")
 
@@ -715,7 +736,7 @@ def _plan_d_ocp(prepared, config, say, t0, times) -> PlanResult:
     circles = circles_from_polygons(list(prepared.obstacles.gdf.geometry.values))
     n_cr = config.n_cruise or prepared.params.transcription.n_cruise
     verified: dict = {}
-    res = run_d_ocp(ocp_problem(prepared), circles, n_cr, config.ocp_options(), accept=_acceptor(prepared, verified))
+    res = run_d_ocp(ocp_problem(prepared), circles, n_cr, config.ocp_options("d-ocp"), accept=_acceptor(prepared, verified))
     times["ocp"] = time.perf_counter() - ts
     say(f"D-OCP: {len(res.records)} solves, {res.status} ({times['ocp']:.2f} s)")
     return _finish("d-ocp", prepared, res, t0, times, say, verified, stop_reason="first verified", config=config)

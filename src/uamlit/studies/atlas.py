@@ -110,6 +110,14 @@ class AtlasOptions:
     workers: int = 2
     scheduler: str | None = None
     simplify_m: float = 2.0
+    #: The iteration budget of every GCS-OCP solve; None: ``uamlit plan``'s
+    #: (:data:`uamlit.pipeline.GCS_OCP_MAX_ITERATIONS`, 400). Default 200: the budget the committed atlas
+    #: (``data/results/atlas``) was planned with, so that ``uamlit atlas`` rebuilds it bit-identically.
+    #: At 400 the pairs with a solve that stopped at 200 plan differently (at most the 9 ``dnc`` pairs and
+    #: the 46 other pairs of several solves of the committed atlas; re-planned at 400, the first three of
+    #: them fly in 1, 3 and 11 solves, the third, a ``dnc`` after 20 solves, in 666 s); rebuilding the
+    #: atlas at 400 is left for later.
+    max_iterations: int | None = 200
 
     def __post_init__(self) -> None:
         from uamlit.params import Limits
@@ -126,17 +134,20 @@ class AtlasOptions:
             raise ValueError(f"chunk size must be at least 1, got {self.chunk_size}")
         if self.scheduler is None and int(self.workers) < 1:
             raise ValueError(f"workers must be at least 1, got {self.workers}")
+        if self.max_iterations is not None and int(self.max_iterations) < 1:
+            raise ValueError(f"the iteration budget must be at least 1, got {self.max_iterations}")
         if not (self.simplify_m >= 0 and math.isfinite(self.simplify_m)):
             raise ValueError(f"simplify_m must be a finite number >= 0, got {self.simplify_m}")
         self.plan_config()  # checks the objective and the cost index
 
     def plan_config(self, base=None):
         """The :class:`uamlit.pipeline.PlanConfig` of every flight: ``base`` (default: the defaults of
-        ``uamlit plan``) with this objective."""
+        ``uamlit plan``) with this objective and GCS-OCP budget."""
         from uamlit.pipeline import PlanConfig
 
-        return replace(base or PlanConfig(), objective=self.objective,
-                       cost_index_s_per_mj=float(self.cost_index_s_per_mj))
+        config = replace(base or PlanConfig(), objective=self.objective,
+                         cost_index_s_per_mj=float(self.cost_index_s_per_mj))
+        return config if self.max_iterations is None else replace(config, gcs_max_iterations=int(self.max_iterations))
 
 
 @dataclass(frozen=True)

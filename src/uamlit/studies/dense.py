@@ -170,7 +170,8 @@ def dense_table(buildings, scenarios: Sequence[Scenario] | None = None, config=N
                 progress: Callable[[str], None] | None = None) -> pd.DataFrame:
     """Per dense route (default :func:`dense_scenarios`): GCS-OCP's status and reason (a route the planner
     cannot fly is a row with its one-line reason), stop, solves, flight time, global bound and gap, run
-    time; the gap split at the chosen candidate's bound (``bound_side_pct``: global bound to candidate
+    time, the most IPOPT iterations a converged solve took (``iterations_max``, against the GCS-OCP budget
+    :data:`uamlit.pipeline.GCS_OCP_MAX_ITERATIONS`); the gap split at the chosen candidate's bound (``bound_side_pct``: global bound to candidate
     bound; ``flight_side_pct``: candidate bound to the flight, both in % of the global bound); and, with
     ``check_flights``, the flight side (:func:`_flight_checks`; ``flight_slack_pct``: how much the fastest
     verified re-solve beats the flight, %). See the module docstring."""
@@ -195,6 +196,8 @@ def dense_table(buildings, scenarios: Sequence[Scenario] | None = None, config=N
         row = {**base, **{k: r.row()[k] for k in ("status", "status_reason", "stop_reason", "n_solves",
                                                   "n_obstacles", "n_regions", "flight_time_s", "lower_bound_s",
                                                   "gap_pct", "runtime_s")}}
+        converged = [rec.iterations for rec in (r.ocp.records if r.ocp is not None else ()) if rec.converged]
+        row["iterations_max"] = max(converged) if converged else None   # of a converged solve: the budget's need
         if r.trajectory is not None:
             lb = float(r.lower_bound_s)
             # no flight through the candidate's regions beats its own bound, nor the global one

@@ -110,9 +110,10 @@ class SearchOptions:
     calibrated_ratio_max: float = 1.05
     #: Refine a candidate whose solve IPOPT declared locally infeasible to the next N_cr. Off: on two
     #: tower-side routes (40 solves, 5-30 s each) no finer N_cr converged after an infeasible one; a solve
-    #: that stopped at the iteration limit is still refined (on the calm-air row 3/136 the third candidate
-    #: converged and certified at N_cr = 100 after three such solves). No committed result has an
-    #: infeasible solve of GCS-OCP, so none changes.
+    #: that stopped at the iteration limit is still refined (on the calm-air row 3/136 of chapter 7 the
+    #: first solve stops at GCS-OCP's 400 iterations and the next N_cr converges and certifies; at a
+    #: 200-iteration budget the third candidate did, at N_cr = 100, after three such solves). No committed
+    #: result of the bound-driven search has an infeasible solve, so none changes.
     refine_infeasible: bool = False
     #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
     #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
