@@ -390,11 +390,14 @@ def _config_from_args(args: argparse.Namespace):
     if not (cost_index >= 0 and cost_index < float("inf")):
         raise CliError(f"--cost-index must be a finite number >= 0 s/MJ, got {cost_index:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
+    solver = replace(PLAN_SOLVER, max_wall_time_s=args.max_solve_wall_s)
+    budgets = {}   # --max-iter: every method's budget; without it each keeps its default
+    if args.max_iter is not None:
+        solver = replace(solver, max_iterations=args.max_iter)
+        budgets = {"gcs_max_iterations": args.max_iter}
     return PlanConfig(params=params, objective=args.objective, cost_index_s_per_mj=cost_index,
                       wind_profile=_wind_from_args(args), n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
-                      solver=replace(PLAN_SOLVER, max_wall_time_s=args.max_solve_wall_s,
-                                     **({} if args.max_iter is None else {"max_iterations": args.max_iter})),
-                      **({} if args.max_iter is None else {"gcs_max_iterations": args.max_iter}),
+                      solver=solver, **budgets,
                       search="exhaustive" if args.exhaustive else "bound-driven",
                       certificate_tolerance=args.tolerance / 100.0, transcription=args.transcription)
 

@@ -113,10 +113,9 @@ class AtlasOptions:
     #: The iteration budget of every GCS-OCP solve; None: ``uamlit plan``'s
     #: (:data:`uamlit.pipeline.GCS_OCP_MAX_ITERATIONS`, 400). Default 200: the budget the committed atlas
     #: (``data/results/atlas``) was planned with, so that ``uamlit atlas`` rebuilds it bit-identically.
-    #: At 400 the pairs with a solve that stopped at 200 plan differently (at most the 9 ``dnc`` pairs and
-    #: the 46 other pairs of several solves of the committed atlas; re-planned at 400, the first three of
-    #: them fly in 1, 3 and 11 solves, the third, a ``dnc`` after 20 solves, in 666 s); rebuilding the
-    #: atlas at 400 is left for later.
+    #: At 400 only the pairs with a solve that stopped at 200 can plan differently: at most the 9 ``dnc``
+    #: pairs and the 46 other pairs of several solves of the committed atlas (18 of them re-planned at 400:
+    #: 12 identical, 4 in fewer solves, 2 ``dnc`` pairs flown); rebuilding the atlas at 400 is left for later.
     max_iterations: int | None = 200
 
     def __post_init__(self) -> None:
