@@ -143,6 +143,31 @@ records[["label", "n_cruise", "status", "iterations", "n_variables", "n_constrai
 # %% tags=["nbval-ignore-output"]
 records[["label", "ipopt_time_s", "build_time_s"]].round(3)
 
+# %% tags=["remove-cell"]
+first = records.iloc[0]
+repairs = records.iloc[1:][records["label"].iloc[1:].str.startswith(first["label"] + "/")]
+if bool(first["accepted"]):
+    guard_note = "Here the first solve, without the guard, passes verification and is kept."
+else:
+    said = [f"`{r['label']}` ({int(r['iterations'])} iterations, {int(r['n_constraints'] - first['n_constraints'])} "
+            f"rows more) {'passes' if bool(r['accepted']) else 'fails'} it" for _, r in repairs.iterrows()]
+    guard_note = ("Here the first solve, without the guard, fails verification"
+                  + ("." if not said else "; then " + ", and ".join(said) + "."))
+glue("guard_note", guard_note, display=False)
+
+# %% [markdown] tags=[]
+# **The heading guard on demand.** Hermite-Simpson integrates the heading with Simpson's rule on each
+# interval, which errs where a roll reversal and a change of airspeed share one long interval, and a
+# heading error persists along the rest of the route. A mesh-accuracy row (the *heading guard*,
+# `GuardOptions.heading_error_tol_rad`) keeps Simpson's increment within $10^{-5}$ rad of Boole's five-point
+# rule on every interior interval. But that row is a fourth difference of the turn rate, whose gradient
+# vanishes on a straight, steady cruise: where it binds there, IPOPT's multipliers grow and its Hessian
+# needs a regularisation of up to $10^{18}$, and a solve can take a hundred times its usual time (the
+# measurements are in `uamlit.trajectory.algorithm1.solve_guarded_on_demand`). So Algorithm 1 solves each
+# candidate without it first and keeps a flight that passes verification (the test the guard served); a
+# flight that fails it is solved again with the heading guard and a bound on the Hermite midpoint's error,
+# started from the first solution (label `.../guarded`). {glue:text}`guard_note`
+
 # %% [markdown] tags=[]
 # ### Bound-driven against exhaustive
 #
@@ -255,20 +280,30 @@ flown[["route", "n_obstacles", "flight_time_s", "lower_bound_s", "gap_pct", "can
 # %% tags=["remove-cell"]
 loose = flown[flown["gap_pct"] > 1.0]
 for key, value in {"tw_routes": len(flown), "tw_loose": len(loose),
-                   "tw_slack": f"{flown['flight_slack_pct'].max():.2f}", "tw_gap_hi": f"{flown['gap_pct'].max():.1f}",
+                   "tw_slack": f"{flown['flight_slack_pct'].max():.2f}",
                    "tw_turn_lo": f"{loose['flight_side_pct'].min():.1f}",
                    "tw_turn_hi": f"{loose['flight_side_pct'].max():.1f}",
                    "tw_reg_lo": f"{loose['bound_side_pct'].min():.1f}",
                    "tw_reg_hi": f"{loose['bound_side_pct'].max():.1f}",
                    "tw_solves": f"{flown['n_solves'].median():.0f}"}.items():
     glue(key, value, display=False)
+slack = flown[flown["flight_slack_pct"] > 1.0]
+if slack.empty:
+    slack_note = f"The flights are tight, and the gaps (up to {flown['gap_pct'].max():.1f} %) are the bounds'."
+else:
+    worst = slack.loc[slack["flight_slack_pct"].idxmax()]
+    slack_note = (f"On {', '.join(slack['route'])} the flight is the loose side: its verified solve "
+                  f"{worst['best_solve']} is {worst['flight_slack_pct']:.2f} % slower than its re-solve, so its gap "
+                  f"({worst['gap_pct']:.1f} %) is partly the flight's; on the others the gaps (up to "
+                  f"{flown.drop(slack.index)['gap_pct'].max():.1f} %) are the bounds'.")
+glue("tw_slack_note", slack_note, display=False)
 
 # %% [markdown] tags=[]
 # *Table 4.4: GCS-OCP among the towers (136 m, to JFK); the gap split at the chosen candidate's bound, in %
 # of the global bound, and the flight re-solved (s; `flight_slack_pct`: how much the faster verified
 # re-solve beats it, %).* On {glue:text}`tw_routes` flown routes the re-solves beat no flight by more than
-# {glue:text}`tw_slack` %: the flights are tight, and the gaps (up to {glue:text}`tw_gap_hi` %) are the
-# bounds'. On the {glue:text}`tw_loose` routes above 1 %, {glue:text}`tw_turn_lo`-{glue:text}`tw_turn_hi` %
+# {glue:text}`tw_slack` %. {glue:text}`tw_slack_note` On the {glue:text}`tw_loose` routes above 1 %,
+# {glue:text}`tw_turn_lo`-{glue:text}`tw_turn_hi` %
 # lie between the candidate's bound and its flight, which is the turns: the candidate bound lets the
 # vehicle turn at once at every corner of the path. A further {glue:text}`tw_reg_lo`-{glue:text}`tw_reg_hi` %
 # lie between the global bound and the candidate's: either a route outside the candidate's regions is

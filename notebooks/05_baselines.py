@@ -197,6 +197,8 @@ for key, value in {"tw_n": len(dense), "tw_ok": len(ok), "tw_cert": int((ok["sto
                    "tw_nf": int((dense["status"] == "not flyable").sum()),
                    "tw_worst_route": ok.loc[ok["runtime_s"].idxmax(), "route"],
                    "tw_worst_solves": int(ok.loc[ok["runtime_s"].idxmax(), "n_solves"]),
+                   "tw_worst_best": ok.loc[ok["runtime_s"].idxmax(), "best_solve"],
+                   "tw_repaired": int(ok["best_solve"].str.count("/").gt(1).sum()),
                    "tw_iter": int(ok["iterations_max"].max()),
                    "tw_iter_route": ok.loc[ok["iterations_max"].idxmax(), "route"],
                    "tw_dnc_note": (f"{len(dnc)} route(s) end dnc: no solve converged within the limit."
@@ -208,8 +210,10 @@ for key, value in {"tw_n": len(dense), "tw_ok": len(ok), "tw_cert": int((ok["sto
 # two re-solves of Table 4.4 not counted).* Of {glue:text}`tw_n` routes {glue:text}`tw_ok` fly,
 # {glue:text}`tw_cert` of them certified within 1 %, in a median of {glue:text}`tw_median` s and at most
 # {glue:text}`tw_worst` s per flight (the slowest, {glue:text}`tw_worst_route`, takes
-# {glue:text}`tw_worst_solves` solves: its first candidates converge, but their flights fail verification at
-# every $N_{cr}$, and the search moves on until one verifies). {glue:text}`tw_nf` route(s) cannot be flown
+# {glue:text}`tw_worst_solves` solves until its solve {glue:text}`tw_worst_best` verifies). Among the towers the
+# mesh-accuracy guards are needed: {glue:text}`tw_repaired` of the {glue:text}`tw_ok` flights are repaired
+# solves (`.../guarded` or `.../midpoint`, chapter 4), whose first solve, without the heading guard, failed
+# verification. {glue:text}`tw_nf` route(s) cannot be flown
 # and say why in one line, at once: the free space joins them to the route only through a passage narrower
 # than the 5 m the trajectory needs with its 2 m margin (its place, its width, the free space's width and the
 # altitude at which a building beside it stops being an obstacle are printed above). An origin closer than

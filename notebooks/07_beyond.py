@@ -87,6 +87,7 @@ from uamlit.report import plots, tables
 from uamlit.studies import beyond
 from uamlit.studies.altitude import altitude_slopes, best_altitude_table
 from uamlit.studies.results import read
+from uamlit.trajectory.algorithm1 import n_cruise_of_label
 
 pareto, wind, altitudes, table3 = (read(name, results_dir)
                                    for name in ("pareto", "wind", "altitudes", "table3"))
@@ -144,7 +145,7 @@ for origin, front in pareto.groupby("origin", sort=False):
     glue(f"p{origin}_verified", f"{int(front['verified'].sum())} of {len(front)}", display=False)
 book = table3[(table3["origin"] == "5") & (table3["altitude_m"] == 136) & (table3["method"] == "gcs-ocp")].iloc[0]
 glue("p_points", len(pareto), display=False)
-glue("p_first_n", int((pareto["verified"] & (pareto["n_cruise"] == pareto["route"].str.split("/N").str[1].astype(int))).sum()),
+glue("p_first_n", int((pareto["verified"] & (pareto["n_cruise"] == pareto["route"].map(n_cruise_of_label))).sum()),
      display=False)
 glue("p5_ebound", f"{book['energy_lower_bound_MJ']:.1f}", display=False)
 glue("p5_ebound_pct", f"{100 * (pareto[pareto['origin'] == '5']['energy_mj'].min() / book['energy_lower_bound_MJ'] - 1):.1f}",

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from uamlit.trajectory.algorithm1 import (SearchOptions, candidate_bounds_s, certified, next_candidate_can_improve,
-                               run_bound_driven)
+from uamlit.trajectory.algorithm1 import (GUARDED, MIDPOINT, SearchOptions, candidate_bounds_s, certified, n_cruise_of_label,
+                                          next_candidate_can_improve, run_bound_driven, solve_guarded_on_demand)
 from uamlit.trajectory.bounds import lower_bound, lower_bound_s, phase_energy_bound
 from uamlit.trajectory.ocp import OcpOptions, solve_gcs_ocp
 from uamlit.planning.gcs import segment_time
@@ -47,7 +47,8 @@ def test_candidate_bound_is_below_its_solve() -> None:
 def test_stops_on_a_certified_incumbent() -> None:
     # a bound just below the solve certifies the first verified solve: one solve, two candidates untried
     t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40).flight_time_s
-    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND, CAND], t * 0.999, (20, 40, 60))
+    always = SearchOptions(guard_on_demand=False)
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND, CAND], t * 0.999, (20, 40, 60), search=always)
     assert sr.stop_reason == "certified" and len(sr.ocp.records) == 1
     assert sr.ocp.records[0].n_cruise == 40 and sr.ocp.flight_time_s == pytest.approx(t)
 
@@ -126,11 +127,56 @@ def test_a_locally_infeasible_candidate_is_not_refined() -> None:
 
 
 def test_unverified_solves_move_to_the_next_n_cr() -> None:
-    # an acceptance test that rejects N_cr = 40 makes the search refine to 60
-    sr = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60),
-                          accept=lambda tr: len(tr.t_s) > 2 * (40 + 60) + 60)
-    labels = [r.label for r in sr.ocp.records]
-    assert labels == ["cand0/N40", "cand0/N60"] and sr.ocp.best_label == "cand0/N60"
+    # an acceptance test that rejects N_cr = 40 makes the search refine to 60: with the guard on every
+    # solve, one solve per N_cr; on demand, N_cr = 40 is solved again with the guards first (and rejected)
+    def accept(tr):
+        return len(tr.t_s) > 2 * (40 + 60) + 60
+
+    always = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60), accept=accept,
+                              search=SearchOptions(guard_on_demand=False))
+    assert [r.label for r in always.ocp.records] == ["cand0/N40", "cand0/N60"]
+    assert always.ocp.best_label == "cand0/N60"
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60), accept=accept)
+    assert [r.label for r in sr.ocp.records] == ["cand0/N40", "cand0/N40" + GUARDED, "cand0/N40" + MIDPOINT, "cand0/N60"]
+    assert sr.ocp.best_label == "cand0/N60" and n_cruise_of_label(sr.ocp.best_label) == 60
+
+
+def test_label_gives_the_n_cruise() -> None:
+    assert n_cruise_of_label("cand0/N40") == 40 and n_cruise_of_label("cand12/N100" + GUARDED) == 100
+    assert n_cruise_of_label("cand1/N60" + MIDPOINT) == 60
+
+
+def test_guard_on_demand_keeps_a_verified_first_solve_and_repairs_a_rejected_one() -> None:
+    """The first solve has no heading guard (the same flight as a solve with ``heading_error_tol_rad``
+    inf); a flight that passes the acceptance test is kept alone. One that fails it is solved again with
+    the heading guard (more rows), started from it, and that solve is the answer if it passes; if it
+    fails too, with the midpoint guard as well (more rows again)."""
+    import math
+    from dataclasses import replace
+
+    opts = OcpOptions()
+    free = replace(opts, guards=replace(opts.guards, heading_error_tol_rad=math.inf))
+    kept = solve_guarded_on_demand(PROBLEM, REGIONS, PATH, 40, opts, "cand0/N40", lambda tr: True)
+    assert [r.records[0].label for r in kept] == ["cand0/N40"]
+    assert kept[0].flight_time_s == solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40, free).flight_time_s
+    seen: list[int] = []
+
+    def second_only(tr) -> bool:
+        seen.append(len(tr.t_s))
+        return len(seen) > 1
+
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40,), opts, accept=second_only)
+    first, repaired = sr.ocp.records
+    assert (first.label, repaired.label) == ("cand0/N40", "cand0/N40" + GUARDED) and len(seen) == 2
+    assert repaired.n_constraints > first.n_constraints and repaired.n_variables == first.n_variables
+    assert sr.ocp.status == "ok" and sr.ocp.best_label == "cand0/N40" + GUARDED
+    third: list[int] = []
+    ladder = solve_guarded_on_demand(PROBLEM, REGIONS, PATH, 40, opts, "c", lambda tr: third.append(1) or len(third) > 2)
+    assert [r.records[0].label for r in ladder] == ["c", "c" + GUARDED, "c" + MIDPOINT] and ladder[-1].ok
+    assert ladder[2].records[0].n_constraints > ladder[1].records[0].n_constraints
+    # the guard off (heading_error_tol_rad inf): nothing to repair, one solve as asked
+    alone = solve_guarded_on_demand(PROBLEM, REGIONS, PATH, 40, free, "c", lambda tr: False)
+    assert [r.records[0].label for r in alone] == ["c"]
 
 
 @pytest.mark.slow

@@ -336,3 +336,17 @@ def test_the_atlas_plans_with_its_own_budget() -> None:
     assert AtlasOptions(max_iterations=300).plan_config().ocp_options().solver.max_iterations == 300
     with pytest.raises(ValueError, match="at least 1"):
         AtlasOptions(max_iterations=0)
+
+
+def test_the_atlas_keeps_the_guard_on_every_solve_unless_asked() -> None:
+    """The committed atlas was planned with the heading guard on every solve, so the atlas keeps it by
+    default (and rebuilds that atlas bit-identically); ``guard_on_demand`` (``uamlit atlas --guard-on-demand``)
+    plans as ``uamlit plan`` does."""
+    from uamlit.cli import build_parser
+    from uamlit.pipeline import PlanConfig
+
+    assert AtlasOptions().plan_config().guard_on_demand is False and PlanConfig().guard_on_demand is True
+    assert AtlasOptions(guard_on_demand=True).plan_config().guard_on_demand is True
+    base = ["atlas", "--vertiports", "v.csv", "--out", "atlas"]
+    assert build_parser().parse_args(base + ["--guard-on-demand"]).guard_on_demand is True
+    assert build_parser().parse_args(base).guard_on_demand is False

@@ -21,8 +21,10 @@ SMALL = dict(n_variables=2724, n_constraints=5498, flight_time_s=344.540)
 #: (3282 / 7150 and 555.788 s since the thrust link and the path constraints between the points; 3026 / 6308
 #: and 555.611 s before; the bound, 555.276 s, did not change; 6894 constraints and 555.761 s since the
 #: midpoints lost their acceleration and power rows: 7150 and 555.788 s; 6694 and 556.589 s since the
-#: cruise flies the level thrust between its points and has no level band.)
-ROW = dict(best="cand0/N40", n_variables=3282, n_constraints=6694, flight_time_s=556.589, lower_bound_s=555.276)
+#: cruise flies the level thrust between its points and has no level band; 6654 and 555.778 s since the
+#: bound-driven search solves without the heading guard first and keeps a flight that verifies, as this
+#: one does: the 40 heading-guard rows are gone, and the flight, no longer bent by them, is 0.8 s faster.)
+ROW = dict(best="cand0/N40", n_variables=3282, n_constraints=6654, flight_time_s=555.778, lower_bound_s=555.276)
 
 
 def test_golden_small_solve() -> None:

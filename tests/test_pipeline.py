@@ -9,7 +9,7 @@ import os
 import pytest
 
 from uamlit.data.scenarios import table3_scenarios
-from uamlit.pipeline import PLAN_SOLVER, plan
+from uamlit.pipeline import PLAN_SOLVER, PlanConfig, plan
 from uamlit.studies import results
 
 
@@ -75,10 +75,12 @@ def test_max_iter_on_the_command_line_sets_both_budgets() -> None:
 def test_a_tower_side_route_needing_more_than_200_iterations_flies(buildings) -> None:
     """Midtown (c) of the dense routes (issue 21): its first candidate converges in more than 200
     iterations, so at a 200-iteration budget every solve stopped at the limit (20 solves, ``dnc``); with
-    GCS-OCP's budget it flies, verified, from its first solve."""
+    GCS-OCP's budget it flies, verified, from its first solve (with the heading guard on every solve, as
+    then; on demand, the default, it flies too)."""
     from uamlit.studies.dense import dense_scenarios
 
     s = next(s for s in dense_scenarios(buildings) if s.name == "Midtown (c)")
-    r = plan(s, buildings, "gcs-ocp")
+    r = plan(s, buildings, "gcs-ocp", PlanConfig(guard_on_demand=False))
     assert r.status == "ok" and len(r.ocp.records) == 1
     assert 200 < r.ocp.records[0].iterations <= 400
+    assert plan(s, buildings, "gcs-ocp").status == "ok"

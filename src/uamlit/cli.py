@@ -225,6 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     atlas.add_argument("--max-iter", type=int, default=AtlasOptions.max_iterations, metavar="N",
                        help="IPOPT iteration limit of every GCS-OCP solve (default %(default)s: the committed "
                             f"atlas's budget; uamlit plan gives GCS-OCP {GCS_OCP_MAX_ITERATIONS})")
+    atlas.add_argument("--guard-on-demand", action="store_true",
+                       help="solve each candidate without the heading guard first, as uamlit plan does (default: "
+                            "the guard on every solve, as the committed atlas was planned)")
     atlas.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
     atlas.set_defaults(func=cmd_atlas)
 
@@ -573,7 +576,8 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
     opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective, max_iterations=args.max_iter,
                         cost_index_s_per_mj=0.0 if args.cost_index is None else args.cost_index,
-                        chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler)
+                        chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
+                        guard_on_demand=args.guard_on_demand)
     sites = load_vertiports(args.vertiports)
     if args.sites is not None:
         wanted = [x.strip() for x in args.sites.split(",") if x.strip()]

@@ -16,6 +16,7 @@ import numpy as np
 from uamlit.trajectory.baselines import BL1Result, bl1
 from uamlit.data.buildings import BuildingData, covers
 from uamlit.margins import OBSTACLE_MARGIN_M
+from uamlit.trajectory.algorithm1 import n_cruise_of_label
 from uamlit.data.geo import CorridorGeometry, to_planar
 from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.io import rounded
@@ -206,6 +207,9 @@ class PlanConfig:
     search: str = "bound-driven"
     #: Certificate tolerance of the bound-driven search (a fraction of the lower bound).
     certificate_tolerance: float = 0.01
+    #: The bound-driven search's heading guard on demand (:attr:`uamlit.trajectory.algorithm1.SearchOptions.guard_on_demand`):
+    #: each candidate solved without the guard first, with it only when that flight fails verification.
+    guard_on_demand: bool = True
     #: The transcription: ``ours`` (Hermite-Simpson, free durations, refined ends; OcpOptions' defaults)
     #: or ``paper`` (:func:`paper_transcription`, the ablation of chapter 6).
     transcription: str = "ours"
@@ -316,7 +320,7 @@ class PlanResult:
     @property
     def chosen_n_cruise(self) -> int | None:
         """The N_cr of the solve that gave the trajectory (None without a GCS candidate)."""
-        return None if self.chosen_candidate is None else int(self.ocp.best_label.split("/N")[1])
+        return None if self.chosen_candidate is None else n_cruise_of_label(self.ocp.best_label)
 
     def summary(self) -> dict:
         """The content of ``summary.json``."""
@@ -670,8 +674,9 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     if config.search == "bound-driven":
         from uamlit.trajectory.bounds import phase_energy_bound
 
+        search = SearchOptions(tolerance=config.certificate_tolerance, guard_on_demand=config.guard_on_demand)
         sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
-                              config.ocp_options(), accept, SearchOptions(tolerance=config.certificate_tolerance),
+                              config.ocp_options(), accept, search,
                               energy_lower_bound_mj=phase_energy_bound(problem, bound).total_mj)
         res, stop = sr.ocp, sr.stop_reason
     else:

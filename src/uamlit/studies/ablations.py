@@ -27,6 +27,7 @@ from uamlit.data.scenarios import Scenario, table3_scenarios
 from uamlit.pipeline import PlanConfig, PlanResult, Prepared, ocp_problem, plan, trajectory_stage
 from uamlit.trajectory import ocp
 from uamlit.trajectory.bounds import vertical_phase_bounds_s
+from uamlit.trajectory.algorithm1 import n_cruise_of_label
 
 __all__ = ["BookFlight", "allocation_table", "book_flight", "book_flight_studies", "bounds_between_table",
            "end_blocks_table", "schemes_table", "search_table", "short_routes_table"]
@@ -57,7 +58,7 @@ class BookFlight:
     @property
     def n_cruise(self) -> int:
         """The N_cr of the chosen solve."""
-        return int(self.result.ocp.best_label.split("/N")[1])
+        return n_cruise_of_label(self.result.ocp.best_label)
 
 
 def book_flight(buildings, scenario: Scenario | None = None) -> BookFlight:

@@ -117,6 +117,9 @@ class AtlasOptions:
     #: pairs and the 46 other pairs of several solves of the committed atlas (18 of them re-planned at 400:
     #: 12 identical, 4 in fewer solves, 2 ``dnc`` pairs flown); rebuilding the atlas at 400 is left for later.
     max_iterations: int | None = 200
+    #: The heading guard on demand (:attr:`uamlit.pipeline.PlanConfig.guard_on_demand`). Default False: the
+    #: committed atlas was planned with the guard on every solve (and is rebuilt bit-identically so).
+    guard_on_demand: bool = False
 
     def __post_init__(self) -> None:
         from uamlit.params import Limits
@@ -145,7 +148,7 @@ class AtlasOptions:
         from uamlit.pipeline import PlanConfig
 
         config = replace(base or PlanConfig(), objective=self.objective,
-                         cost_index_s_per_mj=float(self.cost_index_s_per_mj))
+                         cost_index_s_per_mj=float(self.cost_index_s_per_mj), guard_on_demand=bool(self.guard_on_demand))
         return config if self.max_iterations is None else replace(config, gcs_max_iterations=int(self.max_iterations))
 
 

@@ -66,19 +66,26 @@ The reported minimum-time flight is therefore within ``tolerance`` of the best t
 give, and, when ``certified``, within ``tolerance`` of any flight at all. Everything is deterministic:
 the same inputs give the same solves in the same order on any machine.
 
-Not done: warm-starting a refinement or the next candidate from the incumbent (each solve starts from
-its candidate's time-parametrised polyline, as in the exhaustive search).
+**The heading guard on demand** (``SearchOptions.guard_on_demand``, :func:`solve_guarded_on_demand`): each
+candidate at each N_cr is solved without the heading guard first and, only when that flight fails
+verification, again with the heading and midpoint guards, warm-started from it. The guard's row is
+degenerate on a straight, steady cruise and made some solves a hundred times slower (1,752 s for one
+atlas pair); the verification it served is applied to every flight either way.
+
+Not done: warm-starting a refinement or the next candidate from the incumbent (each candidate's first
+solve starts from its time-parametrised polyline, as in the exhaustive search).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 from uamlit.trajectory.bounds import path_cruise_time_s, speed_envelope, vertical_phase_bounds_s, wind_slack_ms
 from uamlit.trajectory.ocp import (Accept, CandidateLike, OcpOptions, OcpProblem, OcpResult, best_result, objective_key,
                                    solve_gcs_ocp)
+from uamlit.trajectory.ocp.solve import solve_gcs_ocp_warm
 from uamlit.decomposition.regions import Region
 from uamlit.margins import TIME_TIE_S, ranked
 
@@ -115,6 +122,11 @@ class SearchOptions:
     #: 200-iteration budget the third candidate did, at N_cr = 100, after three such solves). No committed
     #: result of the bound-driven search has an infeasible solve, so none changes.
     refine_infeasible: bool = False
+    #: The heading guard (:attr:`uamlit.trajectory.ocp.GuardOptions.heading_error_tol_rad`) on demand: each
+    #: candidate at each N_cr is solved without it first, and again with it, warm-started from that
+    #: solution, only when the first flight fails verification (see :func:`solve_guarded_on_demand`).
+    #: ``False``: every solve carries the guard.
+    guard_on_demand: bool = True
     #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
     #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
     #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
@@ -213,8 +225,13 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         regs = [by_id[int(i)] for i in cand.region_ids]
         last = math.inf
         for n_cr in n_set[first:]:
-            res = solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=f"cand{int(ci)}/N{n_cr}")
-            results.append(res)
+            label = f"cand{int(ci)}/N{n_cr}"
+            if search.guard_on_demand:
+                solves = solve_guarded_on_demand(problem, regs, cand.path, n_cr, options, label, approved)
+            else:
+                solves = [solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=label)]
+            results.extend(solves)
+            res = solves[-1]
             if not search.refine_infeasible and res.records and res.records[-1].status == INFEASIBLE:
                 break   # locally infeasible: the finer N_cr were too, wherever measured
             if not (res.ok and approved(res.trajectory)):
@@ -235,3 +252,59 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
     best = best_result(results, approved if accept is not None else None, verdicts, key=key)
     e_lb = None if energy_lower_bound_mj is None else float(energy_lower_bound_mj)
     return SearchResult(best, reason, bounds, float(lower_bound_s), e_lb)
+
+
+#: The label suffix of the guarded re-solve of :func:`solve_guarded_on_demand`.
+GUARDED = "/guarded"
+#: The label suffix of the re-solve with the midpoint guard too.
+MIDPOINT = "/midpoint"
+
+
+def n_cruise_of_label(label: str) -> int:
+    """The N_cr of a solve's label (``cand<i>/N<n>``, optionally ``/guarded``)."""
+    return int(label.split("/N")[1].split("/")[0])
+
+
+def solve_guarded_on_demand(problem: OcpProblem, regions_in_order: Sequence[Region], guess_path, n_cruise: int,
+                            options: OcpOptions | None, label: str, accept) -> list[OcpResult]:
+    """One candidate at one N_cr with the mesh-accuracy guards on demand: the solves made, in order.
+
+    The heading guard (:func:`uamlit.trajectory.ocp.cruise._quadrature_error_guard`) keeps Simpson's
+    heading increment of every interior interval within ``heading_error_tol_rad`` of Boole's, so that the
+    flight as flown does not drift from the plan. Its row is, up to a factor, the fourth difference of the
+    turn rate over the interval, whose gradient vanishes on a straight, steady cruise: where it binds
+    there, IPOPT's multipliers grow, its Hessian needs a regularisation of up to 1e18 (``lg(rg)`` 18 in
+    IPOPT's log) and an iteration costs 0.3 s instead of 0.03 s. Measured on the atlas's pairs:
+    200/flushing/laguardia (3.6 km, no obstacle) took 172 iterations and 54 s with the guard, 31 iterations
+    and 0.8 s without it, for a flight 0.12 s shorter that passes verification;
+    300/west-30th-street-heliport/laguardia took 6 solves and 1,752 s for a flight of 662.76 s, on demand
+    2 solves and 16 s for 655.65 s.
+
+    So the guard is a repair, not a default. The candidate is solved without it (``label``); a flight that
+    passes ``accept`` (verification as flown, its drift included) is kept: the guard only ever served
+    that test. A flight that fails it is solved again with the heading guard (``label + "/guarded"``),
+    started from the first solution, and, if that one fails too, with the midpoint guard as well
+    (``label + "/midpoint"``, :attr:`~uamlit.trajectory.ocp.GuardOptions.midpoint_guard_always`, otherwise
+    only for the objectives that weigh energy), started from the last converged solution. The drift of a
+    flight the heading guard does not repair is born at the midpoint of one long interval where the
+    acceleration out of the end block and a roll reversal share it (Table III row 5/136 at N_cr = 40:
+    16.6 m without the guards, 33 m with the heading guard, 1.8 m with both). A solve that does not
+    converge passes its rung on without a warm start; a locally infeasible one ends the ladder (the guards
+    only add rows). Deterministic: the same solves in the same order on any machine.
+    """
+    opts = options or OcpOptions()
+    if not math.isfinite(opts.guards.heading_error_tol_rad):
+        return [solve_gcs_ocp(problem, regions_in_order, guess_path, n_cruise, opts, label=label)]
+    ladder = ((label, replace(opts, guards=replace(opts.guards, heading_error_tol_rad=math.inf))),
+              (label + GUARDED, opts),
+              (label + MIDPOINT, replace(opts, guards=replace(opts.guards, midpoint_guard_always=True))))
+    solves: list[OcpResult] = []
+    warm = None
+    for name, rung in ladder:
+        res, values = solve_gcs_ocp_warm(problem, regions_in_order, guess_path, n_cruise, rung, name, warm=warm)
+        solves.append(res)
+        if (res.ok and accept(res.trajectory)) or (res.records and res.records[-1].status == INFEASIBLE):
+            break
+        if res.ok:
+            warm = values
+    return solves

@@ -61,6 +61,8 @@ acceleration from hover into one long interval. A second (Hermite-Simpson): on e
 outside the end blocks, Simpson's heading increment agrees with Boole's five-point rule on the flown
 interpolants within ``GuardOptions.heading_error_tol_rad`` (:func:`_quadrature_error_guard`), so that a
 roll-out during an airspeed change cannot sit in one long interval (a persistent heading error).
+Algorithm 1's bound-driven search applies it (and the midpoint guard below) only to flights that fail
+verification without it (:func:`uamlit.trajectory.algorithm1.solve_guarded_on_demand`).
 When the objective weighs energy (``energy``, a cost index > 0) the same guard holds the energy
 increment (``GuardOptions.energy_error_tol_j``), the Hermite midpoint stays within
 ``GuardOptions.midpoint_error_tol_m`` of the flight its acceleration describes, and the controls are

@@ -277,11 +277,12 @@ def _quadrature_error_guard(nlp: _Nlp, c: CruiseSymbols, dt: ca.MX, intervals: N
     r = [rates for _, rates in points]
     checks = [(k, tol) for k, tol in ((0, options.guards.heading_error_tol_rad), (1, options.guards.position_error_tol_m),
                                       (2, options.guards.position_error_tol_m)) if math.isfinite(tol)]
-    if options.weighs_energy:
+    if options.weighs_energy or options.guards.midpoint_guard_always:
         if math.isfinite(options.guards.midpoint_error_tol_m):   # the Hermite midpoint's error, along and across the path
             tol = options.guards.midpoint_error_tol_m
             for acc in (c.al, c.vl * c.om):
                 nlp.constrain(h**2 * (acc[i0] - 2 * acc[im] + acc[i1]) / 96, -tol, tol, tol)
+    if options.weighs_energy:
         if math.isfinite(options.guards.energy_error_tol_j):     # the energy increment (the power is built only here)
             r = [ri + (power(*state),) for ri, (state, _) in zip(r, points)]
             checks.append((3, options.guards.energy_error_tol_j))

@@ -218,6 +218,9 @@ class GuardOptions:
     #: an interval's midpoint ``h^2 (a_0 - 2 a_m + a_1) / 96`` from the flight whose acceleration is the
     #: quadratic through the point values ``a`` (along the path ``a_l``, across it ``V_l omega``).
     midpoint_error_tol_m: float = 1.0
+    #: The midpoint guard on every objective, minimum time too (the guarded re-solve of the bound-driven
+    #: search sets it, :func:`uamlit.trajectory.algorithm1.solve_guarded_on_demand`).
+    midpoint_guard_always: bool = False
     #: Numerical guard on the turn rate |omega|, rad/s (inactive above ~2 m/s airspeed).
     max_turn_rate_rads: float = 1.0
 

@@ -165,6 +165,17 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
     default end blocks add ``2 * options.transcription.end_refinement`` intervals (``SolveRecord.n_cruise`` is the
     N_cr asked for). ``phases`` and ``constraints``: another sequence of phases (the paper's three by
     default) and rows on top of them (:mod:`uamlit.trajectory.ocp.phases`)."""
+    return solve_gcs_ocp_warm(problem, regions_in_order, guess_path, n_cruise, options, label, phases, constraints)[0]
+
+
+def solve_gcs_ocp_warm(problem: OcpProblem, regions_in_order: Sequence[Region], guess_path: ArrayLike,
+                       n_cruise: int, options: OcpOptions | None = None, label: str = "gcs",
+                       phases: PhasePlan = default_phases, constraints: Sequence[Constraint] = (),
+                       warm: dict[str, NDArray[np.float64]] | None = None
+                       ) -> tuple[OcpResult, dict[str, NDArray[np.float64]]]:
+    """:func:`solve_gcs_ocp` started from ``warm`` (the decision variables of an earlier solve of the same
+    layout by name, the guess where the sizes agree), with this solve's decision variables (a warm start
+    for the next)."""
     options = options or OcpOptions()
     path = np.asarray(guess_path, float).reshape(-1, 2)
     if len(path) != len(regions_in_order) + 1:
@@ -180,8 +191,8 @@ def solve_gcs_ocp(problem: OcpProblem, regions_in_order: Sequence[Region], guess
     regions_in_order = [r.snapped() for r in regions_in_order]
     n_cr = max(int(n_cruise), len(regions_in_order))
     spec = _cruise_spec(problem, path, n_cr, options, regions_in_order, None)
-    record, traj, _ = _solve(problem, spec, options, label, phases=phases, constraints=constraints)
-    return _result(record, traj, label)
+    record, traj, values = _solve(problem, spec, options, label, warm=warm, phases=phases, constraints=constraints)
+    return _result(record, traj, label), values
 
 
 def solve_d_ocp(problem: OcpProblem, circles: ArrayLike, n_cruise: int, options: OcpOptions | None = None,
