@@ -183,7 +183,8 @@ def test_guard_on_demand_keeps_a_verified_first_solve_and_repairs_a_rejected_one
 @pytest.mark.parametrize("row", ["1/136", "2/165"])
 def test_bound_driven_matches_exhaustive_on_real_rows(buildings, row) -> None:
     """On two real rows the bound-driven answer is within 0.1 % of the exhaustive loop's with a fraction
-    of the solves (measured: 0.011 % and 0.003 %, 1 solve against 25)."""
+    of the solves (measured: 0.029 % slower and 0.0005 % faster, 1 solve against 25: the bound-driven
+    search's first solve has no heading guard, so it may beat every guarded solve of the loop)."""
     from uamlit.pipeline import plan
     from uamlit.data.scenarios import table3_scenarios
 
@@ -191,6 +192,6 @@ def test_bound_driven_matches_exhaustive_on_real_rows(buildings, row) -> None:
     fast, full = plan(sc, buildings, "gcs-ocp"), plan(sc, buildings, "gcs-ocp-exhaustive")
     assert fast.status == full.status == "ok"
     assert fast.stop_reason == "certified" and full.stop_reason == "all"
-    assert full.flight_time_s <= fast.flight_time_s <= 1.001 * full.flight_time_s
+    assert abs(fast.flight_time_s / full.flight_time_s - 1.0) <= 0.001
     assert len(fast.ocp.records) < len(full.ocp.records) == 25
     assert fast.summary()["gap_pct"] <= 1.0
