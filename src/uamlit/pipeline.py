@@ -16,7 +16,6 @@ import numpy as np
 from uamlit.trajectory.baselines import BL1Result, bl1
 from uamlit.data.buildings import BuildingData, covers
 from uamlit.margins import OBSTACLE_MARGIN_M
-from uamlit.trajectory.algorithm1 import n_cruise_of_label
 from uamlit.data.geo import CorridorGeometry, to_planar
 from uamlit.data.obstacles import FootprintSet, ObstacleOptions, ObstacleSet, footprints_at_altitude, obstacles_at_altitude
 from uamlit.io import rounded
@@ -320,6 +319,8 @@ class PlanResult:
     @property
     def chosen_n_cruise(self) -> int | None:
         """The N_cr of the solve that gave the trajectory (None without a GCS candidate)."""
+        from uamlit.trajectory.algorithm1 import n_cruise_of_label
+
         return None if self.chosen_candidate is None else n_cruise_of_label(self.ocp.best_label)
 
     def summary(self) -> dict:

@@ -67,8 +67,9 @@ give, and, when ``certified``, within ``tolerance`` of any flight at all. Everyt
 the same inputs give the same solves in the same order on any machine.
 
 **The heading guard on demand** (``SearchOptions.guard_on_demand``, :func:`solve_guarded_on_demand`): each
-candidate at each N_cr is solved without the heading guard first and, only when that flight fails
-verification, again with the heading and midpoint guards, warm-started from it. The guard's row is
+candidate at each N_cr is solved without the heading guard first and, only while the flight fails
+verification, again with the heading guard, then with the midpoint guard too, each warm-started from the
+last converged solution. The guard's row is
 degenerate on a straight, steady cruise and made some solves a hundred times slower (1,752 s for one
 atlas pair); the verification it served is applied to every flight either way.
 
@@ -123,8 +124,8 @@ class SearchOptions:
     #: result of the bound-driven search has an infeasible solve, so none changes.
     refine_infeasible: bool = False
     #: The heading guard (:attr:`uamlit.trajectory.ocp.GuardOptions.heading_error_tol_rad`) on demand: each
-    #: candidate at each N_cr is solved without it first, and again with it, warm-started from that
-    #: solution, only when the first flight fails verification (see :func:`solve_guarded_on_demand`).
+    #: candidate at each N_cr is solved without it first and, only while the flight fails verification,
+    #: again with it, then with the midpoint guard too, warm-started (see :func:`solve_guarded_on_demand`).
     #: ``False``: every solve carries the guard.
     guard_on_demand: bool = True
     #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
@@ -232,7 +233,7 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
                 solves = [solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=label)]
             results.extend(solves)
             res = solves[-1]
-            if not search.refine_infeasible and res.records and res.records[-1].status == INFEASIBLE:
+            if not search.refine_infeasible and _locally_infeasible(res):
                 break   # locally infeasible: the finer N_cr were too, wherever measured
             if not (res.ok and approved(res.trajectory)):
                 continue
@@ -254,6 +255,11 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
     return SearchResult(best, reason, bounds, float(lower_bound_s), e_lb)
 
 
+def _locally_infeasible(res: OcpResult) -> bool:
+    """Whether IPOPT found the last solve of ``res`` locally infeasible."""
+    return bool(res.records) and res.records[-1].status == INFEASIBLE
+
+
 #: The label suffix of the guarded re-solve of :func:`solve_guarded_on_demand`.
 GUARDED = "/guarded"
 #: The label suffix of the re-solve with the midpoint guard too.
@@ -261,7 +267,8 @@ MIDPOINT = "/midpoint"
 
 
 def n_cruise_of_label(label: str) -> int:
-    """The N_cr of a solve's label (``cand<i>/N<n>``, optionally ``/guarded``)."""
+    """The N_cr of a solve's label (``cand<i>/N<n>``, optionally followed by :data:`GUARDED` or
+    :data:`MIDPOINT`)."""
     return int(label.split("/N")[1].split("/")[0])
 
 
@@ -303,7 +310,7 @@ def solve_guarded_on_demand(problem: OcpProblem, regions_in_order: Sequence[Regi
     for name, rung in ladder:
         res, values = solve_gcs_ocp_warm(problem, regions_in_order, guess_path, n_cruise, rung, name, warm=warm)
         solves.append(res)
-        if (res.ok and accept(res.trajectory)) or (res.records and res.records[-1].status == INFEASIBLE):
+        if (res.ok and accept(res.trajectory)) or _locally_infeasible(res):
             break
         if res.ok:
             warm = values
