@@ -32,13 +32,16 @@
 # it must not lie inside a building or inside a buffered obstacle, and it must lie inside the
 # building data. The file stores the checks' results.
 #
-# **This chapter's atlas is a subset.** It covers {glue:text}`n_sites` of the file's
-# {glue:text}`n_file` sites at {glue:text}`altitudes`, {glue:text}`n_tasks` ordered pairs in all,
-# built by
-# `uamlit atlas --vertiports data/vertiports.csv --sites ... --altitudes 136,150,200,300 --out data/results/atlas`
-# (the command is in the README). The whole file at these altitudes, {glue:text}`n_full` flights, is
-# the target of the atlas and has not been run yet. At this subset's pace (its flights' run times summed,
-# over two workers) it would take about {glue:text}`full_hours` hours on 2 cores.
+# **The atlas.** It covers all {glue:text}`n_sites` sites of the file at {glue:text}`altitudes`,
+# {glue:text}`n_tasks` ordered pairs in all, built by
+# `uamlit atlas --vertiports data/vertiports.csv --altitudes 200,300 --out data/results/atlas` (the
+# command is in the README). Every flight is planned as `uamlit plan` plans it (the heading guard on
+# demand, 400 iterations per solve), with a budget of 6 solves per flight's search instead of 10. Its
+# flights' run times add up to {glue:text}`worker_hours` hours of worker time, about
+# {glue:text}`wall_min` minutes on two worker processes. It starts at 200 m because the lower altitudes
+# are not yet affordable for the whole file: at 136 m a pair between the Manhattan sites took up to
+# 5.6 minutes (the East 34th Street heliport to Yankee Stadium: 6 solves, none verified), and the first
+# 40 flights at 136 m took 22 minutes on 2 cores (both measured beside a test run).
 
 # %% tags=["parameters"]
 results_dir = None  # the result tables; None: the committed data/results (with the atlas in atlas/)
@@ -63,10 +66,8 @@ glue("n_file", str(len(sites)), display=False)
 glue("altitudes", (", ".join(f"{h:g}" for h in altitudes[:-1]) + " and " if len(altitudes) > 1 else "")
      + f"{altitudes[-1]:g} m", display=False)
 glue("n_tasks", f"{len(routes):,}", display=False)
-glue("n_full", f"{len(sites) * (len(sites) - 1) * len(atlas.DEFAULT_ALTITUDES_M):,}", display=False)
-pace_s = timings["runtime_s"].sum() / len(routes)
-glue("full_hours", f"{pace_s * len(sites) * (len(sites) - 1) * len(atlas.DEFAULT_ALTITUDES_M) / 2 / 3600:.1f}",
-     display=False)
+glue("worker_hours", f"{timings['runtime_s'].sum() / 3600:.1f}", display=False)
+glue("wall_min", f"{timings['runtime_s'].sum() / 2 / 60:.0f}", display=False)
 glue("n_ok", f"{len(ok):,}", display=False)
 glue("n_certified", f"{int(ok['certified'].fillna(False).astype(bool).sum()):,}", display=False)
 glue("gap_max", f"{ok['gap_pct'].max():.2f}", display=False)
@@ -141,13 +142,19 @@ with pd.option_context("display.max_colwidth", 400):
 
 # %% [markdown] tags=[]
 # A flight that is ok but not certified within 1 % has its gap and the rule that stopped the search
-# (Table 8.6; chapter 4 explains the calibrated stop). Those are the routes between the Manhattan sites
-# and their neighbours. Among the towers the bound leaves out the turns, and a bound that charges them
-# is future work.
+# (Table 8.6; chapter 4 explains the calibrated stop; a search also stops at its `budget` of solves).
+# {glue:text}`n_uncert_manhattan` of these {glue:text}`n_uncert` flights start or end in Manhattan.
+# Among the towers the bound leaves out the turns, and a bound that charges them is future work; with
+# the wind behind it a flight must also brake or turn out of its hover into the wind, which the bound
+# charges only in part (chapter 4).
 
 # %% tags=[]
-ok[~ok["certified"].fillna(False).astype(bool)][["altitude_m", "origin_id", "dest_id", "flight_time_s",
-                                                 "lower_bound_s", "gap_pct", "stop_reason"]].round(2)
+uncert = ok[~ok["certified"].fillna(False).astype(bool)]
+manhattan = {v.id for v in sites if v.borough == "Manhattan"}
+glue("n_uncert", str(len(uncert)), display=False)
+glue("n_uncert_manhattan", str(int((uncert["origin_id"].isin(manhattan) | uncert["dest_id"].isin(manhattan)).sum())),
+     display=False)
+uncert[["altitude_m", "origin_id", "dest_id", "flight_time_s", "lower_bound_s", "gap_pct", "stop_reason"]].round(2)
 
 # %% [markdown] tags=[]
 # ## 8.4 What it costs
@@ -158,8 +165,7 @@ ok[~ok["certified"].fillna(False).astype(bool)][["altitude_m", "origin_id", "des
 # Its search ended with status {glue:text}`rt_worst_status` after {glue:text}`rt_worst_solves` solves.
 # The pairs that cannot be flown take a fraction of a second, apart from the searches that end `dnc`. The
 # flights to and from the airports take a median {glue:text}`rt_airports` s. The workers' CPU time is
-# {glue:text}`cpu_share` % of their wall time: other runs shared the two cores during part of this run,
-# so these times are upper bounds.
+# {glue:text}`cpu_share` % of their wall time (nothing else ran beside them).
 
 # %% tags=[]
 worst = timings.loc[timings["runtime_s"].idxmax()]

@@ -141,6 +141,19 @@ def test_unverified_solves_move_to_the_next_n_cr() -> None:
     assert sr.ocp.best_label == "cand0/N60" and n_cruise_of_label(sr.ocp.best_label) == 60
 
 
+def test_the_search_stops_at_its_solve_budget() -> None:
+    """A rejecting acceptance test (every N_cr and guard rung fails) would try every solve; the budget stops
+    the search after the ladder that reaches it (3 solves at N_cr = 40, budget 2), with reason ``budget``
+    and the least-time rejected flight reported (a count, the same on any machine)."""
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40, 60), accept=lambda tr: False,
+                          search=SearchOptions(max_solves=2))
+    assert [r.label for r in sr.ocp.records] == ["cand0/N40", "cand0/N40" + GUARDED, "cand0/N40" + MIDPOINT]
+    assert sr.stop_reason == "budget" and sr.ocp.status == "rejected"
+    free = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60), accept=lambda tr: False,
+                            search=SearchOptions(max_solves=None))
+    assert len(free.ocp.records) == 6 and free.stop_reason == "exhausted"
+
+
 def test_label_gives_the_n_cruise() -> None:
     assert n_cruise_of_label("cand0/N40") == 40 and n_cruise_of_label("cand12/N100" + GUARDED) == 100
     assert n_cruise_of_label("cand1/N60" + MIDPOINT) == 60

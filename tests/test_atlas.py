@@ -326,27 +326,36 @@ def test_atlas_pictures_draw_the_flown_routes():
     assert len(ax.patches) == 3
 
 
-def test_the_atlas_plans_with_its_own_budget() -> None:
-    """The atlas's GCS-OCP solves get the committed atlas's budget (200) by default, ``uamlit plan``'s
-    with ``max_iterations=None``, any other when set (``uamlit atlas --max-iter``); below 1 is refused."""
+def test_the_atlas_plans_with_plans_budget() -> None:
+    """The atlas's GCS-OCP solves get ``uamlit plan``'s budget by default (as the committed atlas was
+    planned), any other when set (``uamlit atlas --max-iter``); below 1 is refused."""
+    from uamlit.cli import build_parser
     from uamlit.pipeline import GCS_OCP_MAX_ITERATIONS
 
-    assert AtlasOptions().plan_config().ocp_options().solver.max_iterations == 200
-    assert AtlasOptions(max_iterations=None).plan_config().ocp_options().solver.max_iterations == GCS_OCP_MAX_ITERATIONS
+    assert AtlasOptions().plan_config().ocp_options().solver.max_iterations == GCS_OCP_MAX_ITERATIONS
     assert AtlasOptions(max_iterations=300).plan_config().ocp_options().solver.max_iterations == 300
     with pytest.raises(ValueError, match="at least 1"):
         AtlasOptions(max_iterations=0)
+    base = ["atlas", "--vertiports", "v.csv", "--out", "atlas"]
+    assert build_parser().parse_args(base).max_iter is None
+    assert build_parser().parse_args(base + ["--max-iter", "200"]).max_iter == 200
+    # the search's solve budget: 6 per flight in the atlas, 10 in uamlit plan
+    from uamlit.pipeline import PlanConfig
+
+    assert AtlasOptions().plan_config().max_solves == 6 and PlanConfig().max_solves == 10
+    assert build_parser().parse_args(base + ["--max-solves", "3"]).max_solves == 3
+    with pytest.raises(ValueError, match="solve budget"):
+        AtlasOptions(max_solves=0)
 
 
-def test_the_atlas_keeps_the_guard_on_every_solve_unless_asked() -> None:
-    """The committed atlas was planned with the heading guard on every solve, so the atlas keeps it by
-    default (and rebuilds that atlas bit-identically); ``guard_on_demand`` (``uamlit atlas --guard-on-demand``)
-    plans as ``uamlit plan`` does."""
+def test_the_atlas_guards_on_demand_unless_asked() -> None:
+    """The atlas plans as ``uamlit plan`` does, the heading guard on demand (the committed atlas was
+    planned so); ``guard_on_demand=False`` (``uamlit atlas --guard-always``) keeps it on every solve."""
     from uamlit.cli import build_parser
     from uamlit.pipeline import PlanConfig
 
-    assert AtlasOptions().plan_config().guard_on_demand is False and PlanConfig().guard_on_demand is True
-    assert AtlasOptions(guard_on_demand=True).plan_config().guard_on_demand is True
+    assert AtlasOptions().plan_config().guard_on_demand is True and PlanConfig().guard_on_demand is True
+    assert AtlasOptions(guard_on_demand=False).plan_config().guard_on_demand is False
     base = ["atlas", "--vertiports", "v.csv", "--out", "atlas"]
-    assert build_parser().parse_args(base + ["--guard-on-demand"]).guard_on_demand is True
-    assert build_parser().parse_args(base).guard_on_demand is False
+    assert build_parser().parse_args(base + ["--guard-always"]).guard_always is True
+    assert build_parser().parse_args(base).guard_always is False

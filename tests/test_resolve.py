@@ -10,6 +10,7 @@ import geopandas as gpd
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 import shapely
 
 from uamlit.data.geo import to_latlon, to_planar
@@ -233,3 +234,48 @@ def _tracks_and_sites(reqs, lib, vs):
     fl = flights_frame(res)
     tr, _ = read_tracks(tracks_frame(res), fl, res.epoch_utc)
     return tr, flight_sites(fl, vs)
+
+
+def _sites_of(flights):
+    from uamlit.data.geo import to_planar
+
+    xy = {}
+    for v in vertiports():
+        e, n = to_planar(np.array([v.lat]), np.array([v.lon]))
+        xy[v.id] = (float(e[0]), float(n[0]))
+    return {f.request.flight_id: {s: xy[s] for s in (f.request.origin_id, f.request.dest_id)} for f in flights}
+
+
+def test_a_blocked_pair_is_flown_the_other_way_round_when_that_delays_less(atlas_dir):
+    """Long Island City to the Navy Yard, then the Navy Yard to East 34th Street, both asked at noon: in
+    priority order the second waits 170 s for the first to land; the other way round the first waits
+    40 s. The swap keeps that order, and the global exact check finds no loss of separation."""
+    lib = route_library(atlas_dir)
+    reqs = [req("F1", SITES[2], SITES[3]), req("F2", SITES[3], SITES[1])]
+    greedy = {f.request.flight_id: f for f in resolve(reqs, lib, vertiports()).flights}
+    assert greedy["F1"].delay_s == 0 and greedy["F2"].delay_s == pytest.approx(170.0)
+    assert greedy["F2"].cause == "separation" and greedy["F2"].conflict_with == "F1"
+    res = resolve(reqs, lib, vertiports(), ResolveOptions(swap_blocked=True))
+    by = {f.request.flight_id: f for f in res.flights}
+    assert (res.n_swaps_tried, res.n_swaps_kept) == (1, 1)
+    assert by["F2"].delay_s == 0 and by["F1"].delay_s == pytest.approx(40.0) and by["F1"].conflict_with == "F2"
+    assert [f.request.flight_id for f in res.flights] == ["F2", "F1"]
+    sep = check_separation({f.request.flight_id: f.track for f in res.flights}, _sites_of(res.flights))
+    assert sep.n_losses == 0
+
+
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(st.tuples(st.sampled_from([(a, b) for a in SITES for b in SITES if a != b]),
+                          st.sampled_from((0.0, 0.25, 0.5, 1.0, 2.0))), min_size=2, max_size=7))
+def test_the_swap_pass_never_adds_delay_nor_a_loss(atlas_dir, schedule):
+    """On random schedules the swap pass never raises the summed arrival delay of the flights, flies the
+    same flights, and the global exact check finds no loss of separation."""
+    lib = route_library(atlas_dir)
+    reqs = [req(f"F{i}", o, d, minute) for i, ((o, d), minute) in enumerate(schedule)]
+    plain = resolve(reqs, lib, vertiports())
+    res = resolve(reqs, lib, vertiports(), ResolveOptions(swap_blocked=True))
+    assert sorted(f.request.flight_id for f in res.flights) == sorted(f.request.flight_id for f in plain.flights)
+    assert sum(f.arrival_delay_s for f in res.flights) <= sum(f.arrival_delay_s for f in plain.flights) + 1e-9
+    assert res.n_swaps_kept <= res.n_swaps_tried
+    sep = check_separation({f.request.flight_id: f.track for f in res.flights}, _sites_of(res.flights))
+    assert sep.n_losses == 0

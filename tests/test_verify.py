@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 import shapely
 from pyproj import Geod, Proj
 
@@ -225,6 +226,17 @@ def test_true_heading_is_grid_heading_plus_pyproj_convergence(lat: float, lon: f
     assert math.degrees(math.atan2(e1 - e0, n1 - n0)) == pytest.approx(30.0, abs=1e-5)
     # the lat/lon rates move 50 m along the ground
     assert math.hypot(dlat * m_r, dlon * n_r * math.cos(phi)) == pytest.approx(50.0, rel=1e-12)
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(lat=st.floats(40.45, 41.0), lon=st.floats(-74.30, -73.60))
+def test_closed_form_convergence_is_pyprojs(lat: float, lon: float) -> None:
+    """The meridian convergence n (lon - lon_0) of the Lambert conformal conic (``lcc_cone``, used at
+    every step of the re-simulation) is PROJ's, everywhere in the accepted box, to 1e-10 degrees."""
+    from uamlit.data.geo import meridian_convergence_deg
+
+    gamma = Proj(PLANAR_CRS).get_factors(lon, lat).meridian_convergence
+    assert float(meridian_convergence_deg(lat, lon)) == pytest.approx(gamma, abs=1e-10)
 
 
 # --------------------------------------------------------------------------------------------------

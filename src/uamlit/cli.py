@@ -201,14 +201,13 @@ def build_parser() -> argparse.ArgumentParser:
     atlas.add_argument("--sites", default=None, metavar="IDS",
                        help="only these vertiports of the file, comma-separated ids, in the file's order "
                             "(default: all)")
-    from uamlit.data.vertiports import ATLAS_ALTITUDES_M
     from uamlit.pipeline import GCS_OCP_MAX_ITERATIONS
-    from uamlit.studies.atlas import AtlasOptions
+    from uamlit.studies.atlas import DEFAULT_ALTITUDES_M, AtlasOptions
 
-    atlas_altitudes = ",".join(f"{h:g}" for h in ATLAS_ALTITUDES_M)
+    atlas_altitudes = ",".join(f"{h:g}" for h in DEFAULT_ALTITUDES_M)
     atlas.add_argument("--altitudes", default=atlas_altitudes, metavar="LIST",
                        help=f"cruise altitudes, m AMSL (default {atlas_altitudes}: the check columns of "
-                            "data/vertiports.csv)")
+                            "data/vertiports.csv; the committed atlas has 200 and 300)")
     atlas.add_argument("--out", type=Path, required=True, metavar="DIR",
                        help="output folder: routes.parquet, summary.csv, timings.csv and parts/ (a rerun "
                             "plans only the chunks missing from parts/)")
@@ -222,12 +221,14 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, default=2, metavar="N", help="local Dask worker processes")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS", help="existing Dask scheduler, tcp://host:port")
     atlas.add_argument("--chunk-size", type=int, default=8, metavar="N", help="flights per Dask task (default 8)")
-    atlas.add_argument("--max-iter", type=int, default=AtlasOptions.max_iterations, metavar="N",
-                       help="IPOPT iteration limit of every GCS-OCP solve (default %(default)s: the committed "
-                            f"atlas's budget; uamlit plan gives GCS-OCP {GCS_OCP_MAX_ITERATIONS})")
-    atlas.add_argument("--guard-on-demand", action="store_true",
-                       help="solve each candidate without the heading guard first, as uamlit plan does (default: "
-                            "the guard on every solve, as the committed atlas was planned)")
+    atlas.add_argument("--max-iter", type=int, default=None, metavar="N",
+                       help="IPOPT iteration limit of every GCS-OCP solve (default: uamlit plan's, "
+                            f"{GCS_OCP_MAX_ITERATIONS}, as the committed atlas was planned)")
+    atlas.add_argument("--max-solves", type=int, default=AtlasOptions.max_solves, metavar="N",
+                       help="the most OCP solves of one flight's search (default %(default)s, as the committed atlas)")
+    atlas.add_argument("--guard-always", action="store_true",
+                       help="the heading guard on every solve (default: on demand, as uamlit plan and the "
+                            "committed atlas)")
     atlas.add_argument("--buildings", type=Path, default=None, metavar="PATH", help=BUILDINGS_HELP)
     atlas.set_defaults(func=cmd_atlas)
 
@@ -253,6 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="vertiport file (default data/vertiports.csv)")
     traffic.add_argument("--max-delay", type=float, default=3600.0, metavar="S",
                          help="largest ground delay, s; a flight without a slot by then is not flown (default 3600)")
+    traffic.add_argument("--swap", action="store_true",
+                         help="after the pass in priority order, try each blocked pair of flights the other way "
+                              "round and keep it when it arrives earlier in sum (slow on large schedules)")
     traffic.add_argument("--no-pictures", action="store_true", help="skip traffic.czml and traffic_map.html")
     traffic.add_argument("--capacity", default=None, metavar="RATES",
                          help="also write capacity.csv: median and p95 delay for these demands, flights per hour "
@@ -572,12 +576,14 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         raise CliError("--workers must be at least 1")
     if args.chunk_size < 1:
         raise CliError("--chunk-size must be at least 1")
-    if args.max_iter < 1:
+    if args.max_iter is not None and args.max_iter < 1:
         raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
+    if args.max_solves < 1:
+        raise CliError(f"--max-solves must be at least 1, got {args.max_solves}")
     opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective, max_iterations=args.max_iter,
                         cost_index_s_per_mj=0.0 if args.cost_index is None else args.cost_index,
                         chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
-                        guard_on_demand=args.guard_on_demand)
+                        guard_on_demand=not args.guard_always, max_solves=args.max_solves)
     sites = load_vertiports(args.vertiports)
     if args.sites is not None:
         wanted = [x.strip() for x in args.sites.split(",") if x.strip()]
@@ -643,7 +649,8 @@ def cmd_traffic(args: argparse.Namespace) -> int:
         if (r.origin_id, r.dest_id) not in flyable:
             raise CliError(f"flight {r.flight_id}: the atlas has no flown route from {r.origin_id} to {r.dest_id}")
     try:
-        opts = TrafficOptions(resolve=ResolveOptions(max_delay_s=args.max_delay), pictures=not args.no_pictures,
+        opts = TrafficOptions(resolve=ResolveOptions(max_delay_s=args.max_delay, swap_blocked=args.swap),
+                              pictures=not args.no_pictures,
                               workers=args.workers, scheduler=args.scheduler)
     except ValueError as exc:
         raise CliError(str(exc)) from None

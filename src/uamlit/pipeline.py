@@ -209,6 +209,9 @@ class PlanConfig:
     #: The bound-driven search's heading guard on demand (:attr:`uamlit.trajectory.algorithm1.SearchOptions.guard_on_demand`):
     #: each candidate solved without the guard first, with it only when that flight fails verification.
     guard_on_demand: bool = True
+    #: The bound-driven search's solve budget (:attr:`uamlit.trajectory.algorithm1.SearchOptions.max_solves`,
+    #: 10); None: no budget.
+    max_solves: int | None = 10
     #: The transcription: ``ours`` (Hermite-Simpson, free durations, refined ends; OcpOptions' defaults)
     #: or ``paper`` (:func:`paper_transcription`, the ablation of chapter 6).
     transcription: str = "ours"
@@ -616,7 +619,7 @@ def _acceptor(prepared: Prepared, cache: dict):
 
 
 def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, bound: "LowerBound | None" = None,
-            **stages) -> PlanResult:
+            energy_bound_mj: float | None = None, **stages) -> PlanResult:
     """Status from the OCP outcome: ``ok`` (the least-time verified solve), ``failed_verification`` (solves
     converged but none passed verification; the least-time one is reported with its findings), ``dnc``
     (no solve converged within the iteration limit) or ``timeout`` (the wall-time safety net stopped a
@@ -637,9 +640,11 @@ def _finish(method, prepared, ocp_result, t0, times, say, verified: dict, bound:
     from uamlit.trajectory.bounds import phase_energy_bound
 
     bound = scenario_bound(prepared) if bound is None else bound
+    if energy_bound_mj is None:
+        energy_bound_mj = phase_energy_bound(ocp_problem(prepared), bound).total_mj
     return PlanResult(method, status, prepared, time.perf_counter() - t0, flight, ocp=ocp_result,
                       verification=verification, stage_times_s=times, lower_bound_s=bound.total_s,
-                      energy_lower_bound_mj=phase_energy_bound(ocp_problem(prepared), bound).total_mj,
+                      energy_lower_bound_mj=energy_bound_mj,
                       objective=config_objective(stages.pop("config", None)), **stages)
 
 
@@ -672,20 +677,22 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
     accept = None if config.transcription == "paper" else _acceptor(prepared, verified)
     bound = scenario_bound(prepared)
     lb = bound.total_s
+    energy_lb = None
     if config.search == "bound-driven":
         from uamlit.trajectory.bounds import phase_energy_bound
 
-        search = SearchOptions(tolerance=config.certificate_tolerance, guard_on_demand=config.guard_on_demand)
+        search = SearchOptions(tolerance=config.certificate_tolerance, guard_on_demand=config.guard_on_demand,
+                               max_solves=config.max_solves)
+        energy_lb = phase_energy_bound(problem, bound).total_mj
         sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
-                              config.ocp_options(), accept, search,
-                              energy_lower_bound_mj=phase_energy_bound(problem, bound).total_mj)
+                              config.ocp_options(), accept, search, energy_lower_bound_mj=energy_lb)
         res, stop = sr.ocp, sr.stop_reason
     else:
         res, stop = run_gcs_ocp(problem, decomposition.regions, gcs_result.candidates, n_cr,
                                 config.ocp_options(), accept=accept), "all"
     times["ocp"] = time.perf_counter() - ts
     say(f"OCP: {len(res.records)} solves, {res.status}, stopped: {stop} ({times['ocp']:.2f} s)")
-    return _finish(method, prepared, res, t0, times, say, verified, bound, decomposition=decomposition,
+    return _finish(method, prepared, res, t0, times, say, verified, bound, energy_lb, decomposition=decomposition,
                    gcs=gcs_result, stop_reason=stop, config=config)
 
 

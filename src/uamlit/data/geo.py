@@ -184,11 +184,41 @@ def _proj():
     return Proj(PLANAR_CRS)
 
 
+@lru_cache(maxsize=1)
+def lcc_cone() -> tuple[float, float]:
+    """``(n, lon_0)`` of the planar CRS, a Lambert conformal conic with two standard parallels on its
+    ellipsoid: the cone constant ``n = (ln m_1 - ln m_2) / (ln t_1 - ln t_2)`` (``m = cos(phi) /
+    sqrt(1 - e^2 sin^2(phi))``, ``t = tan(pi/4 - phi/2) / ((1 - e sin(phi)) / (1 + e sin(phi)))^(e/2)``,
+    Snyder, *Map Projections: A Working Manual*, eqs. 15-8, 15-9, 14-15) and the central meridian,
+    degrees, read from the CRS's parameters."""
+    from pyproj import CRS
+
+    crs = CRS(PLANAR_CRS)
+    params = {p.name: p.value for p in crs.coordinate_operation.params}
+    inv_f = crs.ellipsoid.inverse_flattening
+    e = math.sqrt(2.0 / inv_f - 1.0 / inv_f**2)
+
+    def m(phi: float) -> float:
+        return math.cos(phi) / math.sqrt(1.0 - (e * math.sin(phi)) ** 2)
+
+    def t(phi: float) -> float:
+        es = e * math.sin(phi)
+        return math.tan(math.pi / 4 - phi / 2) / ((1.0 - es) / (1.0 + es)) ** (e / 2)
+
+    p1 = math.radians(params["Latitude of 1st standard parallel"])
+    p2 = math.radians(params["Latitude of 2nd standard parallel"])
+    n = (math.log(m(p1)) - math.log(m(p2))) / (math.log(t(p1)) - math.log(t(p2)))
+    return n, float(params["Longitude of false origin"])
+
+
 def meridian_convergence_deg(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
     """Meridian convergence gamma of EPSG:32118 at (lat, lon) degrees: the angle from true north to grid
-    north, degrees (``azimuth_true = azimuth_grid + gamma``)."""
-    f = _proj().get_factors(np.asarray(lon, float), np.asarray(lat, float))
-    return np.asarray(f.meridian_convergence, float)
+    north, degrees (``azimuth_true = azimuth_grid + gamma``). On a Lambert conformal conic it is exactly
+    ``n (lon - lon_0)`` (:func:`lcc_cone`; within 1e-11 degrees of PROJ's factors, and a hundred times
+    faster on one point, which the re-simulation evaluates at every step). ``lat`` only sets the shape."""
+    n, lon0 = lcc_cone()
+    lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
+    return np.asarray(n * (lon_a - lon0), float) + 0.0 * lat_a
 
 
 def scale_factor(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:

@@ -110,16 +110,18 @@ class AtlasOptions:
     workers: int = 2
     scheduler: str | None = None
     simplify_m: float = 2.0
-    #: The iteration budget of every GCS-OCP solve; None: ``uamlit plan``'s
-    #: (:data:`uamlit.pipeline.GCS_OCP_MAX_ITERATIONS`, 400). Default 200: the budget the committed atlas
-    #: (``data/results/atlas``) was planned with, so that ``uamlit atlas`` rebuilds it bit-identically.
-    #: At 400 only the pairs with a solve that stopped at 200 can plan differently: at most the 9 ``dnc``
-    #: pairs and the 46 other pairs of several solves of the committed atlas (18 of them re-planned at 400:
-    #: 12 identical, 4 in fewer solves, 2 ``dnc`` pairs flown); rebuilding the atlas at 400 is left for later.
-    max_iterations: int | None = 200
-    #: The heading guard on demand (:attr:`uamlit.pipeline.PlanConfig.guard_on_demand`). Default False: the
-    #: committed atlas was planned with the guard on every solve (and is rebuilt bit-identically so).
-    guard_on_demand: bool = False
+    #: The iteration budget of every GCS-OCP solve; None (default): ``uamlit plan``'s
+    #: (:data:`uamlit.pipeline.GCS_OCP_MAX_ITERATIONS`, 400), as the committed atlas
+    #: (``data/results/atlas``) was planned.
+    max_iterations: int | None = None
+    #: The heading guard on demand (:attr:`uamlit.pipeline.PlanConfig.guard_on_demand`), as ``uamlit plan``
+    #: and the committed atlas; False (``uamlit atlas --guard-always``) keeps the guard on every solve.
+    guard_on_demand: bool = True
+    #: The search's solve budget per flight (:attr:`uamlit.pipeline.PlanConfig.max_solves`). Default 6,
+    #: below ``uamlit plan``'s 10: among the Manhattan towers a pair can stay 5-30 % above its bound at
+    #: every candidate (the bound leaves out the turns), and its 7th to 11th solves, 20-30 s each, changed
+    #: nothing measured (the East 34th Street to the West 30th Street heliport at 136 m: 11 solves, 326 s).
+    max_solves: int | None = 6
 
     def __post_init__(self) -> None:
         from uamlit.params import Limits
@@ -138,6 +140,8 @@ class AtlasOptions:
             raise ValueError(f"workers must be at least 1, got {self.workers}")
         if self.max_iterations is not None and int(self.max_iterations) < 1:
             raise ValueError(f"the iteration budget must be at least 1, got {self.max_iterations}")
+        if self.max_solves is not None and int(self.max_solves) < 1:
+            raise ValueError(f"the solve budget must be at least 1, got {self.max_solves}")
         if not (self.simplify_m >= 0 and math.isfinite(self.simplify_m)):
             raise ValueError(f"simplify_m must be a finite number >= 0, got {self.simplify_m}")
         self.plan_config()  # checks the objective and the cost index
@@ -148,7 +152,8 @@ class AtlasOptions:
         from uamlit.pipeline import PlanConfig
 
         config = replace(base or PlanConfig(), objective=self.objective,
-                         cost_index_s_per_mj=float(self.cost_index_s_per_mj), guard_on_demand=bool(self.guard_on_demand))
+                         cost_index_s_per_mj=float(self.cost_index_s_per_mj), guard_on_demand=bool(self.guard_on_demand),
+                         max_solves=self.max_solves)
         return config if self.max_iterations is None else replace(config, gcs_max_iterations=int(self.max_iterations))
 
 
@@ -407,17 +412,19 @@ def _slug(reason: str) -> str:
 
 
 def summary_frame(routes: pd.DataFrame) -> pd.DataFrame:
-    """Per altitude: pairs, ``ok``, not flown, one count per reason (``n_<reason>``), and the median and p95
-    of the flight time of the ``ok`` pairs (s). Deterministic (no run time)."""
-    reasons = sorted({str(r) for r in routes.loc[routes["status"] != "ok", "reason"].dropna()})
+    """Per altitude: pairs, ``ok``, not flown, one count per kind (``n_<kind>``: the reason of a pair that
+    is not flyable, the status of one that failed otherwise, e.g. ``n_failed_verification``), and the
+    median and p95 of the flight time of the ``ok`` pairs (s). Deterministic (no run time)."""
+    kind = routes["reason"].where(routes["status"] == "not_flyable", routes["status"]).astype(str)
+    kinds = sorted(set(kind[routes["status"] != "ok"]))
     rows = []
     for h, g in routes.groupby("altitude_m", sort=False):
         ok = g[g["status"] == "ok"]
         t = ok["flight_time_s"].astype(float).to_numpy()
         row = {"altitude_m": float(h), "pairs": len(g), "ok": len(ok), "not_ok": len(g) - len(ok),
                "certified": int(ok["certified"].fillna(False).astype(bool).sum())}
-        for r in reasons:
-            row[f"n_{_slug(r)}"] = int((g.loc[g["status"] != "ok", "reason"] == r).sum())
+        for r in kinds:
+            row[f"n_{_slug(r)}"] = int((kind[g.index][g["status"] != "ok"] == r).sum())
         row["flight_time_median_s"] = round(float(np.median(t)), 3) if t.size else None
         row["flight_time_p95_s"] = round(float(np.percentile(t, 95)), 3) if t.size else None
         e = ok["energy_MJ"].astype(float).to_numpy()
@@ -500,8 +507,11 @@ def _run_chunks(todo: list[AtlasChunk], path: str, config, options: AtlasOptions
     if options.scheduler:
         cluster, client = None, Client(options.scheduler)
     else:
+        # no per-worker memory limit: the largest NLPs (a 14 km Manhattan route through 549 regions at
+        # N_cr = 100) need several GB for a few seconds, above Dask's default share of the machine per
+        # worker, which would restart the worker and replan its chunk
         cluster = LocalCluster(n_workers=int(options.workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=None, memory_limit=0)
         client = Client(cluster)
     failures: list[str] = []
     try:

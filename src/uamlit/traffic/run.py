@@ -238,6 +238,7 @@ def run_traffic(requests: Sequence[FlightRequest], library: RouteLibrary, vertip
             sep = check_separation(tr, flight_sites(flights, vertiports), o.resolve.separation, client=own)
     t2 = time.perf_counter()
     summary = traffic_summary(flights, sep, vertiports)
+    summary["pairs_swapped"] = {"tried": res.n_swaps_tried, "kept": res.n_swaps_kept}
     summary["options"] = json_safe(asdict(o.resolve))
     if out_dir is not None:
         with staged_dir(out_dir) as tmp:

@@ -335,6 +335,11 @@ class SpaceTimeIndex:
         for key in self.keys(track) if keys is None else keys:
             self.cells[key].add(i)
 
+    def remove(self, i: int, keys: set) -> None:
+        """Take flight ``i``, entered with ``keys``, out again."""
+        for key in keys:
+            self.cells[key].discard(i)
+
     def near(self, track: FlownTrack, keys: set | None = None) -> dict[int, tuple[float, float]]:
         """The flights entered that share a (bin, cell) with ``track``, each with the time window of the
         bins they share: a loss of separation between the two can only be there."""

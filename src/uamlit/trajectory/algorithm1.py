@@ -24,7 +24,9 @@ the acceptance test (verification as flown) and, after a verified solve, while r
   (``b_c >= t_inc / (1 + tolerance)``);
 * ``calibrated`` (``SearchOptions.calibrated_stop``): no remaining candidate's bound is more than
   ``tolerance`` below the incumbent's own candidate bound (``b_c >= b_inc / (1 + tolerance)``);
-* ``exhausted``: every candidate was tried (no verified solve, or none certified).
+* ``exhausted``: every candidate was tried (no verified solve, or none certified);
+* ``budget``: ``SearchOptions.max_solves`` solves were made (a count: the same on any machine) and none of
+  the rules above fired; the incumbent, if any, is reported with its gap, as after ``exhausted``.
 
 **The calibrated stop.** Among the towers the candidate bounds are loose in the same way for every
 candidate: they leave out the turns (the bank and roll-rate limits give a turn radius of 1.4 km at
@@ -90,7 +92,7 @@ from uamlit.trajectory.ocp.solve import solve_gcs_ocp_warm
 from uamlit.decomposition.regions import Region
 from uamlit.margins import TIME_TIE_S, ranked
 
-STOP_REASONS = ("certified", "bounds", "calibrated", "exhausted", "near-ties")
+STOP_REASONS = ("certified", "bounds", "calibrated", "exhausted", "near-ties", "budget")
 #: IPOPT's status of a solve that found the NLP locally infeasible.
 INFEASIBLE = "Infeasible_Problem_Detected"
 
@@ -128,6 +130,13 @@ class SearchOptions:
     #: again with it, then with the midpoint guard too, warm-started (see :func:`solve_guarded_on_demand`).
     #: ``False``: every solve carries the guard.
     guard_on_demand: bool = True
+    #: The most solves of one search (every N_cr and guard rung counts; a guard ladder once started is
+    #: finished, so up to two more); then it stops (``budget``). 10: no
+    #: committed result of the bound-driven search needed more than 9 (Table III 5, the dense routes 5,
+    #: chapter 7's wind and altitude studies 9), while one atlas pair among the Manhattan towers (the East
+    #: 34th Street heliport to Yankee Stadium at 136 m) made 53 solves in 747 s for a flight still 34 %
+    #: above its bound. None: no budget.
+    max_solves: int | None = 10
     #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
     #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
     #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
@@ -226,6 +235,8 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         regs = [by_id[int(i)] for i in cand.region_ids]
         last = math.inf
         for n_cr in n_set[first:]:
+            if search.max_solves is not None and len(results) >= search.max_solves:
+                break
             label = f"cand{int(ci)}/N{n_cr}"
             if search.guard_on_demand:
                 solves = solve_guarded_on_demand(problem, regs, cand.path, n_cr, options, label, approved)
@@ -247,6 +258,9 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
             last = v
         if math.isfinite(incumbent) and done(incumbent):
             reason = "certified"
+            break
+        if search.max_solves is not None and len(results) >= search.max_solves:
+            reason = "budget"
             break
     if by_objective and reason == "exhausted" and math.isfinite(incumbent):
         reason = "near-ties"

@@ -56,7 +56,7 @@ from numpy.typing import NDArray
 from scipy.integrate import simpson, solve_ivp
 
 from uamlit.trajectory import dynamics as dyn
-from uamlit.data.geo import grid_wind, meridian_convergence_deg, to_planar
+from uamlit.data.geo import grid_wind, lcc_cone, to_planar
 from uamlit.data.obstacles import FootprintSet
 from uamlit.io import json_safe
 from uamlit.trajectory.ocp import Trajectory, cumulative_integral
@@ -552,7 +552,8 @@ def latlon_rates_true(lat_rad: float, lon_rad: float, psi_grid_rad: float, vl_ms
     ``V_l`` in the *true* wind: the true heading is ``psi + gamma(lat, lon)`` (meridian convergence of
     EPSG:32118 at the current position), the ground velocity ``V_l (sin, cos)(psi + gamma) + W``, and the
     rates those of the ellipsoid at height ``alt_m`` (:func:`uamlit.trajectory.dynamics.latlon_rates_ellipsoid`)."""
-    gam = math.radians(float(meridian_convergence_deg(math.degrees(lat_rad), math.degrees(lon_rad))))
+    n, lon0 = lcc_cone()          # the meridian convergence n (lon - lon_0), on one point at every step
+    gam = n * (lon_rad - math.radians(lon0))
     chi = psi_grid_rad + gam
     ve = vl_ms * math.sin(chi) + wind.east_ms
     vn = vl_ms * math.cos(chi) + wind.north_ms
