@@ -183,16 +183,23 @@ pd.read_csv(traffic.traffic_dir(results_dir) / "sensitivity.csv")
 # {glue:text}`t_per_flight` ms per flight and {glue:text}`realtime` times faster than the three hours it
 # plans. `benchmarks/bench_traffic.py` measures the same.
 #
+# After the pass in priority order, `uamlit traffic --swap` (`ResolveOptions.swap_blocked`) tries each
+# flight held back by the separation from a flight of its own priority with that flight the other way
+# round, and keeps the pair when it arrives earlier in sum. Every flight placed again is checked exactly
+# against every committed flight, and the global proof covers the result. It is off in the committed
+# run: on these 1,002 flights it had not finished seven minutes after the pass in priority order.
+#
 # Not built yet:
 #
 # - re-planning a flight with a required time of arrival, and around the committed flights as moving
 #   obstacles (the OCP's phase protocol takes such constraints, chapter 4);
-# - a search over orderings inside groups of conflicting flights;
+# - a fast search over orderings (the swap of two flights above is too slow for the default), and
+#   orderings of groups of more than two conflicting flights;
 # - planning independent flights in parallel on Dask against one snapshot (the flights are committed
 #   one after the other here; the proof and the studies of 9.3-9.4 run on the workers);
 # - the dispersal of the pads of one vertiport.
 #
-# Until those exist, delay is the only lever when a route is busy.
+# Until those exist, delay and another altitude are the levers when a route is busy.
 
 # %% tags=[]
 tim = t["timings"]
