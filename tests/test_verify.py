@@ -233,10 +233,11 @@ def test_true_heading_is_grid_heading_plus_pyproj_convergence(lat: float, lon: f
 def test_closed_form_convergence_is_pyprojs(lat: float, lon: float) -> None:
     """The meridian convergence n (lon - lon_0) of the Lambert conformal conic (``lcc_cone``, used at
     every step of the re-simulation) is PROJ's, everywhere in the accepted box, to 1e-10 degrees."""
-    from uamlit.data.geo import meridian_convergence_deg
+    from uamlit.data.geo import lcc_cone
 
+    n, lon0 = lcc_cone()
     gamma = Proj(PLANAR_CRS).get_factors(lon, lat).meridian_convergence
-    assert float(meridian_convergence_deg(lat, lon)) == pytest.approx(gamma, abs=1e-10)
+    assert n * (lon - lon0) == pytest.approx(gamma, abs=1e-10)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -213,12 +213,11 @@ def lcc_cone() -> tuple[float, float]:
 
 def meridian_convergence_deg(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
     """Meridian convergence gamma of EPSG:32118 at (lat, lon) degrees: the angle from true north to grid
-    north, degrees (``azimuth_true = azimuth_grid + gamma``). On a Lambert conformal conic it is exactly
-    ``n (lon - lon_0)`` (:func:`lcc_cone`; within 1e-11 degrees of PROJ's factors, and a hundred times
-    faster on one point, which the re-simulation evaluates at every step). ``lat`` only sets the shape."""
-    n, lon0 = lcc_cone()
-    lat_a, lon_a = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float))
-    return np.asarray(n * (lon_a - lon0), float) + 0.0 * lat_a
+    north, degrees (``azimuth_true = azimuth_grid + gamma``), from PROJ's factors. (The re-simulation uses
+    the closed form of :func:`lcc_cone` on one point at every step: equal to 1e-11 degrees, but the
+    planner keeps PROJ's value, since IPOPT's path on the book's flight moved by 0.02 s with that change.)"""
+    f = _proj().get_factors(np.asarray(lon, float), np.asarray(lat, float))
+    return np.asarray(f.meridian_convergence, float)
 
 
 def scale_factor(lat: ArrayLike, lon: ArrayLike) -> NDArray[np.float64]:
