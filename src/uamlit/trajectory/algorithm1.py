@@ -132,7 +132,7 @@ class SearchOptions:
     guard_on_demand: bool = True
     #: The most solves of one search (every N_cr and guard rung counts; a guard ladder once started is
     #: finished, so up to two more); then it stops (``budget``). 10: no
-    #: committed result of the bound-driven search needed more than 9 (Table III 5, the dense routes 5,
+    #: committed result of the bound-driven search needed more than 9 (Table III 3, the dense routes 5,
     #: chapter 7's wind and altitude studies 9), while one atlas pair among the Manhattan towers (the East
     #: 34th Street heliport to Yankee Stadium at 136 m) made 53 solves in 747 s for a flight still 34 %
     #: above its bound. None: no budget.
@@ -215,6 +215,10 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
 
     ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
+
+    def spent() -> bool:   # the solve budget is used up
+        return search.max_solves is not None and len(results) >= search.max_solves
+
     incumbent = math.inf
     incumbent_bound = math.inf   # the candidate bound of the incumbent's candidate
     reason = "exhausted"
@@ -235,7 +239,7 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         regs = [by_id[int(i)] for i in cand.region_ids]
         last = math.inf
         for n_cr in n_set[first:]:
-            if search.max_solves is not None and len(results) >= search.max_solves:
+            if spent():
                 break
             label = f"cand{int(ci)}/N{n_cr}"
             if search.guard_on_demand:
@@ -259,7 +263,7 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         if math.isfinite(incumbent) and done(incumbent):
             reason = "certified"
             break
-        if search.max_solves is not None and len(results) >= search.max_solves:
+        if spent():
             reason = "budget"
             break
     if by_objective and reason == "exhausted" and math.isfinite(incumbent):
