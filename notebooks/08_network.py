@@ -34,14 +34,17 @@
 #
 # **The atlas.** It covers all {glue:text}`n_sites` sites of the file at {glue:text}`altitudes`,
 # {glue:text}`n_tasks` ordered pairs in all, built by
-# `uamlit atlas --vertiports data/vertiports.csv --altitudes 200,300 --out data/results/atlas` (the
+# `uamlit atlas --vertiports data/vertiports.csv --altitudes 200,300,450 --out data/results/atlas` (the
 # command is in the README). Every flight is planned as `uamlit plan` plans it (the heading guard on
 # demand, 400 iterations per solve), with a budget of 6 solves per flight's search instead of 10. Its
 # flights' run times add up to {glue:text}`worker_hours` hours of worker time, about
-# {glue:text}`wall_min` minutes on two worker processes. It starts at 200 m because the lower altitudes
-# are not yet affordable for the whole file: at 136 m a pair between the Manhattan sites took up to
-# 5.6 minutes (the East 34th Street heliport to Yankee Stadium: 6 solves, none verified), and the first
-# 40 flights at 136 m took 22 minutes on 2 cores (both measured beside a test run).
+# {glue:text}`wall_min` minutes on two worker processes. At 200 and 300 m most of Manhattan's towers
+# stay below the 50 m clearance. 450 m is the lowest level that clears both by the vertical minimum of
+# chapter 9 (137.16 m): a second layer for traffic, where only the supertall towers are obstacles. The
+# atlas starts at 200 m because the lower altitudes are not yet affordable for the whole file: at 136 m a
+# pair between the Manhattan sites took up to 5.6 minutes (the East 34th Street heliport to Yankee
+# Stadium: 6 solves, none verified), and the first 40 flights at 136 m took 22 minutes on 2 cores (both
+# measured beside a test run).
 
 # %% tags=["parameters"]
 results_dir = None  # the result tables; None: the committed data/results (with the atlas in atlas/)
@@ -106,7 +109,7 @@ ax = plots.pair_matrix_axes(atlas.pair_matrix(routes, altitudes[0]), label=f"fli
 # Figure 8.3 and Table 8.3 give, per pair flown at the lowest altitude, the time that the best of the
 # atlas's altitudes saves against it. Higher means fewer obstacles and straighter paths, but a longer
 # climb and descent at 1.5 m/s: the next altitude up costs {glue:text}`climb_cost_s` s more of vertical
-# flight. Here {glue:text}`n_higher` of the {glue:text}`n_pairs` pairs are fastest higher up, and the
+# flight, the highest {glue:text}`climb_cost_top_s` s more than the lowest. Here {glue:text}`n_higher` of the {glue:text}`n_pairs` pairs are fastest higher up, and the
 # largest saving is {glue:text}`saved_max` s ({glue:text}`saved_max_pct` %).
 
 # %% tags=[]
@@ -115,6 +118,7 @@ higher = best[best["best_altitude_m"] > best["reference_m"]]
 glue("n_pairs", str(len(best)), display=False)
 v_v = Limits().max_vertical_speed_ms
 glue("climb_cost_s", f"{2 * (altitudes[1] - altitudes[0]) / v_v:.1f}" if len(altitudes) > 1 else "-", display=False)
+glue("climb_cost_top_s", f"{2 * (altitudes[-1] - altitudes[0]) / v_v:.1f}", display=False)
 glue("n_higher", str(len(higher)), display=False)
 glue("saved_max", f"{best['saved_s'].max():.1f}", display=False)
 glue("saved_max_pct", f"{best['saved_pct'].max():.1f}", display=False)
@@ -146,7 +150,14 @@ with pd.option_context("display.max_colwidth", 400):
 # {glue:text}`n_uncert_manhattan` of these {glue:text}`n_uncert` flights start or end in Manhattan.
 # Among the towers the bound leaves out the turns, and a bound that charges them is future work; with
 # the wind behind it a flight must also brake or turn out of its hover into the wind, which the bound
-# charges only in part (chapter 4).
+# charges only in part (chapter 4). The largest gap, {glue:text}`worst_gap` % ({glue:text}`worst_gap_pair`,
+# {glue:text}`worst_gap_regions` free region), is the flight's side, on a route with no building in its
+# way. IPOPT declared convergence at its tolerance far from the optimum: the flight climbs at a mean
+# {glue:text}`worst_gap_vv` m/s, where the certified flights at its altitude climb at a median
+# {glue:text}`peer_vv` m/s (1.5 m/s allowed). The search refines a solve only when it lies within 1 % of
+# the certificate, and the pair has no other candidate, so it stopped there. The same pair is certified
+# at {glue:text}`worst_gap_others`. Re-solving such a flight at the next $N_{cr}$ or to a tighter
+# tolerance, instead of keeping it, is not built yet.
 
 # %% tags=[]
 uncert = ok[~ok["certified"].fillna(False).astype(bool)]
@@ -154,6 +165,16 @@ manhattan = {v.id for v in sites if v.borough == "Manhattan"}
 glue("n_uncert", str(len(uncert)), display=False)
 glue("n_uncert_manhattan", str(int((uncert["origin_id"].isin(manhattan) | uncert["dest_id"].isin(manhattan)).sum())),
      display=False)
+worst_gap = uncert.loc[uncert["gap_pct"].idxmax()]
+glue("worst_gap", f"{worst_gap['gap_pct']:.0f}", display=False)
+glue("worst_gap_pair", f"{worst_gap['origin_id']} to {worst_gap['dest_id']} at {worst_gap['altitude_m']:g} m", display=False)
+glue("worst_gap_regions", str(worst_gap["n_regions"]), display=False)
+glue("worst_gap_vv", f"{atlas.vertical_rates(worst_gap)[0]:.2f}", display=False)
+peers = ok[(ok["altitude_m"] == worst_gap["altitude_m"]) & ok["certified"].fillna(False).astype(bool)]
+glue("peer_vv", f"{peers.apply(lambda r: atlas.vertical_rates(r)[0], axis=1).median():.2f}", display=False)
+same = ok[(ok["origin_id"] == worst_gap["origin_id"]) & (ok["dest_id"] == worst_gap["dest_id"])
+          & ok["certified"].fillna(False).astype(bool)]
+glue("worst_gap_others", " and ".join(f"{h:g} m" for h in same["altitude_m"]) or "no other altitude", display=False)
 uncert[["altitude_m", "origin_id", "dest_id", "flight_time_s", "lower_bound_s", "gap_pct", "stop_reason"]].round(2)
 
 # %% [markdown] tags=[]

@@ -359,3 +359,38 @@ def test_the_atlas_guards_on_demand_unless_asked() -> None:
     base = ["atlas", "--vertiports", "v.csv", "--out", "atlas"]
     assert build_parser().parse_args(base + ["--guard-always"]).guard_always is True
     assert build_parser().parse_args(base).guard_always is False
+
+
+#: Committed atlas rows the test below re-plans: a Queens pair at each altitude, a flight across Lower
+#: Manhattan's towers (several regions), and a pair outside the building data (a reason row).
+SAMPLE_KEYS = ("200/flushing/jamaica", "300/east-34th-street-heliport/coney-island", "450/laguardia/jfk",
+               "200/downtown-heliport/newark")
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_a_sample_of_the_committed_atlas_replans_bit_identically(buildings_path) -> None:
+    """``uamlit atlas`` from an empty cache rebuilds the committed atlas bit-identically (issue 23): a
+    sample of its rows, re-planned with the defaults (:class:`AtlasOptions`) as a worker plans them, equals
+    the committed rows in every column, the track's WKB included (the numbers are written at the
+    precision that is stable: ms, mm, 1e-7 degrees)."""
+    from uamlit.batch import cached_buildings
+    from uamlit.data.vertiports import DEFAULT_VERTIPORTS, load_vertiports
+
+    routes, _ = atlas.read_atlas()
+    assert sorted(routes["altitude_m"].unique()) == list(AtlasOptions().altitudes_m)
+    tasks = {t.key: t for t in atlas_tasks(load_vertiports(DEFAULT_VERTIPORTS), AtlasOptions().altitudes_m)}
+    assert list(routes["key"]) == list(tasks)                 # every pair, in the task order
+    data, config = cached_buildings(buildings_path), AtlasOptions().plan_config()
+    ours = atlas.routes_frame([atlas._part_frame([atlas.plan_task(tasks[k], data, config)]) for k in SAMPLE_KEYS])
+    ref = routes.set_index("key").loc[list(SAMPLE_KEYS)].reset_index()
+    assert set(ref["status"]) == {"ok", "not_flyable"}
+    cols = [c for c in atlas.ROUTE_COLUMNS if c != "track_t_s"]
+    pd.testing.assert_frame_equal(pd.DataFrame(ours[cols]), pd.DataFrame(ref[cols]), check_exact=True)
+
+    def times(df):
+        return [None if v is None else [float(x) for x in v] for v in df["track_t_s"]]
+
+    assert times(ours) == times(ref)
+    assert [g.wkb if g is not None else None for g in ours.geometry] == \
+        [g.wkb if g is not None else None for g in ref.geometry]

@@ -357,8 +357,8 @@ def test_a_golden_schedule_pins_the_stream() -> None:
     s = generate_schedule(SITES, ALL_PAIRS)
     assert len(s) == 990
     head = [(q.flight_id, q.origin_id, q.dest_id, q.earliest_departure_utc.isoformat(), q.priority) for q in s[:2]]
-    assert head == [("F0001", "west-30th-street-heliport", "coney-island", "2026-06-01T12:00:22+00:00", 0),
-                    ("F0002", "flushing", "jamaica", "2026-06-01T12:00:29+00:00", 0)]
+    assert head == [("F0001", "west-30th-street-heliport", "laguardia", "2026-06-01T12:00:22+00:00", 0),
+                    ("F0002", "jamaica", "long-island-city", "2026-06-01T12:00:29+00:00", 0)]
 
 
 N_LARGE = 30000

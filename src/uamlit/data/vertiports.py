@@ -59,7 +59,7 @@ __all__ = ["ATLAS_ALTITUDES_M", "DEFAULT_VERTIPORTS", "KINDS", "REQUIRED_COLUMNS
 #: The committed vertiport file.
 DEFAULT_VERTIPORTS = DATA_DIR / "vertiports.csv"
 #: The cruise altitudes of the atlas, m AMSL: the check columns of the committed file.
-ATLAS_ALTITUDES_M: tuple[float, ...] = (136.0, 150.0, 200.0, 300.0)
+ATLAS_ALTITUDES_M: tuple[float, ...] = (136.0, 150.0, 200.0, 300.0, 450.0)
 #: What a site is: a real heliport or airport of ``data/places.csv``, or an illustrative site.
 KINDS = ("heliport", "airport", "illustrative")
 #: The columns every vertiport file must have (``borough`` and the check columns are optional).

@@ -58,10 +58,14 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from uamlit.data.vertiports import ATLAS_ALTITUDES_M
-
-#: The default cruise altitudes of the atlas, m AMSL: those the vertiport file's sites are checked at.
-DEFAULT_ALTITUDES_M: tuple[float, ...] = ATLAS_ALTITUDES_M
+#: The default cruise altitudes of the atlas, m AMSL: the committed atlas's (``data/results/atlas``), three
+#: of the vertiport file's check columns (:data:`uamlit.data.vertiports.ATLAS_ALTITUDES_M`). 200 and 300 m
+#: leave most of Manhattan's towers below the 50 m clearance; 450 m is the lowest of the checked levels
+#: separated from both by the vertical minimum (137.16 m, :class:`uamlit.traffic.separation.SeparationOptions`),
+#: the second traffic layer, with only the supertall towers as obstacles. 136 and 150 m are left out:
+#: among Manhattan's towers a pair there can take minutes (East 34th Street to Yankee Stadium at 136 m: 53
+#: solves, 747 s, before the solve budget).
+DEFAULT_ALTITUDES_M: tuple[float, ...] = (200.0, 300.0, 450.0)
 
 #: The columns of ``routes.parquet`` (besides ``geometry``) and their dtypes, in order.
 ROUTE_COLUMNS: dict[str, str] = {
@@ -544,6 +548,19 @@ def read_routes(path: str | Path):
 # --------------------------------------------------------------------------------------------------
 # What the chapter shows: pair tables and the best altitude per pair
 # --------------------------------------------------------------------------------------------------
+def vertical_rates(route) -> tuple[float, float]:
+    """The mean climb and descent rates of a route as flown, m/s: from its published track (a row of
+    ``routes.parquet``), the height climbed over the time from take-off to the first point at cruise
+    altitude (within 0.5 m), and the same for the descent from the last point at cruise altitude."""
+    z = np.asarray(route.geometry.coords, float)[:, 2]
+    t = np.asarray(route["track_t_s"], float)
+    level = np.flatnonzero(np.abs(z - float(route["altitude_m"])) <= 0.5)
+    if len(level) == 0 or len(t) != len(z):
+        raise ValueError(f"route {route['key']}: no track at its cruise altitude")
+    top, last = int(level[0]), int(level[-1])
+    return float((z[top] - z[0]) / (t[top] - t[0])), float((z[last] - z[-1]) / (t[-1] - t[last]))
+
+
 def pair_matrix(routes: pd.DataFrame, altitude_m: float, value: str = "flight_time_s") -> pd.DataFrame:
     """Origin x destination table of ``value`` at one altitude (NaN where the pair was not flown), rows
     and columns in the vertiports' order of the routes."""
