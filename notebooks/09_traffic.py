@@ -74,6 +74,8 @@ glue("d_p95", f"{summary['delay_p95_s'] / 60:.1f}", display=False)
 glue("d_max", f"{summary['delay_max_s'] / 60:.1f}", display=False)
 glue("delayed_pct", f"{100 * summary['delayed_share']:.0f}", display=False)
 glue("alt_changed", str(summary["altitude_changed"]), display=False)
+glue("alt_split", ", ".join(f"{n:,} at {float(h):g} m" for h, n in sorted(summary["altitudes"].items(),
+                                                                       key=lambda kv: float(kv[0]))), display=False)
 glue("margin_max", f"{summary['track_margin_max_m']:.1f}", display=False)
 glue("min_h", f"{summary['min_horizontal_en_route_m']:.0f}", display=False)
 pd.DataFrame([{"": k, "value": v} for k, v in summary.items() if not isinstance(v, (dict, list))])
@@ -86,7 +88,9 @@ pd.DataFrame([{"": k, "value": v} for k, v in summary.items() if not isinstance(
 # percentile {glue:text}`d_p95` min and the largest {glue:text}`d_max` min; {glue:text}`delayed_pct` %
 # of the flights leave late. Table 9.1 gives the causes. A pad slot means a pad of the origin, or of the
 # destination at the arrival time, was taken. Separation means the exact check found a loss with a
-# flight committed before. {glue:text}`alt_changed` flights fly at another altitude than their fastest.
+# flight committed before. {glue:text}`alt_changed` flights fly at another altitude than their fastest;
+# by cruise altitude the flights split as {glue:text}`alt_split`. The atlas's 450 m layer cruises 250 m
+# above its 200 m layer, so the two never meet outside the terminal areas, whatever the tracks' margins.
 
 # %% tags=[]
 flown.groupby("cause").agg(flights=("flight_id", "size"), delay_median_s=("delay_s", "median"),

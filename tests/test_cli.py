@@ -333,3 +333,29 @@ def test_traffic_bad_schedule_is_one_line(tmp_path, capsys, rows, needle):
 def test_traffic_needs_one_source_of_demand(tmp_path, capsys):
     assert main(["traffic", "--out", str(tmp_path / "o")]) == EXIT_INPUT
     assert "SCHEDULE.csv or --generate" in capsys.readouterr().err
+
+
+def test_traffic_flies_only_the_altitudes_asked(tmp_path, capsys):
+    """``--altitudes`` keeps the atlas's routes at those altitudes; an altitude the atlas does not fly, or
+    a list that is not numbers, is one line and exit 2, with nothing written."""
+    import geopandas as gpd
+    import pandas as pd
+
+    from test_resolve import SITES, straight_row, vertiports
+
+    vs = {v.id: v for v in vertiports()}
+    rows = [straight_row(vs[a], vs[b], h) for h in (136.0, 300.0) for a in SITES for b in SITES if a != b]
+    atlas = tmp_path / "atlas"
+    atlas.mkdir()
+    gpd.GeoDataFrame(rows, geometry="geometry", crs="EPSG:4326").to_parquet(atlas / "routes.parquet")
+    base = ["traffic", "--generate", "--flights-per-hour", "60", "--hours", "0.5", "--seed", "4", "--atlas",
+            str(atlas), "--workers", "0", "--no-pictures"]
+    assert main(base + ["--out", str(tmp_path / "one"), "--altitudes", "300"]) == EXIT_OK
+    flights = pd.read_csv(tmp_path / "one" / "flights.csv")
+    assert set(flights.loc[flights["status"] == "flown", "altitude_m"]) == {300.0}
+    for bad, needle in (("450", "no route at 450 m"), ("3x0", "expected comma-separated altitudes")):
+        out = tmp_path / f"bad-{bad}"
+        capsys.readouterr()
+        assert main(base + ["--out", str(out), "--altitudes", bad]) == EXIT_INPUT
+        err = capsys.readouterr().err.strip()
+        assert needle in err and "\n" not in err and not out.exists()

@@ -206,8 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     atlas_altitudes = ",".join(f"{h:g}" for h in DEFAULT_ALTITUDES_M)
     atlas.add_argument("--altitudes", default=atlas_altitudes, metavar="LIST",
-                       help=f"cruise altitudes, m AMSL (default {atlas_altitudes}: the check columns of "
-                            "data/vertiports.csv; the committed atlas has 200 and 300)")
+                       help=f"cruise altitudes, m AMSL (default {atlas_altitudes}, as the committed atlas; "
+                            "data/vertiports.csv checks its sites at 136, 150, 200, 300 and 450)")
     atlas.add_argument("--out", type=Path, required=True, metavar="DIR",
                        help="output folder: routes.parquet, summary.csv, timings.csv and parts/ (a rerun "
                             "plans only the chunks missing from parts/)")
@@ -250,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
                               "schedule.csv, traffic.czml, traffic_map.html")
     traffic.add_argument("--atlas", type=Path, default=None, metavar="DIR",
                          help="the atlas folder (routes.parquet; default: the committed data/results/atlas)")
+    traffic.add_argument("--altitudes", default=None, metavar="LIST",
+                         help="fly only the atlas's routes at these cruise altitudes, m AMSL, comma-separated "
+                              "(default: every altitude of the atlas)")
     traffic.add_argument("--vertiports", type=Path, default=None, metavar="CSV",
                          help="vertiport file (default data/vertiports.csv)")
     traffic.add_argument("--max-delay", type=float, default=3600.0, metavar="S",
@@ -616,7 +619,7 @@ def cmd_traffic(args: argparse.Namespace) -> int:
     from uamlit.studies.results import results_dir
     from uamlit.traffic.demand import DemandOptions, ScheduleError, generate_schedule, read_schedule
     from uamlit.traffic.resolve import ResolveOptions
-    from uamlit.traffic.routes import route_library
+    from uamlit.traffic.routes import RouteLibrary, route_library
     from uamlit.traffic.run import TrafficOptions, flights_frame, run_traffic
 
     if (args.schedule is None) == (not args.generate):
@@ -628,10 +631,22 @@ def cmd_traffic(args: argparse.Namespace) -> int:
     if not Path(vpath).is_file():
         raise CliError(f"--vertiports {vpath}: no such file")
     sites = load_vertiports(vpath)
+    altitudes = None
+    if args.altitudes is not None:
+        try:
+            altitudes = _altitude_list(args.altitudes)
+        except argparse.ArgumentTypeError as exc:
+            raise CliError(f"--altitudes: {exc}") from None
     try:
         library = route_library(atlas_dir)
     except (FileNotFoundError, ValueError) as exc:
         raise CliError(f"--atlas {atlas_dir}: {exc}") from None
+    if altitudes is not None:
+        missing = sorted(set(altitudes) - {r.altitude_m for r in library.routes.values()})
+        if missing:
+            raise CliError(f"--altitudes: the atlas {atlas_dir} flies no route at "
+                           f"{', '.join(f'{h:g}' for h in missing)} m")
+        library = RouteLibrary({k: r for k, r in library.routes.items() if r.altitude_m in set(altitudes)})
     unknown = sorted(set(library.sites) - {v.id for v in sites})
     if unknown:
         raise CliError(f"the atlas flies vertiports not in {vpath}: {', '.join(unknown)}")

@@ -12,9 +12,10 @@ requested departure, then the id) and each is committed against the flights comm
    pads are free and the flight, as flown, is separated from every committed flight by the exact check
    (:func:`uamlit.traffic.separation.encounter`). The flight takes the candidate that **arrives
    earliest** (on a tie, the earlier departure): so a short delay at the fastest altitude wins, and
-   another altitude is flown only when it arrives before any later departure could. (The atlas's 136,
-   150 and 200 m are closer than the vertical minimum of 137.16 m, so those help only by their other
-   routes; an atlas with a layer 137.16 m or more above another separates them vertically.) The exact
+   another altitude is flown only when it arrives before any later departure could. (The committed
+   atlas's 200 and 300 m are closer than the vertical minimum of 137.16 m, so one helps the other only
+   by its other routes; its 450 m cruises 250 m above 200 m, always separated, and 150 m above 300 m,
+   separated when the two tracks' margins add up to less than 12.8 m.) The exact
    checks ask first the committed flights that already blocked this request: a busy neighbour blocks
    many tries in a row.
 3. A flight with no slot within ``max_delay_s`` is not flown, and says why.
