@@ -156,8 +156,9 @@ with pd.option_context("display.max_colwidth", 400):
 # {glue:text}`worst_gap_vv` m/s, where the certified flights at its altitude climb at a median
 # {glue:text}`peer_vv` m/s (1.5 m/s allowed). The search refines a solve only when it lies within 1 % of
 # the certificate, and the pair has no other candidate, so it stopped there. The same pair is certified
-# at {glue:text}`worst_gap_others`. Re-solving such a flight at the next $N_{cr}$ or to a tighter
-# tolerance, instead of keeping it, is not built yet.
+# at {glue:text}`worst_gap_others`. `uamlit atlas --polish-tol 1e-6` solves such a flight again to a
+# tighter tolerance. It is off in the committed atlas, because it would change rows planned without it;
+# the README gives what it changes on the uncertified flights.
 
 # %% tags=[]
 uncert = ok[~ok["certified"].fillna(False).astype(bool)]

@@ -156,7 +156,7 @@ def test_the_search_stops_at_its_solve_budget() -> None:
 
 def test_label_gives_the_n_cruise() -> None:
     assert n_cruise_of_label("cand0/N40") == 40 and n_cruise_of_label("cand12/N100" + GUARDED) == 100
-    assert n_cruise_of_label("cand1/N60" + MIDPOINT) == 60
+    assert n_cruise_of_label("cand1/N60" + MIDPOINT) == 60 and n_cruise_of_label("cand0/N40/polished/guarded") == 40
 
 
 def test_guard_on_demand_keeps_a_verified_first_solve_and_repairs_a_rejected_one() -> None:
@@ -208,3 +208,50 @@ def test_bound_driven_matches_exhaustive_on_real_rows(buildings, row) -> None:
     assert abs(fast.flight_time_s / full.flight_time_s - 1.0) <= 0.001
     assert len(fast.ocp.records) < len(full.ocp.records) == 25
     assert fast.summary()["gap_pct"] <= 1.0
+
+
+@pytest.mark.slow
+def test_a_solve_far_above_the_certificate_is_polished_only_when_asked() -> None:
+    """With ``polish_tol`` a verified solve more than ``refine_reach`` above the certificate is solved again
+    to that tolerance (``/polished``) and the better flight kept; a certified first solve is not."""
+    from uamlit.trajectory.algorithm1 import POLISHED
+
+    t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40).flight_time_s
+    polish = SearchOptions(polish_tol=1e-6)
+    far = run_bound_driven(PROBLEM, REGIONS, [CAND], t / 1.05, (40, 60), search=polish)
+    assert [r.label for r in far.ocp.records] == ["cand0/N40", "cand0/N40" + POLISHED]
+    assert far.ocp.flight_time_s <= t and far.ocp.records[1].converged
+    near = run_bound_driven(PROBLEM, REGIONS, [CAND], t * 0.999, (40, 60), search=polish)
+    assert [r.label for r in near.ocp.records] == ["cand0/N40"] and near.stop_reason == "certified"
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_polishing_certifies_a_flight_ipopt_stopped_early(buildings_path) -> None:
+    """LaGuardia to JFK at 450 m (the committed atlas's largest gap, one free region): at the paper's
+    tolerance IPOPT declares convergence 80 % above the bound; polished to 1e-6 the flight is certified."""
+    from uamlit.batch import cached_buildings
+    from uamlit.data.vertiports import DEFAULT_VERTIPORTS, load_vertiports
+    from uamlit.pipeline import plan
+    from uamlit.studies.atlas import AtlasOptions, atlas_tasks
+
+    task = next(t for t in atlas_tasks(load_vertiports(DEFAULT_VERTIPORTS), (450.0,)) if t.key == "450/laguardia/jfk")
+    res = plan(task.scenario(), cached_buildings(buildings_path), "gcs-ocp", AtlasOptions(polish_tol=1e-6).plan_config())
+    first, polished = res.ocp.records
+    assert first.converged and first.flight_time_s > 1.5 * res.lower_bound_s
+    assert polished.label.endswith("/polished") and res.status == "ok" and res.stop_reason == "certified"
+    assert certified(res.flight_time_s, res.lower_bound_s, 0.01)
+
+
+def test_the_polishing_tolerance_is_passed_down_and_checked() -> None:
+    from uamlit.cli import build_parser
+    from uamlit.pipeline import PlanConfig
+    from uamlit.studies.atlas import AtlasOptions
+
+    assert PlanConfig().polish_tol is None and SearchOptions().polish_tol is None
+    assert AtlasOptions(polish_tol=1e-6).plan_config().polish_tol == 1e-6
+    for bad in (0.0, 1.0, float("nan")):
+        with pytest.raises(ValueError, match="polishing tolerance"):
+            PlanConfig(polish_tol=bad)
+    args = build_parser().parse_args(["atlas", "--vertiports", "v.csv", "--out", "a", "--polish-tol", "1e-6"])
+    assert args.polish_tol == 1e-6

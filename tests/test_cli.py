@@ -41,6 +41,7 @@ def test_plan_bl1_writes_summary_and_obstacles(env, tmp_path, capsys):
     (["--origin", "40.74844,-73.98566", "--altitude", "136"], "inside obstacle"),
     (["--origin", "40.8254,-73.92", "--altitude", "136", "--buildings", "/nonexistent.geojson"], "does not exist"),
     (["--origin", "40.8254,-73.92", "--altitude", "136", "--max-solve-wall-s", "0"], "--max-solve-wall-s must be positive"),
+    (["--origin", "40.8254,-73.92", "--altitude", "136", "--polish-tol", "2"], "--polish-tol must lie between 0 and 1"),
 ])
 def test_plan_errors_exit_nonzero_and_write_nothing(env, tmp_path, capsys, args, message):
     out = tmp_path / "run"

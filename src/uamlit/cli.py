@@ -121,6 +121,9 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
                         "stop once the flight is certified within --tolerance of the lower bound)")
     p.add_argument("--tolerance", type=float, default=100 * d.certificate_tolerance, metavar="PCT",
                    help="certificate tolerance of the bound-driven search, %% (default %(default)g)")
+    p.add_argument("--polish-tol", type=float, default=None, metavar="TOL",
+                   help="solve a verified flight that the bound-driven search finds more than 1 %% above "
+                        "its certificate again to this IPOPT tolerance, e.g. 1e-6 (default: not done)")
     p.add_argument("--transcription", choices=("ours", "paper"), default=d.transcription,
                    help="'paper': forward Euler, one shared cruise step, equal node split, no verification "
                         "in the selection (the ablation of chapter 6; default %(default)s)")
@@ -226,6 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
                             f"{GCS_OCP_MAX_ITERATIONS}, as the committed atlas was planned)")
     atlas.add_argument("--max-solves", type=int, default=AtlasOptions.max_solves, metavar="N",
                        help="the most OCP solves of one flight's search (default %(default)s, as the committed atlas)")
+    atlas.add_argument("--polish-tol", type=float, default=None, metavar="TOL",
+                       help="solve a verified flight more than 1 %% above its certificate again to this IPOPT "
+                            "tolerance, e.g. 1e-6 (default: not done, as the committed atlas)")
     atlas.add_argument("--guard-always", action="store_true",
                        help="the heading guard on every solve (default: on demand, as uamlit plan and the "
                             "committed atlas)")
@@ -397,6 +403,9 @@ def _config_from_args(args: argparse.Namespace):
     if args.objective == "cost-index" and args.cost_index is None:
         raise CliError("--objective cost-index needs --cost-index C (s/MJ)")
     cost_index = 0.0 if args.cost_index is None else args.cost_index
+    polish = getattr(args, "polish_tol", None)
+    if polish is not None and not 0 < polish < 1:
+        raise CliError(f"--polish-tol must lie between 0 and 1, got {polish:g}")
     if not (cost_index >= 0 and cost_index < float("inf")):
         raise CliError(f"--cost-index must be a finite number >= 0 s/MJ, got {cost_index:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
@@ -409,7 +418,8 @@ def _config_from_args(args: argparse.Namespace):
                       wind_profile=_wind_from_args(args), n_cruise=args.n_cr, n_candidates=args.candidates, seed=args.seed,
                       solver=solver, **budgets,
                       search="exhaustive" if args.exhaustive else "bound-driven",
-                      certificate_tolerance=args.tolerance / 100.0, transcription=args.transcription)
+                      certificate_tolerance=args.tolerance / 100.0, transcription=args.transcription,
+                      polish_tol=polish)
 
 
 def _wind_from_args(args: argparse.Namespace):
@@ -583,10 +593,13 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
     if args.max_solves < 1:
         raise CliError(f"--max-solves must be at least 1, got {args.max_solves}")
+    if args.polish_tol is not None and not 0 < args.polish_tol < 1:
+        raise CliError(f"--polish-tol must lie between 0 and 1, got {args.polish_tol:g}")
     opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective, max_iterations=args.max_iter,
                         cost_index_s_per_mj=0.0 if args.cost_index is None else args.cost_index,
                         chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
-                        guard_on_demand=not args.guard_always, max_solves=args.max_solves)
+                        guard_on_demand=not args.guard_always, max_solves=args.max_solves,
+                        polish_tol=args.polish_tol)
     sites = load_vertiports(args.vertiports)
     if args.sites is not None:
         wanted = [x.strip() for x in args.sites.split(",") if x.strip()]

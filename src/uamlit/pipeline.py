@@ -6,6 +6,7 @@ against the data and hands results from one stage to the next.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Callable
@@ -212,6 +213,9 @@ class PlanConfig:
     #: The bound-driven search's solve budget (:attr:`uamlit.trajectory.algorithm1.SearchOptions.max_solves`,
     #: 10); None: no budget.
     max_solves: int | None = 10
+    #: The bound-driven search's polishing tolerance (:attr:`uamlit.trajectory.algorithm1.SearchOptions.polish_tol`):
+    #: a verified flight far above its certificate is solved again to this IPOPT tolerance. None: not done.
+    polish_tol: float | None = None
     #: The transcription: ``ours`` (Hermite-Simpson, free durations, refined ends; OcpOptions' defaults)
     #: or ``paper`` (:func:`paper_transcription`, the ablation of chapter 6).
     transcription: str = "ours"
@@ -230,6 +234,8 @@ class PlanConfig:
             raise ValueError(f"the GCS-OCP iteration budget must be at least 1, got {self.gcs_max_iterations}")
         if self.search not in SEARCHES:
             raise ValueError(f"unknown search {self.search!r}; choose from {', '.join(SEARCHES)}")
+        if self.polish_tol is not None and not (math.isfinite(self.polish_tol) and 0 < self.polish_tol < 1):
+            raise ValueError(f"the polishing tolerance must lie in (0, 1), got {self.polish_tol}")
         if self.transcription not in TRANSCRIPTIONS:
             raise ValueError(f"unknown transcription {self.transcription!r}; choose from {', '.join(TRANSCRIPTIONS)}")
 
@@ -682,7 +688,7 @@ def trajectory_stage(prepared: Prepared, decomposition, gcs_result, config: Plan
         from uamlit.trajectory.bounds import phase_energy_bound
 
         search = SearchOptions(tolerance=config.certificate_tolerance, guard_on_demand=config.guard_on_demand,
-                               max_solves=config.max_solves)
+                               max_solves=config.max_solves, polish_tol=config.polish_tol)
         energy_lb = phase_energy_bound(problem, bound).total_mj
         sr = run_bound_driven(problem, decomposition.regions, gcs_result.candidates, lb, n_cr,
                               config.ocp_options(), accept, search, energy_lower_bound_mj=energy_lb)

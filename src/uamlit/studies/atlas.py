@@ -126,6 +126,9 @@ class AtlasOptions:
     #: every candidate (the bound leaves out the turns), and its 7th to 11th solves, 20-30 s each, changed
     #: nothing measured (the East 34th Street to the West 30th Street heliport at 136 m: 11 solves, 326 s).
     max_solves: int | None = 6
+    #: The search's polishing tolerance (:attr:`uamlit.pipeline.PlanConfig.polish_tol`, ``uamlit atlas
+    #: --polish-tol``); None (default, as the committed atlas): not done.
+    polish_tol: float | None = None
 
     def __post_init__(self) -> None:
         from uamlit.params import Limits
@@ -157,7 +160,7 @@ class AtlasOptions:
 
         config = replace(base or PlanConfig(), objective=self.objective,
                          cost_index_s_per_mj=float(self.cost_index_s_per_mj), guard_on_demand=bool(self.guard_on_demand),
-                         max_solves=self.max_solves)
+                         max_solves=self.max_solves, polish_tol=self.polish_tol)
         return config if self.max_iterations is None else replace(config, gcs_max_iterations=int(self.max_iterations))
 
 

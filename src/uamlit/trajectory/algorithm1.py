@@ -137,6 +137,14 @@ class SearchOptions:
     #: 34th Street heliport to Yankee Stadium at 136 m) made 53 solves in 747 s for a flight still 34 %
     #: above its bound. None: no budget.
     max_solves: int | None = 10
+    #: The time objective: a verified solve that lies more than ``refine_reach`` above the certificate is
+    #: solved again, at the same N_cr and from the same guess, with IPOPT's tolerance at this value
+    #: (``label + "/polished"``), and the better verified flight kept. None (default): not done. At the
+    #: paper's tolerance (1e-4) IPOPT can declare convergence well above the optimum on long open routes:
+    #: LaGuardia to JFK at 450 m stopped after 33 iterations at 1,803 s, 82 % above its bound of 990 s,
+    #: and at 1e-6 flies 990.5 s; Coney Island to the Downtown heliport at 300 m 696.5 -> 682.7 s (2.65 ->
+    #: 0.61 %). Among the towers it changed nothing measured (Pier 84 to Flushing at 200 m: 4.31 %).
+    polish_tol: float | None = None
     #: Energy and cost-index objectives: solve the candidates whose bound is within this fraction of the
     #: smallest (on the open routes the five candidates are the same route within 1 %, and solving all
     #: of them took 10 solves and 34 s on row 1/136, for flights within 0.1 % of each other).
@@ -216,9 +224,18 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
     ties = min(bounds, default=math.inf) * (1.0 + search.tie_tolerance)
     results: list[OcpResult] = []
 
+    def solve_at(regs, path, n_cr: int, opts, label: str) -> list[OcpResult]:   # one candidate at one N_cr
+        if search.guard_on_demand:
+            return solve_guarded_on_demand(problem, regs, path, n_cr, opts, label, approved)
+        return [solve_gcs_ocp(problem, regs, path, n_cr, opts, label=label)]
+
     def spent() -> bool:   # the solve budget is used up
         return search.max_solves is not None and len(results) >= search.max_solves
 
+    # the options of a polishing solve (the time objective only: the others have their own tolerance)
+    polish = (None if search.polish_tol is None or objective != "time" else
+              replace(options or OcpOptions(), solver=replace((options or OcpOptions()).solver,
+                                                              tol=float(search.polish_tol))))
     incumbent = math.inf
     incumbent_bound = math.inf   # the candidate bound of the incumbent's candidate
     reason = "exhausted"
@@ -242,10 +259,7 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
             if spent():
                 break
             label = f"cand{int(ci)}/N{n_cr}"
-            if search.guard_on_demand:
-                solves = solve_guarded_on_demand(problem, regs, cand.path, n_cr, options, label, approved)
-            else:
-                solves = [solve_gcs_ocp(problem, regs, cand.path, n_cr, options, label=label)]
+            solves = solve_at(regs, cand.path, n_cr, options, label)
             results.extend(solves)
             res = solves[-1]
             if not search.refine_infeasible and _locally_infeasible(res):
@@ -257,6 +271,16 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
                 incumbent, incumbent_bound = v, bounds[ci]
             if done(incumbent) or last - v <= search.refine_gain * abs(v):
                 break
+            if polish is not None and certificate is not None and not done(v, search.refine_reach) and not spent():
+                polished = solve_at(regs, cand.path, n_cr, polish, label + POLISHED)
+                results.extend(polished)
+                p = polished[-1]
+                if p.ok and approved(p.trajectory) and key(p) < v:
+                    v = key(p)
+                    if v < incumbent:
+                        incumbent, incumbent_bound = v, bounds[ci]
+                if done(incumbent):
+                    break
             if certificate is not None and not done(v, search.refine_reach):
                 break   # too far above the certificate for a refinement to reach it
             last = v
@@ -282,11 +306,13 @@ def _locally_infeasible(res: OcpResult) -> bool:
 GUARDED = "/guarded"
 #: The label suffix of the re-solve with the midpoint guard too.
 MIDPOINT = "/midpoint"
+#: The label suffix of a solve polished to :attr:`SearchOptions.polish_tol`.
+POLISHED = "/polished"
 
 
 def n_cruise_of_label(label: str) -> int:
-    """The N_cr of a solve's label (``cand<i>/N<n>``, optionally followed by :data:`GUARDED` or
-    :data:`MIDPOINT`)."""
+    """The N_cr of a solve's label (``cand<i>/N<n>``, optionally followed by :data:`POLISHED`,
+    :data:`GUARDED` or :data:`MIDPOINT`)."""
     return int(label.split("/N")[1].split("/")[0])
 
 
