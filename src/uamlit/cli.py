@@ -385,6 +385,13 @@ def _altitude_list(text: str) -> tuple[float, ...]:
     return values
 
 
+def _polish_tol(value: float | None) -> float | None:
+    """``--polish-tol`` of ``plan`` and ``atlas``, checked (one line, exit 2)."""
+    if value is not None and not 0 < value < 1:
+        raise CliError(f"--polish-tol must lie between 0 and 1, got {value:g}")
+    return value
+
+
 def _config_from_args(args: argparse.Namespace):
     from dataclasses import replace
 
@@ -403,9 +410,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.objective == "cost-index" and args.cost_index is None:
         raise CliError("--objective cost-index needs --cost-index C (s/MJ)")
     cost_index = 0.0 if args.cost_index is None else args.cost_index
-    polish = getattr(args, "polish_tol", None)
-    if polish is not None and not 0 < polish < 1:
-        raise CliError(f"--polish-tol must lie between 0 and 1, got {polish:g}")
+    polish = _polish_tol(getattr(args, "polish_tol", None))
     if not (cost_index >= 0 and cost_index < float("inf")):
         raise CliError(f"--cost-index must be a finite number >= 0 s/MJ, got {cost_index:g}")
     params = _params_from_args(args) if hasattr(args, "half_width") else PlanConfig().params
@@ -593,13 +598,11 @@ def cmd_atlas(args: argparse.Namespace) -> int:
         raise CliError(f"--max-iter must be at least 1, got {args.max_iter}")
     if args.max_solves < 1:
         raise CliError(f"--max-solves must be at least 1, got {args.max_solves}")
-    if args.polish_tol is not None and not 0 < args.polish_tol < 1:
-        raise CliError(f"--polish-tol must lie between 0 and 1, got {args.polish_tol:g}")
     opts = AtlasOptions(altitudes_m=altitudes, objective=args.objective, max_iterations=args.max_iter,
                         cost_index_s_per_mj=0.0 if args.cost_index is None else args.cost_index,
                         chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
                         guard_on_demand=not args.guard_always, max_solves=args.max_solves,
-                        polish_tol=args.polish_tol)
+                        polish_tol=_polish_tol(args.polish_tol))
     sites = load_vertiports(args.vertiports)
     if args.sites is not None:
         wanted = [x.strip() for x in args.sites.split(",") if x.strip()]
@@ -655,11 +658,12 @@ def cmd_traffic(args: argparse.Namespace) -> int:
     except (FileNotFoundError, ValueError) as exc:
         raise CliError(f"--atlas {atlas_dir}: {exc}") from None
     if altitudes is not None:
-        missing = sorted(set(altitudes) - {r.altitude_m for r in library.routes.values()})
+        wanted = set(altitudes)
+        missing = sorted(wanted - {r.altitude_m for r in library.routes.values()})
         if missing:
             raise CliError(f"--altitudes: the atlas {atlas_dir} flies no route at "
                            f"{', '.join(f'{h:g}' for h in missing)} m")
-        library = RouteLibrary({k: r for k, r in library.routes.items() if r.altitude_m in set(altitudes)})
+        library = RouteLibrary({k: r for k, r in library.routes.items() if r.altitude_m in wanted})
     unknown = sorted(set(library.sites) - {v.id for v in sites})
     if unknown:
         raise CliError(f"the atlas flies vertiports not in {vpath}: {', '.join(unknown)}")

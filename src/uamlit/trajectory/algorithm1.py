@@ -233,9 +233,9 @@ def run_bound_driven(problem: OcpProblem, regions: Sequence[Region], candidates:
         return search.max_solves is not None and len(results) >= search.max_solves
 
     # the options of a polishing solve (the time objective only: the others have their own tolerance)
+    base = options or OcpOptions()
     polish = (None if search.polish_tol is None or objective != "time" else
-              replace(options or OcpOptions(), solver=replace((options or OcpOptions()).solver,
-                                                              tol=float(search.polish_tol))))
+              replace(base, solver=replace(base.solver, tol=float(search.polish_tol))))
     incumbent = math.inf
     incumbent_bound = math.inf   # the candidate bound of the incumbent's candidate
     reason = "exhausted"
