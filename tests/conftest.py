@@ -31,3 +31,37 @@ def buildings(buildings_path):
     from uamlit.data.buildings import load_buildings
 
     return load_buildings(buildings_path).buildings
+
+
+def _frozen(result):
+    """``result`` with its trajectory's arrays read-only, so that no test can change a shared solve for
+    another (the tests copy what they perturb)."""
+    import dataclasses
+
+    import numpy as np
+
+    for f in dataclasses.fields(result.trajectory):
+        v = getattr(result.trajectory, f.name)
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    return result
+
+
+@pytest.fixture(scope="session")
+def dogleg_n20():
+    """The dog-leg of ``test_ocp`` (three boxes around two buildings) solved at N_cr = 20 with the default
+    options, which test_ocp, test_beyond and test_golden start from: solved once per worker (about 5 s)."""
+    from test_ocp import PATH, PROBLEM, REGIONS
+    from uamlit.trajectory.ocp import solve_gcs_ocp
+
+    return _frozen(solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20))
+
+
+@pytest.fixture(scope="session")
+def corner_n20():
+    """The corner of ``test_verify`` (4 km east, 1 km north) solved at N_cr = 20 with the default options,
+    which test_verify and test_flown start from: solved once per worker."""
+    from test_verify import PATH, PROBLEM, REGIONS
+    from uamlit.trajectory.ocp import solve_gcs_ocp
+
+    return _frozen(solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20))

@@ -13,7 +13,7 @@ from uamlit.trajectory.bounds import lower_bound, lower_bound_s, phase_energy_bo
 from uamlit.trajectory.ocp import OcpOptions, solve_gcs_ocp
 from uamlit.planning.gcs import segment_time
 
-from test_ocp import PATH, PROBLEM, REGIONS
+from test_ocp import PATH, PROBLEM, REGIONS, UNGUARDED
 
 
 @dataclass(frozen=True)
@@ -40,15 +40,15 @@ def test_stopping_rule() -> None:
 
 def test_candidate_bound_is_below_its_solve() -> None:
     (b,) = candidate_bounds_s(PROBLEM, [CAND])
-    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40)
+    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40, UNGUARDED)
     assert lower_bound_s(PROBLEM, PROBLEM.distance_m) <= b <= r.flight_time_s
 
 
 def test_stops_on_a_certified_incumbent() -> None:
-    # a bound just below the solve certifies the first verified solve: one solve, two candidates untried
-    t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40).flight_time_s
-    always = SearchOptions(guard_on_demand=False)
-    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND, CAND], t * 0.999, (20, 40, 60), search=always)
+    # a bound just below the solve certifies the first verified solve: one solve (without the guard, which
+    # comes on demand), two candidates untried
+    t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40, UNGUARDED).flight_time_s
+    sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND, CAND], t * 0.999, (20, 40, 60))
     assert sr.stop_reason == "certified" and len(sr.ocp.records) == 1
     assert sr.ocp.records[0].n_cruise == 40 and sr.ocp.flight_time_s == pytest.approx(t)
 
@@ -127,12 +127,13 @@ def test_a_locally_infeasible_candidate_is_not_refined() -> None:
 
 
 def test_unverified_solves_move_to_the_next_n_cr() -> None:
-    # an acceptance test that rejects N_cr = 40 makes the search refine to 60: with the guard on every
-    # solve, one solve per N_cr; on demand, N_cr = 40 is solved again with the guards first (and rejected)
+    # an acceptance test that rejects N_cr = 40 makes the search refine to 60: without the guard on demand,
+    # one solve per N_cr with the options given (here unguarded, to be quick); on demand, N_cr = 40 is solved
+    # again with the guards first (and rejected)
     def accept(tr):
         return len(tr.t_s) > 2 * (40 + 60) + 60
 
-    always = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60), accept=accept,
+    always = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60), UNGUARDED, accept=accept,
                               search=SearchOptions(guard_on_demand=False))
     assert [r.label for r in always.ocp.records] == ["cand0/N40", "cand0/N60"]
     assert always.ocp.best_label == "cand0/N60"
@@ -143,15 +144,16 @@ def test_unverified_solves_move_to_the_next_n_cr() -> None:
 
 def test_the_search_stops_at_its_solve_budget() -> None:
     """A rejecting acceptance test (every N_cr and guard rung fails) would try every solve; the budget stops
-    the search after the ladder that reaches it (3 solves at N_cr = 40, budget 2), with reason ``budget``
-    and the least-time rejected flight reported (a count, the same on any machine)."""
+    the search after the ladder that reaches it (3 solves at N_cr = 40, budget 2: N_cr = 60 and the second
+    candidate untried), with reason ``budget`` and the least-time rejected flight reported (a count, the same
+    on any machine)."""
     sr = run_bound_driven(PROBLEM, REGIONS, [CAND, CAND], 1.0, (40, 60), accept=lambda tr: False,
                           search=SearchOptions(max_solves=2))
     assert [r.label for r in sr.ocp.records] == ["cand0/N40", "cand0/N40" + GUARDED, "cand0/N40" + MIDPOINT]
     assert sr.stop_reason == "budget" and sr.ocp.status == "rejected"
-    free = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40, 60), accept=lambda tr: False,
+    free = run_bound_driven(PROBLEM, REGIONS, [CAND], 1.0, (40,), accept=lambda tr: False,
                             search=SearchOptions(max_solves=None))
-    assert len(free.ocp.records) == 6 and free.stop_reason == "exhausted"
+    assert len(free.ocp.records) == 3 and free.stop_reason == "exhausted"     # without one: every solve
 
 
 def test_label_gives_the_n_cruise() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -14,28 +15,23 @@ from hypothesis import strategies as st
 
 from localserver import LocalServer
 from uamlit.data import wind_profile as wp
-from uamlit.data.geo import to_planar
 from uamlit.data.wind import WindDataError
-from uamlit.decomposition.regions import Region
 from uamlit.params import Wind
 from uamlit.studies import beyond
 from uamlit.studies.altitude import altitude_slopes, best_altitude, best_altitude_table, objective_column
 from uamlit.studies.pareto import ParetoFront, front_on_route
 from uamlit.trajectory.bounds import energy_lower_bound, lower_bound
-from uamlit.trajectory.ocp import OcpOptions, OcpProblem, solve_gcs_ocp
+from uamlit.trajectory.ocp import OcpOptions, solve_gcs_ocp
 
-_E, _N = (float(v) for v in to_planar(40.70, -73.95))
-REGIONS = [Region.box(10, _E - 200, _E + 1700, _N - 200, _N + 200),
-           Region.box(11, _E + 1300, _E + 1700, _N - 200, _N + 1700),
-           Region.box(12, _E + 1300, _E + 5200, _N + 1300, _N + 1700)]
-PATH = np.array([[_E, _N], [_E + 1500, _N], [_E + 1500, _N + 1500], [_E + 5000, _N + 1500]])
-PROBLEM = OcpProblem(tuple(PATH[0]), tuple(PATH[-1]), 10.0, 5.0, 150.0)
+from test_ocp import PATH, PROBLEM, REGIONS, UNGUARDED, _E, _N  # the dog-leg
 
 
 @pytest.fixture(scope="module")
-def time_and_energy():
-    t = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
-    e = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(objective="energy"))
+def time_and_energy(dogleg_n20):
+    # the least-energy flight without the heading guard (as the search's first solve): 195 iterations and
+    # 6 s instead of 169 and 12 s with it, and 2e-6 less energy
+    t = dogleg_n20
+    e = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, replace(UNGUARDED, objective="energy"))
     return t, e
 
 
@@ -132,8 +128,8 @@ def test_interpolated_wind_stays_within_its_neighbours(east, north, h) -> None:
     assert min(north) - 1e-9 <= w.north_ms <= max(north) + 1e-9
 
 
-def test_constant_profile_reproduces_the_constant_wind_flight() -> None:
-    flat = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+def test_constant_profile_reproduces_the_constant_wind_flight(time_and_energy) -> None:
+    flat = time_and_energy[0]
     prof = solve_gcs_ocp(PROBLEM.with_profile(wp.TabulatedWind.constant(PROBLEM.wind)), REGIONS, PATH, 20)
     # the same NLP up to its symbols (an interpolant of h in place of a number), so IPOPT's iterates differ
     # within its tolerance (1e-4): measured 4e-6 to 3.5e-5 relative on the flight time; the energy of a
@@ -143,6 +139,7 @@ def test_constant_profile_reproduces_the_constant_wind_flight() -> None:
     assert prof.records[0].n_variables == flat.records[0].n_variables
 
 
+@pytest.mark.slow
 def test_vertical_phases_hover_in_the_wind_of_their_altitude() -> None:
     from uamlit.trajectory.verify import verify
     from uamlit.data.obstacles import FootprintSet

@@ -9,15 +9,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uamlit.trajectory.flown import FlownTrack, flown_track, simplify_in_time
-from uamlit.trajectory.ocp import solve_gcs_ocp
 from uamlit.trajectory.verify import verify
 
-from test_verify import FOOTPRINTS, PATH, PROBLEM, REGIONS, TRUE_WIND
+from test_verify import FOOTPRINTS, PROBLEM, TRUE_WIND
 
 
 @pytest.fixture(scope="module")
-def flown():
-    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+def flown(corner_n20):
+    r = corner_n20
     assert r.ok
     v = verify(r.trajectory, FOOTPRINTS, PROBLEM.vehicle, PROBLEM.limits, TRUE_WIND)
     assert v.passed and v.resimulation is not None

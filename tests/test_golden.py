@@ -6,11 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from uamlit.trajectory.ocp import solve_gcs_ocp
-
-from test_ocp import PATH, PROBLEM, REGIONS
-
-#: The dog-leg of tests/test_ocp.py at N_cr = 20 (three boxes, 5.6 km).
+#: The dog-leg of tests/test_ocp.py at N_cr = 20 (three boxes, 5.6 km; the fixture ``dogleg_n20`` of conftest).
 #: (2724 variables, 5874 constraints since the thrust is continuous at the phase links and the path
 #: constraints hold between the points: hull rows with their induced velocity and climb power, the level
 #: balance at the quarter points; 2508 / 5172 and 344.268 s before; 5658 constraints and 344.836 s since
@@ -27,8 +23,8 @@ SMALL = dict(n_variables=2724, n_constraints=5498, flight_time_s=344.540)
 ROW = dict(best="cand0/N40", n_variables=3282, n_constraints=6654, flight_time_s=555.778, lower_bound_s=555.276)
 
 
-def test_golden_small_solve() -> None:
-    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+def test_golden_small_solve(dogleg_n20) -> None:
+    r = dogleg_n20
     rec = r.records[0]
     assert (rec.n_variables, rec.n_constraints) == (SMALL["n_variables"], SMALL["n_constraints"])
     assert r.flight_time_s == pytest.approx(SMALL["flight_time_s"], rel=1e-3)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -40,6 +40,17 @@ PATH = np.array([[_E, _N], [_E + 1500, _N], [_E + 1500, _N + 1500], [_E + 5000, 
 OBSTACLES = [shapely.box(_E + 500, _N + 300, _E + 1200, _N + 2000), shapely.box(_E + 1800, _N - 500, _E + 6000, _N + 1200)]
 PROBLEM = OcpProblem(tuple(PATH[0]), tuple(PATH[-1]), 10.0, 5.0, 150.0)
 
+# The OCP without the heading guard: the first solve of each candidate in the search (the guard comes on
+# demand), 35 IPOPT iterations and about 1.5 s on the dog-leg at N_cr = 40 where the guarded solve takes 206
+# and 15 s. The tests whose claim does not involve the guard use it.
+UNGUARDED = OcpOptions(guards=GuardOptions(heading_error_tol_rad=np.inf))
+
+# A short L (1 km east, then 1 km north, through two boxes) for the tests whose claim does not depend on
+# the route (the phase protocol's hold): a solve takes 2-4 s where the dog-leg's take 5-16 s.
+L_REGIONS = [box(30, _E - 200, _E + 1200, _N - 200, _N + 200), box(31, _E + 800, _E + 1200, _N - 200, _N + 1200)]
+L_PATH = np.array([[_E, _N], [_E + 1000, _N], [_E + 1000, _N + 1000]])
+L_PROBLEM = OcpProblem(tuple(L_PATH[0]), tuple(L_PATH[-1]), 10.0, 5.0, 150.0)
+
 
 @dataclass(frozen=True)
 class FakeCandidate:
@@ -48,8 +59,8 @@ class FakeCandidate:
 
 
 @pytest.fixture(scope="module")
-def dogleg():
-    return solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+def dogleg(dogleg_n20):
+    return dogleg_n20
 
 
 def _pieces_inside(traj: Trajectory, regions: list[Region]) -> bool:
@@ -152,6 +163,7 @@ def test_d_ocp_avoids_circles() -> None:
     assert lower_bound_s(prob, prob.distance_m) < r.flight_time_s
 
 
+@pytest.mark.slow
 def test_run_d_ocp_reports_every_solve() -> None:
     prob = OcpProblem((_E, _N), (_E + 3000, _N), 10.0, 5.0, 150.0)
     circles = np.array([[_E + 1500, _N + 50, 120.0]])
@@ -196,7 +208,7 @@ TWO_CANDS = [FakeCandidate((20, 21), np.array([PATH[0], [_E, _N + 1500], PATH[-1
 
 @pytest.fixture(scope="module")
 def two_candidates():
-    return run_gcs_ocp(PROBLEM, TWO_REGIONS, TWO_CANDS, n_cruise_set=(20,))
+    return run_gcs_ocp(PROBLEM, TWO_REGIONS, TWO_CANDS, n_cruise_set=(20,), options=UNGUARDED)
 
 
 def test_run_gcs_ocp_keeps_best_candidate(two_candidates) -> None:
@@ -221,7 +233,7 @@ def test_accept_chooses_fastest_accepted_solve(two_candidates) -> None:
         seen.append(tr.flight_time_s)
         return tr.flight_time_s > fastest + 1e-6
 
-    r = run_gcs_ocp(PROBLEM, TWO_REGIONS, TWO_CANDS, n_cruise_set=(20,), accept=accept)
+    r = run_gcs_ocp(PROBLEM, TWO_REGIONS, TWO_CANDS, n_cruise_set=(20,), options=UNGUARDED, accept=accept)
     assert len(seen) == 2                         # every converged solve tested once
     assert r.ok and r.n_rejected == 1 and r.n_converged == 2
     assert r.flight_time_s > fastest
@@ -233,7 +245,7 @@ def test_accept_chooses_fastest_accepted_solve(two_candidates) -> None:
 
 def test_all_rejected_keeps_best_rejected_trajectory() -> None:
     r = run_gcs_ocp(PROBLEM, REGIONS, [FakeCandidate((10, 11, 12), PATH)], n_cruise_set=(20, 24),
-                    accept=lambda tr: False)
+                    options=UNGUARDED, accept=lambda tr: False)
     assert r.status == "rejected" and not r.ok
     assert r.n_rejected == 2 and all(rec.accepted is False for rec in r.records)
     assert r.trajectory is not None                # kept so the caller can report why it failed
@@ -278,10 +290,11 @@ def test_time_parametrisation_respects_wind() -> None:
 
 
 def test_calm_air_leaves_hover_heading_free() -> None:
-    # N_cr = 30: IPOPT needs 236 iterations here, 885 at N_cr = 40 (why the
-    # calm-air solve is so sensitive to the mesh is not known), so the test takes a quarter of the time
+    # without the heading guard, as the search's first solve: 36 IPOPT iterations at N_cr = 30, where the
+    # guarded solve needs 236 (536 at N_cr = 20, 885 at 40: why the guarded calm-air solve is so sensitive
+    # to the mesh is not known); the flight verifies either way
     prob = OcpProblem(PROBLEM.origin_xy, PROBLEM.destination_xy, 10.0, 5.0, 150.0, wind=Wind(0.0, 0.0))
-    r = solve_gcs_ocp(prob, REGIONS, PATH, 30)
+    r = solve_gcs_ocp(prob, REGIONS, PATH, 30, UNGUARDED)
     assert r.ok
     traj = r.trajectory
     s = traj.cruise_slice()
@@ -312,7 +325,7 @@ def test_curve_control_points_inside_the_regions(dogleg) -> None:
     # every control point inside the union of the regions shrunk by the margin (IPOPT tolerance 0.1 m)
     assert np.all(shapely.distance(union.buffer(-margin + 0.1), shapely.points(pts)) == 0.0)
     # without the hull constraints the curve may leave the regions between the points
-    loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, OcpOptions(continuous_obstacles=False, obstacle_margin_m=0.0))
+    loose = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, replace(UNGUARDED, continuous_obstacles=False, obstacle_margin_m=0.0))
     assert loose.ok
     out = shapely.distance(union, shapely.points(_bernstein_points(loose.trajectory, PROBLEM.wind)))
     assert np.max(out) > 0.0
@@ -427,6 +440,7 @@ def test_d_ocp_reduced_circles_match_all_circles() -> None:
     assert rec_full.flight_time_s == pytest.approx(red_t.flight_time_s, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_d_ocp_active_set_adds_a_circle_the_guess_missed() -> None:
     # a large circle just south of the straight line pushes the route north, into a small circle that
     # is beyond the first solve's reach of the straight guess (188 m > 100 m)
@@ -477,14 +491,14 @@ TURN_PATH = np.array([[_E, _N], [_E + 400, _N], [_E + 5500, _N + 11500]])
 TURN_PROBLEM = OcpProblem(tuple(TURN_PATH[0]), tuple(TURN_PATH[-1]), 10.0, 5.0, 150.0)
 
 
-@pytest.mark.parametrize("n_cruise", [20, 40])
+@pytest.mark.parametrize("n_cruise", [20, pytest.param(40, marks=pytest.mark.slow)])
 def test_turn_in_long_intervals_resimulates_within_5_m(n_cruise: int) -> None:
     """The heading guard (``heading_error_tol_rad``) keeps a roll-out during the acceleration out of
     one long interval: without it this dog-leg drifts 41 m (N_cr 20) and 5.1 m (N_cr 40) as flown,
     with it under 1 m, for the same flight time within 0.1 % (measured at N_cr 40: 451.56 s with it,
     451.21 s without; IPOPT stops within about 1e-4 of each local optimum)."""
     on = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise)
-    off = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise, OcpOptions(guards=GuardOptions(heading_error_tol_rad=np.inf)))
+    off = solve_gcs_ocp(TURN_PROBLEM, TURN_REGIONS, TURN_PATH, n_cruise, UNGUARDED)
     assert on.ok and off.ok
     v = verify(on.trajectory, [], TURN_PROBLEM.vehicle, TURN_PROBLEM.limits, TURN_PROBLEM.wind)
     assert v.integration_drift_m < 5.0, v.failures
@@ -584,12 +598,13 @@ class ArriveNotBefore:
 
 
 def test_a_hold_is_one_new_phase() -> None:
-    base = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+    # on the short L at N_cr = 10: the hold takes IPOPT 160 iterations there, 917 on the dog-leg at N_cr = 20
+    base = solve_gcs_ocp(L_PROBLEM, L_REGIONS, L_PATH, 10)
 
     def with_hold(problem, spec):
         return VerticalPhase.ascent(problem), Hold(60.0), CruisePhase(spec), VerticalPhase.descent(problem)
 
-    held = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, phases=with_hold)
+    held = solve_gcs_ocp(L_PROBLEM, L_REGIONS, L_PATH, 10, phases=with_hold)
     assert base.status == held.status == "ok"
     tr = held.trajectory
     hold = tr.phase == "hold"
@@ -597,15 +612,15 @@ def test_a_hold_is_one_new_phase() -> None:
     t_hold = tr.t_s[np.flatnonzero(hold)]
     assert list(dict.fromkeys(tr.phase)) == ["ascent", "hold", "cruise", "descent"]
     assert tr.t_s[np.flatnonzero(tr.phase == "cruise")[0]] - t_hold[0] == pytest.approx(60.0, abs=1e-6)
-    assert np.allclose(tr.alt_m[hold], PROBLEM.cruise_altitude_m) and np.allclose(tr.east_m[hold], PATH[0, 0])
+    assert np.allclose(tr.alt_m[hold], L_PROBLEM.cruise_altitude_m) and np.allclose(tr.east_m[hold], L_PATH[0, 0])
     # it costs its 60 s (the phases around it start and end in the same hover) and the hover's energy
     assert held.flight_time_s - base.flight_time_s == pytest.approx(60.0, abs=0.5)
     hover_kw = float(np.median(tr.power_kW[hold]))
     assert tr.energy_MJ[-1] - base.trajectory.energy_MJ[-1] == pytest.approx(hover_kw * 60.0 / 1e3, rel=0.05)
 
 
-def test_a_time_of_arrival_is_one_new_constraint() -> None:
-    base = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+def test_a_time_of_arrival_is_one_new_constraint(dogleg) -> None:
+    base = dogleg
     late = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20, constraints=(ArriveNotBefore(base.flight_time_s + 30.0),))
     assert late.status == "ok"
     assert late.flight_time_s == pytest.approx(base.flight_time_s + 30.0, abs=1e-3)

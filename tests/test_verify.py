@@ -43,8 +43,8 @@ TRUE_WIND = true_wind(PROBLEM.wind, PATH[0], PATH[-1])
 
 
 @pytest.fixture(scope="module")
-def solved():
-    r = solve_gcs_ocp(PROBLEM, REGIONS, PATH, 20)
+def solved(corner_n20):
+    r = corner_n20
     assert r.ok
     return r.trajectory
 

@@ -95,3 +95,42 @@ def test_travel_time_in_wind_matches_brute_force(polys, we, wn):
     assert sp.cost == pytest.approx(_brute_force_cost(polys, start, goal, cost), rel=1e-9)
     assert sp.cost >= float(segment_time(goal - start, wind, 50.4)) - 1e-9
     assert shortest_path(polys, start, goal).cost == pytest.approx(shortest_path(polys, start, goal).length_m)
+
+
+@st.composite
+def crowds(draw):
+    """Up to 14 overlapping obstacles, not merged: the union of the active ones, and so the ring
+    neighbours of its vertices, changes from one lazy iteration to the next."""
+    rng = np.random.default_rng(draw(st.integers(0, 10_000)))
+    polys = []
+    for _ in range(draw(st.integers(2, 14))):
+        cx, cy = rng.uniform(50, 950), rng.uniform(-250, 250)
+        w, h = rng.uniform(10, 90), rng.uniform(10, 120)
+        if rng.integers(2):
+            polys.append(shapely.box(cx - w, cy - h, cx + w, cy + h))
+        else:
+            polys.append(shapely.Point(cx, cy).buffer(w, quad_segs=2))
+    return polys
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(crowds(), st.floats(-20.0, 20.0), st.floats(-20.0, 20.0))
+def test_the_free_edges_kept_between_iterations_give_the_same_path(polys, we, wn):
+    """Keeping the free edges from one lazy iteration to the next (the default) finds the path that testing
+    every pair against every active obstacle at every iteration finds: the same polyline, bit for bit."""
+    from uamlit.planning.gcs import segment_time
+
+    start, goal = np.array([0.0, 1.0]), np.array([1000.0, -1.0])
+    if any(p.buffer(-1e-6).contains(shapely.Point(x)) for p in polys for x in (start, goal)):
+        return
+    cost = lambda d: segment_time(d, np.array([we, wn]), 50.4)  # noqa: E731
+    try:
+        full = shortest_path(polys, start, goal, edge_cost=cost, reuse_edges=False)
+    except ValueError as exc:                   # start and goal not connected: both say so
+        with pytest.raises(ValueError, match=str(exc)):
+            shortest_path(polys, start, goal, edge_cost=cost)
+        return
+    kept = shortest_path(polys, start, goal, edge_cost=cost)
+    assert kept.path.tobytes() == full.path.tobytes()
+    assert (kept.length_m, kept.cost, kept.iterations, kept.n_active_obstacles) == \
+           (full.length_m, full.cost, full.iterations, full.n_active_obstacles)

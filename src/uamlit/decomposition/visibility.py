@@ -81,23 +81,94 @@ def _tangent(d: NDArray, v: NDArray, prev: NDArray, nxt: NDArray, tol: float = 1
     return a * b >= -tol * np.hypot(*d.T) ** 2
 
 
-def _solve(nodes: NDArray[np.float64], prev: NDArray[np.float64], nxt: NDArray[np.float64],
-           shrunk: Sequence[shapely.Geometry], edge_cost: EdgeCost = _length) -> NDArray[np.int64] | None:
-    """Dijkstra on the tangent visibility graph; nodes 0 and 1 are start and goal (no neighbours)."""
-    n = len(nodes)
-    i, j = np.triu_indices(n, k=1)
+class _FreeEdges:
+    """The free edges of the tangent visibility graph, kept from one lazy iteration to the next.
+
+    Between iterations the active set only grows, so an edge blocked stays blocked, and a node that comes
+    back with the same position and the same ring neighbours (most of them: the union of the active
+    obstacles changes only around the obstacles added) passes or fails the tangent test as before. So each
+    iteration tests only the pairs with a new node (tangent test, then every active obstacle) and the free
+    edges kept against the obstacles just added; the graph is then the one a test of every pair against
+    every active obstacle gives, edge for edge and in the same order (on the dog-leg of Lower Manhattan to
+    Yankee Stadium at 200 m, 11 iterations over up to 3,837 nodes, 20 s before, see ``benchmarks/bench_visibility.py``).
+    """
+
+    def __init__(self, shrunk_all: NDArray) -> None:
+        self.shrunk_all = shrunk_all
+        self.ids: dict[bytes, int] = {}                 # a node's position and ring neighbours -> its id
+        self.free = np.zeros((0, 2), np.int64)          # free edges as pairs of ids (start 0, goal 1)
+        self.checked: NDArray[np.int64] = np.zeros(0, np.int64)   # the obstacles they were tested against
+        self.seen_ends = False                          # the start and the goal are new on the first call only
+
+    def _ids(self, nodes: NDArray, prev: NDArray, nxt: NDArray) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        n_before = len(self.ids) + 2
+        ids = np.empty(len(nodes), np.int64)
+        ids[:2] = (0, 1)
+        rows = np.ascontiguousarray(np.concatenate([nodes[2:], prev, nxt], axis=1))
+        for k, row in enumerate(rows):
+            ids[k + 2] = self.ids.setdefault(row.tobytes(), len(self.ids) + 2)
+        new = ids >= n_before
+        new[:2] = not self.seen_ends
+        self.seen_ends = True
+        return ids, new
+
+    def edges(self, nodes: NDArray, prev: NDArray, nxt: NDArray, act: NDArray[np.int64]) -> tuple[NDArray, NDArray]:
+        """The free edges ``(i, j)``, ``i < j``, between ``nodes`` (start, goal, then the active obstacles'
+        convex vertices with their ring neighbours ``prev`` and ``nxt``) among the obstacles ``act``, in
+        the order of ``numpy.triu_indices``."""
+        n = len(nodes)
+        ids, new = self._ids(nodes, prev, nxt)
+        pos = np.full(len(self.ids) + 2, -1, np.int64)
+        pos[ids] = np.arange(n)
+        # the free edges kept, where both nodes are still there, tested against the obstacles just added
+        kept = pos[self.free] if len(self.free) else np.zeros((0, 2), np.int64)
+        kept = kept[(kept >= 0).all(axis=1)]
+        kept = np.sort(kept, axis=1)
+        added = np.setdiff1d(act, self.checked)
+        kept = kept[self._unblocked(nodes, kept[:, 0], kept[:, 1], self.shrunk_all[added])]
+        # the pairs with a new node: tangent test, then every active obstacle
+        new_pos, old_pos = np.flatnonzero(new), np.flatnonzero(~new)
+        a = np.repeat(new_pos, len(old_pos))
+        b = np.tile(old_pos, len(new_pos))
+        ii, jj = np.triu_indices(len(new_pos), k=1)
+        p, q = np.r_[a, new_pos[ii]], np.r_[b, new_pos[jj]]
+        i, j = np.minimum(p, q), np.maximum(p, q)
+        ok = _tangent_pairs(nodes, prev, nxt, i, j)
+        i, j = i[ok], j[ok]
+        ok = self._unblocked(nodes, i, j, self.shrunk_all[act])
+        i, j = np.r_[kept[:, 0], i[ok]], np.r_[kept[:, 1], j[ok]]
+        order = np.argsort(i * n + j, kind="stable")
+        i, j = i[order], j[order]
+        self.free, self.checked = np.column_stack([ids[i], ids[j]]), np.asarray(act, np.int64)
+        return i, j
+
+    @staticmethod
+    def _unblocked(nodes: NDArray, i: NDArray, j: NDArray, shrunk: NDArray) -> NDArray[np.bool_]:
+        free = np.ones(len(i), bool)
+        if len(shrunk) and len(i):
+            lines = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
+            hit_line, _ = shapely.STRtree(shrunk).query(lines, predicate="intersects")
+            free[np.unique(hit_line)] = False
+        return free
+
+
+def _tangent_pairs(nodes: NDArray, prev: NDArray, nxt: NDArray, i: NDArray, j: NDArray) -> NDArray[np.bool_]:
+    """Whether the edge ``(i, j)`` (``i < j``) passes the tangent test at both of its obstacle vertices
+    (nodes 0 and 1, the start and the goal, have none)."""
     d = nodes[j] - nodes[i]
     ok = np.ones(len(i), bool)
-    vi, vj = i >= 2, j >= 2
-    ok[vi] &= _tangent(d[vi], nodes[i[vi]], prev[i[vi] - 2], nxt[i[vi] - 2])
-    ok[vj] &= _tangent(d[vj], nodes[j[vj]], prev[j[vj] - 2], nxt[j[vj] - 2])
-    i, j = i[ok], j[ok]
-    if len(shrunk):
-        lines = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
-        hit_line, _ = shapely.STRtree(shrunk).query(lines, predicate="intersects")
-        free = np.ones(len(i), bool)
-        free[np.unique(hit_line)] = False
-        i, j = i[free], j[free]
+    k = np.flatnonzero(i >= 2)
+    ok[k] = _tangent(d[k], nodes[i[k]], prev[i[k] - 2], nxt[i[k] - 2])
+    k = np.flatnonzero(ok & (j >= 2))                  # the second end only where the first passed
+    ok[k] = _tangent(d[k], nodes[j[k]], prev[j[k] - 2], nxt[j[k] - 2])
+    return ok
+
+
+def _solve(nodes: NDArray[np.float64], i: NDArray[np.int64], j: NDArray[np.int64],
+           edge_cost: EdgeCost = _length) -> NDArray[np.int64] | None:
+    """Dijkstra on the free edges ``(i, j)`` of the tangent visibility graph (:class:`_FreeEdges`); nodes 0
+    and 1 are start and goal."""
+    n = len(nodes)
     d = nodes[j] - nodes[i]
     g = coo_matrix((np.r_[edge_cost(d), edge_cost(-d)], (np.r_[i, j], np.r_[j, i])), shape=(n, n)).tocsr()
     dist, pred = dijkstra(g, indices=0, return_predecessors=True)
@@ -111,10 +182,13 @@ def _solve(nodes: NDArray[np.float64], prev: NDArray[np.float64], nxt: NDArray[n
 
 def shortest_path(obstacles: Sequence[shapely.Polygon], start: ArrayLike, goal: ArrayLike,
                   bounds: shapely.Polygon | None = None, tol_m: float = 1e-6,
-                  max_iterations: int = 100, edge_cost: EdgeCost | None = None) -> ShortestPath:
+                  max_iterations: int = 100, edge_cost: EdgeCost | None = None,
+                  reuse_edges: bool = True) -> ShortestPath:
     """The shortest path from ``start`` to ``goal`` (planar metres) avoiding the interiors of ``obstacles``
     and, if ``bounds`` is given, staying inside it (its outside is one more obstacle); shortest in
-    ``edge_cost`` (directed: cost of the displacement from one node to the next) if given, else in length."""
+    ``edge_cost`` (directed: cost of the displacement from one node to the next) if given, else in length.
+    ``reuse_edges=False`` tests every pair of nodes against every active obstacle at every iteration
+    (:class:`_FreeEdges` keeps them): the same path, for the benchmark and the tests."""
     cost_fn = edge_cost or _length
     polys = [p for g in obstacles for p in getattr(g, "geoms", [g])]
     if bounds is not None:
@@ -126,11 +200,14 @@ def shortest_path(obstacles: Sequence[shapely.Polygon], start: ArrayLike, goal: 
     for hit in tree_all.query(shapely.points(ends), predicate="intersects")[1]:
         raise ValueError(f"end point lies inside obstacle {int(hit)}")
     active: set[int] = set()
+    graph = _FreeEdges(shrunk_all)
     for it in range(1, max_iterations + 1):
-        act = sorted(active)
+        act = np.asarray(sorted(active), np.int64)
         verts, prev, nxt = _vertices([polys[k] for k in act])
         nodes = np.concatenate([ends, verts])
-        order = _solve(nodes, prev, nxt, shrunk_all[act], cost_fn)
+        if not reuse_edges:
+            graph = _FreeEdges(shrunk_all)
+        order = _solve(nodes, *graph.edges(nodes, prev, nxt, act), cost_fn)
         if order is None:
             raise ValueError("start and goal are not connected in the free space")
         path = nodes[order]
