@@ -166,11 +166,7 @@ def test_guard_on_demand_keeps_a_verified_first_solve_and_repairs_a_rejected_one
     inf); a flight that passes the acceptance test is kept alone. One that fails it is solved again with
     the heading guard (more rows), started from it, and that solve is the answer if it passes; if it
     fails too, with the midpoint guard as well (more rows again)."""
-    import math
-    from dataclasses import replace
-
-    opts = OcpOptions()
-    free = replace(opts, guards=replace(opts.guards, heading_error_tol_rad=math.inf))
+    opts, free = OcpOptions(), UNGUARDED
     kept = solve_guarded_on_demand(PROBLEM, REGIONS, PATH, 40, opts, "cand0/N40", lambda tr: True)
     assert [r.records[0].label for r in kept] == ["cand0/N40"]
     assert kept[0].flight_time_s == solve_gcs_ocp(PROBLEM, REGIONS, PATH, 40, free).flight_time_s

@@ -89,8 +89,9 @@ class _FreeEdges:
     obstacles changes only around the obstacles added) passes or fails the tangent test as before. So each
     iteration tests only the pairs with a new node (tangent test, then every active obstacle) and the free
     edges kept against the obstacles just added; the graph is then the one a test of every pair against
-    every active obstacle gives, edge for edge and in the same order (on the dog-leg of Lower Manhattan to
-    Yankee Stadium at 200 m, 11 iterations over up to 3,837 nodes, 20 s before, see ``benchmarks/bench_visibility.py``).
+    every active obstacle gives, edge for edge and in the same order (the bound of the Downtown heliport to
+    Yankee Stadium at 200 m, 11 iterations over up to 3,837 nodes: 3.4-3.8 s, 20-24 s with every pair tested
+    again; ``benchmarks/bench_visibility.py``).
     """
 
     def __init__(self, shrunk_all: NDArray) -> None:
@@ -121,7 +122,7 @@ class _FreeEdges:
         pos = np.full(len(self.ids) + 2, -1, np.int64)
         pos[ids] = np.arange(n)
         # the free edges kept, where both nodes are still there, tested against the obstacles just added
-        kept = pos[self.free] if len(self.free) else np.zeros((0, 2), np.int64)
+        kept = pos[self.free]
         kept = kept[(kept >= 0).all(axis=1)]
         kept = np.sort(kept, axis=1)
         added = np.setdiff1d(act, self.checked)
